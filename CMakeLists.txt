@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.20)
+project(aquatof VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(AquatofWarnings)
+include(AquatofGitRevision)
+
+# Every dependency is a Debian 12 package found with find_package; nothing is vendored.
+find_package(embree 3 REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenEXR 3 REQUIRED)
+find_package(CGAL REQUIRED)
+find_package(Ceres REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(TBB REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+
+enable_testing()
+
+add_subdirectory(core)
+add_subdirectory(sim)
+add_subdirectory(cli)
+add_subdirectory(tests)
+add_subdirectory(bench)

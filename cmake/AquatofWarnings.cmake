@@ -1,0 +1,13 @@
+# Warnings are on for our own targets and the build is kept warning-clean.
+# Third-party headers are included as SYSTEM by their imported targets.
+function(aquatof_target_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow
+                                           -Wnon-virtual-dtor -Wold-style-cast
+                                           -Wcast-align -Wunused -Woverloaded-virtual
+                                           -Wconversion -Wno-sign-conversion
+                                           -Wnull-dereference -Wdouble-promotion)
+  if(AQUATOF_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+option(AQUATOF_WERROR "Treat warnings as errors" ON)

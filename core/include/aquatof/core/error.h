@@ -1,0 +1,34 @@
+#pragma once
+// The three error tiers (conventions.md section 6):
+//  - assertions for programmer bugs;
+//  - InputError for bad user input at a library boundary (the CLI maps it to exit code 2);
+//  - status objects for expected numerical failure (returned, not thrown).
+#include <stdexcept>
+#include <string>
+
+namespace aquatof {
+
+// Bad input: a file, a key, a value. what() is a single line:
+// "FILE:LINE: KEY: MESSAGE" (fields that are unknown are left out).
+class InputError : public std::runtime_error {
+ public:
+  InputError(const std::string& file, int line, const std::string& key, const std::string& message);
+  explicit InputError(const std::string& message);
+
+  const std::string& file() const { return file_; }
+  int line() const { return line_; }
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string file_;
+  int line_ = 0;
+  std::string key_;
+};
+
+// A failure that is not the user's input (I/O error, library failure). Exit code 1.
+class RuntimeError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace aquatof

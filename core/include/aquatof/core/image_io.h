@@ -1,0 +1,41 @@
+#pragma once
+// Image files of the dataset layout (design.md): 16-bit PNG (depth in mm, IR amplitude) through
+// OpenCV, and multi-channel float EXR through OpenEXR.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace aquatof {
+
+struct ImageU16 {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint16_t> pixels;  // row-major, width * height
+  std::uint16_t& at(int u, int v) { return pixels[static_cast<std::size_t>(v) * width + u]; }
+  std::uint16_t at(int u, int v) const { return pixels[static_cast<std::size_t>(v) * width + u]; }
+};
+
+// Writes a single-channel 16-bit PNG. Throws RuntimeError on failure.
+void WritePng16(const std::filesystem::path& path, const ImageU16& image);
+// Reads a single-channel 16-bit PNG. Throws InputError naming the file if it is missing, corrupt,
+// not single-channel, or not 16-bit.
+ImageU16 ReadPng16(const std::filesystem::path& path);
+
+struct ExrChannel {
+  std::string name;
+  std::vector<float> pixels;  // row-major, width * height
+};
+struct ExrImage {
+  int width = 0;
+  int height = 0;
+  std::vector<ExrChannel> channels;
+  const ExrChannel* Find(const std::string& name) const;
+};
+
+// Writes 32-bit float channels, ZIP compression, lossless. Throws RuntimeError on failure.
+void WriteExr(const std::filesystem::path& path, const ExrImage& image);
+// Reads every channel as 32-bit float. Throws InputError naming the file on failure.
+ExrImage ReadExr(const std::filesystem::path& path);
+
+}  // namespace aquatof

@@ -1,0 +1,122 @@
+#pragma once
+// The flat-port housing: a stack of parallel planar layers (air gap, port, outside medium) in
+// front of the camera's centre of projection (physics.md section 2). Every ray of the camera
+// passes through the port's axis (the normal through the centre of projection), so the system is
+// an axial camera. All indices are RELATIVE TO AIR (see media.h). Camera frame, metres.
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "aquatof/core/media.h"
+
+namespace aquatof {
+
+enum class RayStatus : std::uint8_t {
+  kOk = 0,
+  kBlockedByFrame = 1,            // outside the port window: the ray hits the housing frame
+  kTotalInternalReflection = 2,   // guard; cannot happen for a camera in air behind the layers
+  kMissesPort = 3,                // travels away from (or parallel to) the port
+  kPointNotBeyondPort = 4,        // Connect(): the target is not in the outside medium
+};
+const char* ToString(RayStatus status);
+
+// Vector Snell refraction with the PHASE index (physics.md section 2). `normal` is the interface
+// normal oriented ALONG the propagation (dot(normal, d) > 0), d a unit vector, eta = n1 / n2.
+// d_out = eta d + (cos_t - eta cos_i) normal, cos_t = sqrt(1 - eta^2 (1 - cos_i^2)).
+// Returns false on total internal reflection (the root is imaginary); *out is then untouched.
+template <typename Vec, typename T>
+bool Refract(const Vec& d, const Vec& normal, const T& eta, Vec* out, T* cos_t_out = nullptr) {
+  using std::sqrt;
+  const T cos_i = normal.dot(d);
+  const T k = T(1) - eta * eta * (T(1) - cos_i * cos_i);
+  if (k < T(0)) return false;
+  const T cos_t = sqrt(k);
+  *out = eta * d + (cos_t - eta * cos_i) * normal;
+  if (cos_t_out) *cos_t_out = cos_t;
+  return true;
+}
+
+// Unpolarised Fresnel power transmittance of a dielectric interface, 1 - (Rs + Rp) / 2.
+double FresnelTransmittance(double n1, double n2, double cos_i, double cos_t);
+
+class FlatPort {
+ public:
+  struct Options {
+    double air_gap_m = 0.002;    // centre of projection to the inner face, along the normal
+    double thickness_m = 0.003;  // port thickness
+    Eigen::Vector2d tilt_rad = Eigen::Vector2d::Zero();  // normal = Ry(ty) Rx(tx) * z
+    MediumOptics port;     // PMMA by default (set by the caller from media.h)
+    MediumOptics outside;  // water or air
+    // The window in the housing frame: a rectangle in the inner-face plane, centred on the port
+    // axis, edges along the tilted camera x and y axes. <= 0 means unlimited.
+    double window_width_m = 0.0;
+    double window_height_m = 0.0;
+    // Throws InputError naming the field if a value is out of range.
+    void Check() const;
+  };
+
+  explicit FlatPort(const Options& options);
+  // A bare sensor: no housing, the outside medium starts at the centre of projection.
+  static FlatPort Bare(const MediumOptics& outside);
+
+  const Options& options() const { return options_; }
+  const Eigen::Vector3d& normal() const { return normal_; }  // unit, pointing away from camera
+  const MediumOptics& outside() const { return options_.outside; }
+  bool bare() const { return bare_; }
+
+  // A ray traced from a point in the air behind the port to the outer face.
+  struct Trace {
+    RayStatus status = RayStatus::kMissesPort;
+    Eigen::Vector3d exit_point = Eigen::Vector3d::Zero();     // on the outer face
+    Eigen::Vector3d direction_out = Eigen::Vector3d::Zero();  // unit, in the outside medium
+    double group_path_to_exit_m = 0;  // one-way group optical path origin -> exit_point
+    double cos_air = 1, cos_port = 1, cos_out = 1;  // direction cosines to the port normal
+    double transmittance = 1;  // one-way Fresnel transmittance of both faces
+    double axial_air_m = 0;    // air distance from the origin to the inner face, along normal
+  };
+
+  // Trace from the centre of projection (origin of the camera frame); applies the window.
+  Trace TraceFromCamera(const Eigen::Vector3d& dir_air) const {
+    return TraceFrom(Eigen::Vector3d::Zero(), dir_air, true);
+  }
+  // Trace from any point in the air behind the inner face (e.g. an emitter beside the lens).
+  Trace TraceFrom(const Eigen::Vector3d& origin_air, const Eigen::Vector3d& dir_air,
+                  bool apply_window) const;
+
+  // The exact inverse along a traced ray: the point whose one-way group path is path_m.
+  Eigen::Vector3d PointAtPath(const Trace& trace, double path_m) const {
+    return trace.exit_point +
+           ((path_m - trace.group_path_to_exit_m) / options_.outside.n_group) * trace.direction_out;
+  }
+  // One-way group path to the point at geometric distance outside_length_m past the exit point.
+  double PathAtOutsideLength(const Trace& trace, double outside_length_m) const {
+    return trace.group_path_to_exit_m + options_.outside.n_group * outside_length_m;
+  }
+
+  // Forward projection: the air ray from origin_air that reaches point (in the outside medium),
+  // found by Newton's method on the sine of the air angle in the plane of refraction.
+  struct Connection {
+    RayStatus status = RayStatus::kPointNotBeyondPort;
+    Eigen::Vector3d dir_air = Eigen::Vector3d::UnitZ();
+    Trace trace;
+    double outside_length_m = 0;  // geometric length from the exit point to the target
+    double group_path_m = 0;      // one-way group path origin -> target
+  };
+  Connection Connect(const Eigen::Vector3d& origin_air, const Eigen::Vector3d& point,
+                     bool apply_window) const;
+
+  // Beam spreading dA_perp / dOmega_air (m^2 per steradian of air-side solid angle) at geometric
+  // distance s past the exit point, for a point source at the trace's origin: the generalised
+  // r^2 of the inverse-square law (s^2 for a bare sensor in air). Derived in the meridional and
+  // sagittal planes of the axial system: J = (h / sin th_a) * (dP/dth_a . perp).
+  double Spreading(const Trace& trace, double outside_length_m) const;
+
+ private:
+  bool InsideWindow(const Eigen::Vector3d& point_on_inner_face) const;
+
+  Options options_;
+  Eigen::Vector3d normal_;
+  Eigen::Vector3d window_x_, window_y_;
+  bool bare_ = false;
+};
+
+}  // namespace aquatof

@@ -1,0 +1,105 @@
+#pragma once
+// Continuous-wave time of flight as the Kinect v2 measures it (physics.md section 3): three
+// modulation frequencies, three correlation samples each, phase decoding, phase unwrapping with
+// a consistency test, amplitude thresholds and range limits. The decoder is our own; its
+// behaviour (thresholds 3 and 10, a 20-35 degree consistency tolerance that narrows with
+// amplitude, 0.5-4.5 m limits) follows what libfreenect2's open depth decoder documents.
+#include <array>
+#include <complex>
+#include <cstdint>
+
+#include "aquatof/core/constants.h"
+#include "aquatof/core/rng.h"
+
+namespace aquatof {
+
+inline constexpr int kNumFrequencies = 3;
+inline constexpr int kNumPhaseSteps = 3;
+// The Kinect v2's modulation frequencies in its own order (libfreenect2's depth pipeline).
+inline constexpr std::array<double, kNumFrequencies> kKinectV2ModulationHz = {80e6, 16e6, 120e6};
+// Frequency names used for raw channel names (c80_0 .. c120_2).
+inline constexpr std::array<const char*, kNumFrequencies> kFrequencyNames = {"80", "16", "120"};
+
+using Phasor = std::complex<double>;
+using PhasorTriple = std::array<Phasor, kNumFrequencies>;
+
+// Why a pixel has no depth. Stored as a float code in the EXR's invalid_reason channel.
+enum class InvalidReason : std::uint8_t {
+  kValid = 0,
+  kNoReturn = 1,         // nothing returned any signal (no hit, or the signal is exactly zero)
+  kLowAmplitude = 2,     // an amplitude threshold rejected it
+  kInconsistent = 3,     // the three frequencies disagree (unwrapping consistency test)
+  kTooNear = 4,          // reported Z below the device's minimum (0.5 m)
+  kTooFar = 5,           // reported Z above the device's maximum (4.5 m)
+  kSaturated = 6,        // a correlation sample reached full well
+  kHousing = 7,          // the pixel's ray hits the housing frame instead of the window
+  kTotalInternalReflection = 8,
+};
+const char* ToString(InvalidReason reason);
+
+struct ModulationOptions {
+  std::array<double, kNumFrequencies> frequency_hz = kKinectV2ModulationHz;
+  // The speed of light the device uses to turn phase into path. The camera is calibrated in
+  // air, so it is c / n_group(air); paths are then air-relative optical paths.
+  double speed_of_light_m_per_s = kSpeedOfLightVacuum_m_per_s / 1.00028;
+  // Common unambiguous one-way range c / (2 gcd(f)); 18.74 m for the Kinect v2.
+  double UnambiguousPath_m() const;
+  double WrapPath_m(int f) const { return speed_of_light_m_per_s / (2.0 * frequency_hz[f]); }
+  void Check() const;
+};
+
+// The phasor of a return at one-way path L: strength * exp(i 2 pi f 2L / c) per frequency.
+PhasorTriple ReturnPhasors(const ModulationOptions& mod, double path_m, double strength);
+
+struct SensorNoiseOptions {
+  double gain_e_per_dn = 16.0;     // electrons per digital number (DN) of amplitude and samples
+  double read_noise_e = 10.0;      // Gaussian read noise per correlation sample, electrons
+  double ambient_e = 100.0;        // ambient light + dark signal per correlation sample, electrons
+  double full_well_e = 100000.0;   // a correlation sample at or above this is saturated
+  double modulation_contrast = 1.0;  // AC amplitude / DC of a return, in (0, 1]
+  void Check() const;
+};
+
+// The 3 x 3 correlation samples of a pixel, in electrons: m[f][k] = B_f + Re(P_f e^{i 2 pi k/3}).
+struct Correlations {
+  std::array<std::array<double, kNumPhaseSteps>, kNumFrequencies> m{};
+  bool saturated = false;
+};
+
+// Forms the correlation samples from the summed return phasors (electrons) and the summed return
+// strengths (the DC they add), then, if `noisy`, adds shot noise (Gaussian with variance equal
+// to the mean) and read noise using `rng` indices [0, 2 * 9).
+Correlations MakeCorrelations(const PhasorTriple& phasors, double dc_signal_e,
+                              const SensorNoiseOptions& noise, bool noisy, const RandomStream& rng);
+
+struct DecoderOptions {
+  double individual_amplitude_threshold_dn = 3.0;  // every frequency's amplitude must reach this
+  double summed_amplitude_threshold_dn = 10.0;     // and their sum this
+  // Consistency tolerance on the norm of the three phase residuals (radians) about the fused
+  // path:
+  // clamp(scale * A_min^exponent, min, max), A_min the smallest amplitude in DN.
+  double consistency_scale = 12.9;
+  double consistency_exponent = -0.533;
+  double consistency_min_rad = 20.0 * kPi / 180.0;
+  double consistency_max_rad = 35.0 * kPi / 180.0;
+  double min_z_m = 0.5;  // reported-range limits of the device
+  double max_z_m = 4.5;
+  bool apply_amplitude_thresholds = true;  // false under --ideal
+  void Check() const;
+};
+
+struct DecodedPixel {
+  InvalidReason reason = InvalidReason::kNoReturn;
+  double path_m = 0;  // unwrapped one-way optical path
+  double z_m = 0;     // reported Z (0 when invalid)
+  std::array<double, kNumFrequencies> amplitude_dn{};
+  double mean_amplitude_dn = 0;  // what the IR image shows
+  double residual_rad = 0;       // consistency residual of the chosen unwrapping
+};
+
+// Decodes one pixel. z_per_path = 1 / sqrt(xu^2 + yu^2 + 1) of the pixel (see camera.h).
+DecodedPixel Decode(const Correlations& c, const ModulationOptions& mod,
+                    const SensorNoiseOptions& noise, const DecoderOptions& options,
+                    double z_per_path);
+
+}  // namespace aquatof

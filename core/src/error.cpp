@@ -1,0 +1,27 @@
+#include "aquatof/core/error.h"
+
+#include <sstream>
+
+namespace aquatof {
+namespace {
+std::string Format(const std::string& file, int line, const std::string& key,
+                   const std::string& message) {
+  std::ostringstream s;
+  if (!file.empty()) {
+    s << file;
+    if (line > 0) s << ':' << line;
+    s << ": ";
+  }
+  if (!key.empty()) s << key << ": ";
+  s << message;
+  return s.str();
+}
+}  // namespace
+
+InputError::InputError(const std::string& file, int line, const std::string& key,
+                       const std::string& message)
+    : std::runtime_error(Format(file, line, key, message)), file_(file), line_(line), key_(key) {}
+
+InputError::InputError(const std::string& message) : std::runtime_error(message) {}
+
+}  // namespace aquatof

@@ -1,0 +1,178 @@
+#include "aquatof/core/port.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "aquatof/core/error.h"
+#include "aquatof/core/rigid.h"
+
+namespace aquatof {
+
+const char* ToString(RayStatus status) {
+  switch (status) {
+    case RayStatus::kOk: return "ok";
+    case RayStatus::kBlockedByFrame: return "housing";
+    case RayStatus::kTotalInternalReflection: return "total_internal_reflection";
+    case RayStatus::kMissesPort: return "misses_port";
+    case RayStatus::kPointNotBeyondPort: return "point_not_beyond_port";
+  }
+  return "unknown";
+}
+
+double FresnelTransmittance(double n1, double n2, double cos_i, double cos_t) {
+  const double rs = (n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t);
+  const double rp = (n1 * cos_t - n2 * cos_i) / (n1 * cos_t + n2 * cos_i);
+  return 1.0 - 0.5 * (rs * rs + rp * rp);
+}
+
+namespace {
+void RequireFinite(double v, const char* key) {
+  if (!std::isfinite(v)) throw InputError("", 0, key, "must be a finite number");
+}
+void RequireIndex(double n, const char* key) {
+  RequireFinite(n, key);
+  if (n < 1.0) {
+    std::ostringstream msg;
+    msg << "refractive index " << n << " is below 1 (indices are relative to air)";
+    throw InputError("", 0, key, msg.str());
+  }
+}
+}  // namespace
+
+void FlatPort::Options::Check() const {
+  RequireFinite(air_gap_m, "housing.air_gap_m");
+  RequireFinite(thickness_m, "housing.port.thickness_m");
+  if (air_gap_m < 0) throw InputError("", 0, "housing.air_gap_m", "must be >= 0 m");
+  if (thickness_m < 0) throw InputError("", 0, "housing.port.thickness_m", "must be >= 0 m");
+  if (std::abs(tilt_rad.x()) >= 1.0 || std::abs(tilt_rad.y()) >= 1.0)
+    throw InputError("", 0, "housing.tilt_deg", "each tilt must be below 57 degrees");
+  RequireIndex(port.n_phase, "housing.port.n_phase");
+  RequireIndex(port.n_group, "housing.port.n_group");
+  RequireIndex(outside.n_phase, "medium.n_phase");
+  RequireIndex(outside.n_group, "medium.n_group");
+  RequireFinite(window_width_m, "housing.window_m");
+  RequireFinite(window_height_m, "housing.window_m");
+}
+
+FlatPort::FlatPort(const Options& options) : options_(options) {
+  options_.Check();
+  const Eigen::Matrix3d r =
+      RotationFromXyzFixed(Eigen::Vector3d(options_.tilt_rad.x(), options_.tilt_rad.y(), 0.0));
+  normal_ = r * Eigen::Vector3d::UnitZ();
+  window_x_ = r * Eigen::Vector3d::UnitX();
+  window_y_ = r * Eigen::Vector3d::UnitY();
+}
+
+FlatPort FlatPort::Bare(const MediumOptics& outside) {
+  Options o;
+  o.air_gap_m = 0;
+  o.thickness_m = 0;
+  o.port = MediumOptics{};  // air
+  o.outside = outside;
+  FlatPort port(o);
+  port.bare_ = true;
+  return port;
+}
+
+bool FlatPort::InsideWindow(const Eigen::Vector3d& p) const {
+  if (options_.window_width_m > 0 && std::abs(window_x_.dot(p)) > 0.5 * options_.window_width_m)
+    return false;
+  if (options_.window_height_m > 0 && std::abs(window_y_.dot(p)) > 0.5 * options_.window_height_m)
+    return false;
+  return true;
+}
+
+FlatPort::Trace FlatPort::TraceFrom(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
+                                    bool apply_window) const {
+  Trace tr;
+  const double g = options_.air_gap_m - normal_.dot(origin);
+  tr.cos_air = normal_.dot(d);
+  if (g < 0 || tr.cos_air <= 1e-12) return tr;  // kMissesPort
+  tr.axial_air_m = g;
+  const double t1 = g / tr.cos_air;
+  const Eigen::Vector3d p_in = origin + t1 * d;
+  if (apply_window && !InsideWindow(p_in)) {
+    tr.status = RayStatus::kBlockedByFrame;
+    return tr;
+  }
+  const double n_p = options_.port.n_phase;
+  const double n_w = options_.outside.n_phase;
+  Eigen::Vector3d d_port, d_out;
+  if (!Refract(d, normal_, 1.0 / n_p, &d_port, &tr.cos_port) ||
+      !Refract(d_port, normal_, n_p / n_w, &d_out, &tr.cos_out)) {
+    tr.status = RayStatus::kTotalInternalReflection;
+    return tr;
+  }
+  const double t2 = options_.thickness_m / tr.cos_port;
+  tr.exit_point = p_in + t2 * d_port;
+  tr.direction_out = d_out.normalized();
+  tr.group_path_to_exit_m = t1 + options_.port.n_group * t2;  // air's group index is 1 (relative)
+  tr.transmittance = FresnelTransmittance(1.0, n_p, tr.cos_air, tr.cos_port) *
+                     FresnelTransmittance(n_p, n_w, tr.cos_port, tr.cos_out);
+  tr.status = RayStatus::kOk;
+  return tr;
+}
+
+FlatPort::Connection FlatPort::Connect(const Eigen::Vector3d& origin, const Eigen::Vector3d& point,
+                                       bool apply_window) const {
+  Connection c;
+  const double g = options_.air_gap_m - normal_.dot(origin);
+  const double t = options_.thickness_m;
+  const Eigen::Vector3d rel = point - origin;
+  const double z = normal_.dot(rel);
+  const double w = z - g - t;
+  if (g < 0 || w <= 0) return c;  // kPointNotBeyondPort
+  const Eigen::Vector3d radial = rel - z * normal_;
+  const double rho = radial.norm();
+  const double n_p = options_.port.n_phase;
+  const double n_w = options_.outside.n_phase;
+  double s = 0;  // sine of the air angle to the normal
+  if (rho > 0) {
+    // F(s) = g tan(a) + t tan(p) + w tan(o) - rho with Snell's invariant sin(a) = n sin(x):
+    // tan = s / sqrt(n^2 - s^2). F is increasing and convex on [0, s_max), so Newton iterates
+    // land right of the root after one step and then decrease to it monotonically.
+    const double s_max = std::min({1.0, n_p, n_w});
+    auto f_and_df = [&](double x, double* df) {
+      const double ca = 1.0 - x * x, cp = n_p * n_p - x * x, co = n_w * n_w - x * x;
+      const double sa = std::sqrt(ca), sp = std::sqrt(cp), so = std::sqrt(co);
+      *df = g / (ca * sa) + t * n_p * n_p / (cp * sp) + w * n_w * n_w / (co * so);
+      return g * x / sa + t * x / sp + w * x / so - rho;
+    };
+    s = std::min(rho / (g + t / n_p + w / n_w), 0.5 * s_max);
+    for (int it = 0; it < 100; ++it) {
+      double df = 0;
+      const double f = f_and_df(s, &df);
+      double next = s - f / df;
+      if (next >= s_max) next = 0.5 * (s + s_max);
+      if (next < 0) next = 0.5 * s;
+      const double step = std::abs(next - s);
+      s = next;
+      if (step < 1e-16) break;
+    }
+    c.dir_air = s * (radial / rho) + std::sqrt(1.0 - s * s) * normal_;
+  } else {
+    c.dir_air = normal_;
+  }
+  c.trace = TraceFrom(origin, c.dir_air, apply_window);
+  c.status = c.trace.status;
+  if (c.status != RayStatus::kOk) return c;
+  c.outside_length_m = (point - c.trace.exit_point).norm();
+  c.group_path_m = PathAtOutsideLength(c.trace, c.outside_length_m);
+  return c;
+}
+
+double FlatPort::Spreading(const Trace& tr, double s) const {
+  const double g = tr.axial_air_m;
+  const double t = options_.thickness_m;
+  const double n_p = options_.port.n_phase;
+  const double n_w = options_.outside.n_phase;
+  const double h_over_sin = g / tr.cos_air + t / (n_p * tr.cos_port) + s / n_w;
+  const double perp = tr.cos_out * (g / (tr.cos_air * tr.cos_air) +
+                                    t / (tr.cos_port * tr.cos_port) * tr.cos_air /
+                                        (n_p * tr.cos_port)) +
+                      s * tr.cos_air / (n_w * tr.cos_out);
+  return h_over_sin * perp;
+}
+
+}  // namespace aquatof

@@ -1,0 +1,201 @@
+#include "aquatof/core/tof.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "aquatof/core/error.h"
+
+namespace aquatof {
+
+const char* ToString(InvalidReason reason) {
+  switch (reason) {
+    case InvalidReason::kValid: return "valid";
+    case InvalidReason::kNoReturn: return "no_return";
+    case InvalidReason::kLowAmplitude: return "low_amplitude";
+    case InvalidReason::kInconsistent: return "inconsistent";
+    case InvalidReason::kTooNear: return "too_near";
+    case InvalidReason::kTooFar: return "too_far";
+    case InvalidReason::kSaturated: return "saturated";
+    case InvalidReason::kHousing: return "housing";
+    case InvalidReason::kTotalInternalReflection: return "total_internal_reflection";
+  }
+  return "unknown";
+}
+
+namespace {
+constexpr double kTwoPi = 2.0 * kPi;
+// Phase steps theta_k = 2 pi k / 3.
+const std::array<double, kNumPhaseSteps> kCos = {1.0, -0.5, -0.5};
+const std::array<double, kNumPhaseSteps> kSin = {0.0, 0.86602540378443864676,
+                                                 -0.86602540378443864676};
+}  // namespace
+
+double ModulationOptions::UnambiguousPath_m() const {
+  // gcd of the frequencies in Hz (integers for any sensible configuration).
+  long long g = 0;
+  for (double f : frequency_hz) g = std::gcd(g, static_cast<long long>(std::llround(f)));
+  return speed_of_light_m_per_s / (2.0 * static_cast<double>(g));
+}
+
+void ModulationOptions::Check() const {
+  for (double f : frequency_hz)
+    if (!(f > 0) || std::abs(f - std::round(f)) > 1e-6)
+      throw InputError("", 0, "sensor.modulation_hz", "frequencies must be positive whole hertz");
+  if (!(speed_of_light_m_per_s > 0))
+    throw InputError("", 0, "sensor.speed_of_light_m_per_s", "must be positive");
+}
+
+PhasorTriple ReturnPhasors(const ModulationOptions& mod, double path_m, double strength) {
+  PhasorTriple p;
+  for (int f = 0; f < kNumFrequencies; ++f) {
+    const double cycles = 2.0 * path_m * mod.frequency_hz[f] / mod.speed_of_light_m_per_s;
+    const double phase = kTwoPi * (cycles - std::floor(cycles));
+    p[f] = std::polar(strength, phase);
+  }
+  return p;
+}
+
+void SensorNoiseOptions::Check() const {
+  if (!(gain_e_per_dn > 0)) throw InputError("", 0, "sensor.gain_e_per_dn", "must be > 0");
+  if (!(read_noise_e >= 0)) throw InputError("", 0, "sensor.read_noise_e", "must be >= 0");
+  if (!(ambient_e >= 0)) throw InputError("", 0, "sensor.ambient_e", "must be >= 0");
+  if (!(full_well_e > 0)) throw InputError("", 0, "sensor.full_well_e", "must be > 0");
+  if (!(modulation_contrast > 0 && modulation_contrast <= 1))
+    throw InputError("", 0, "sensor.modulation_contrast", "must be in (0, 1]");
+}
+
+Correlations MakeCorrelations(const PhasorTriple& phasors, double dc_signal_e,
+                              const SensorNoiseOptions& noise, bool noisy,
+                              const RandomStream& rng) {
+  Correlations c;
+  const double dc = dc_signal_e + noise.ambient_e;
+  for (int f = 0; f < kNumFrequencies; ++f) {
+    const Phasor p = noise.modulation_contrast * phasors[f];
+    for (int k = 0; k < kNumPhaseSteps; ++k) {
+      // Re(P e^{i theta_k}) = Re(P) cos(theta_k) - Im(P) sin(theta_k)
+      double m = dc + p.real() * kCos[k] - p.imag() * kSin[k];
+      if (noisy) {
+        const double variance = std::max(m, 0.0) + noise.read_noise_e * noise.read_noise_e;
+        m += std::sqrt(variance) * rng.Normal(static_cast<std::uint64_t>(f * kNumPhaseSteps + k));
+      }
+      if (m >= noise.full_well_e) c.saturated = true;
+      c.m[f][k] = m;
+    }
+  }
+  return c;
+}
+
+void DecoderOptions::Check() const {
+  if (!(individual_amplitude_threshold_dn >= 0))
+    throw InputError("", 0, "decoder.individual_amplitude_threshold_dn", "must be >= 0");
+  if (!(summed_amplitude_threshold_dn >= 0))
+    throw InputError("", 0, "decoder.summed_amplitude_threshold_dn", "must be >= 0");
+  if (!(consistency_min_rad > 0 && consistency_max_rad >= consistency_min_rad))
+    throw InputError("", 0, "decoder.consistency_deg", "need 0 < min <= max");
+  if (!(min_z_m >= 0 && max_z_m > min_z_m))
+    throw InputError("", 0, "decoder.range_m", "need 0 <= min < max");
+}
+
+DecodedPixel Decode(const Correlations& c, const ModulationOptions& mod,
+                    const SensorNoiseOptions& noise, const DecoderOptions& options,
+                    double z_per_path) {
+  DecodedPixel out;
+  std::array<double, kNumFrequencies> frac{}, amp_e{};
+  for (int f = 0; f < kNumFrequencies; ++f) {
+    double i_sum = 0, q_sum = 0;
+    for (int k = 0; k < kNumPhaseSteps; ++k) {
+      i_sum += c.m[f][k] * kCos[k];
+      q_sum -= c.m[f][k] * kSin[k];
+    }
+    amp_e[f] = (2.0 / 3.0) * std::hypot(i_sum, q_sum);
+    double phase = std::atan2(q_sum, i_sum);
+    if (phase < 0) phase += kTwoPi;
+    frac[f] = phase / kTwoPi;
+    out.amplitude_dn[f] = amp_e[f] / noise.gain_e_per_dn;
+  }
+  const double amp_sum = out.amplitude_dn[0] + out.amplitude_dn[1] + out.amplitude_dn[2];
+  const double amp_min = std::min({out.amplitude_dn[0], out.amplitude_dn[1], out.amplitude_dn[2]});
+  out.mean_amplitude_dn = amp_sum / 3.0;
+  if (c.saturated) {
+    out.reason = InvalidReason::kSaturated;
+    return out;
+  }
+  if (amp_min <= 0) {
+    out.reason = InvalidReason::kNoReturn;
+    return out;
+  }
+  if (options.apply_amplitude_thresholds &&
+      (amp_min < options.individual_amplitude_threshold_dn ||
+       amp_sum < options.summed_amplitude_threshold_dn)) {
+    out.reason = InvalidReason::kLowAmplitude;
+    return out;
+  }
+
+  // Unwrapping, coarse to fine: every wrap count of the lowest frequency within the common
+  // unambiguous range is a hypothesis; the other frequencies take the wrap nearest to it, the
+  // three unwrapped paths are fused by inverse phase variance (weights (A_f / W_f)^2), and the
+  // wraps are re-chosen once around the fused path. The hypothesis whose phases agree best
+  // (residuals weighted by A_f^2) wins.
+  std::array<double, kNumFrequencies> wrap{};
+  int coarse = 0;
+  for (int f = 0; f < kNumFrequencies; ++f) {
+    wrap[f] = mod.WrapPath_m(f);
+    if (wrap[f] > wrap[coarse]) coarse = f;
+  }
+  std::array<double, kNumFrequencies> weight{};
+  double weight_sum = 0;
+  for (int f = 0; f < kNumFrequencies; ++f) {
+    weight[f] = (amp_e[f] / wrap[f]) * (amp_e[f] / wrap[f]);
+    weight_sum += weight[f];
+  }
+  const int hypotheses = static_cast<int>(std::lround(mod.UnambiguousPath_m() / wrap[coarse]));
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (int n = 0; n < hypotheses; ++n) {
+    double fused = (frac[coarse] + n) * wrap[coarse];
+    std::array<double, kNumFrequencies> path{};
+    for (int pass = 0; pass < 2; ++pass) {
+      double lsum = 0;
+      for (int f = 0; f < kNumFrequencies; ++f) {
+        path[f] = f == coarse && pass == 0
+                      ? fused
+                      : (frac[f] + std::round(fused / wrap[f] - frac[f])) * wrap[f];
+        lsum += weight[f] * path[f];
+      }
+      fused = lsum / weight_sum;
+    }
+    double cost = 0, norm2 = 0;
+    for (int f = 0; f < kNumFrequencies; ++f) {
+      const double e = kTwoPi * (fused - path[f]) / wrap[f];
+      cost += amp_e[f] * amp_e[f] * e * e;
+      norm2 += e * e;
+    }
+    if (cost < best_cost) {
+      best_cost = cost;
+      out.path_m = fused;
+      out.residual_rad = std::sqrt(norm2);
+    }
+  }
+  const double tolerance =
+      std::clamp(options.consistency_scale * std::pow(amp_min, options.consistency_exponent),
+                 options.consistency_min_rad, options.consistency_max_rad);
+  if (out.residual_rad > tolerance) {
+    out.reason = InvalidReason::kInconsistent;
+    return out;
+  }
+  const double z = out.path_m * z_per_path;
+  if (z < options.min_z_m) {
+    out.reason = InvalidReason::kTooNear;
+    return out;
+  }
+  if (z > options.max_z_m) {
+    out.reason = InvalidReason::kTooFar;
+    return out;
+  }
+  out.z_m = z;
+  out.reason = InvalidReason::kValid;
+  return out;
+}
+
+}  // namespace aquatof

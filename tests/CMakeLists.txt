@@ -1,0 +1,24 @@
+# One GoogleTest binary per module (conventions.md section 9); ctest names are module/test.
+include(GoogleTest)
+
+function(aquatof_add_test_module module)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${module}_tests ${sources})
+  target_link_libraries(${module}_tests PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${module}_tests PRIVATE
+    AQUATOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    AQUATOF_BINARY="$<TARGET_FILE:aquatof>")
+  aquatof_target_warnings(${module}_tests)
+  gtest_discover_tests(${module}_tests TEST_PREFIX "${module}/" DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 600)
+endfunction()
+
+aquatof_add_test_module(core aquatof_core opencv_core opencv_calib3d yaml-cpp)
+aquatof_add_test_module(sim aquatof_sim aquatof_core embree TBB::tbb nlohmann_json::nlohmann_json)
+aquatof_add_test_module(cli aquatof_core nlohmann_json::nlohmann_json)
+if(TARGET cli_tests)
+  add_dependencies(cli_tests aquatof)
+endif()
