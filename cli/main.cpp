@@ -1,1 +1,150 @@
-int main() { return 0; }
+// aquatof: the command-line entry point. Subcommands dispatch to the libraries; this is the
+// only place that prints or exits. Exit codes: 0 success, 1 runtime failure, 2 bad input.
+#include <aquatof_demo_scene.h>
+#include <tbb/global_control.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aquatof/core/error.h"
+#include "aquatof/sim/dataset_writer.h"
+#include "aquatof/sim/scene.h"
+
+namespace {
+
+constexpr int kExitRuntime = 1;
+constexpr int kExitBadInput = 2;
+
+std::string OneLine(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return s;
+}
+
+std::function<void(int, int)> ProgressPrinter(const char* what) {
+  const bool tty = isatty(fileno(stderr));
+  return [tty, what](int done, int total) {
+    if (tty) {
+      std::fprintf(stderr, "\r%s: frame %d/%d", what, done, total);
+      if (done == total) std::fprintf(stderr, "\n");
+    } else if (done == total || done % 10 == 0) {
+      std::fprintf(stderr, "%s: frame %d/%d\n", what, done, total);
+    }
+  };
+}
+
+void PrintRenderSummary(const aquatof::RenderSummary& s) {
+  double valid = 0;
+  for (const auto& f : s.per_frame) valid += f.valid_fraction;
+  valid /= static_cast<double>(std::max<std::size_t>(1, s.per_frame.size()));
+  const auto& f0 = s.per_frame.front();
+  std::printf("  frames:            %d (%.2f s rendering, %.1f frames/s)\n", s.frames,
+              s.seconds_rendering, s.frames / std::max(1e-9, s.seconds_rendering));
+  std::printf("  valid pixels:      %.1f %% (mean over frames)\n", 100.0 * valid);
+  if (f0.centre_true_z_m > 0) {
+    std::printf("  centre pixel, frame 0: reported Z %.3f m, true z %.3f m, true range %.3f m",
+                f0.centre_reported_z_m, f0.centre_true_z_m, f0.centre_true_range_m);
+    if (f0.centre_reported_z_m > 0)
+      std::printf(" (reported / true z = %.3f)", f0.centre_reported_z_m / f0.centre_true_z_m);
+    std::printf("\n");
+  }
+  std::printf("  files:             %s/ (depth/, ir/, exr/, groundtruth.txt, depth.txt, "
+              "truth.ply, dataset.json, scene.yaml)\n",
+              s.out.string().c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"aquatof: a physical simulator and validation testbench for time-of-flight depth "
+               "cameras under water"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "aquatof 0.1.0");
+  int threads = 0;
+  app.add_option("--threads", threads, "worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+
+  aquatof::RenderJob job;
+  std::string scene_file, out;
+  std::optional<int> frames;
+  std::optional<std::uint64_t> seed;
+  CLI::App* render = app.add_subcommand("render", "render a scene into a dataset directory");
+  render->add_option("scene", scene_file, "scene file (YAML)")->required();
+  render->add_option("--out", out, "output dataset directory")->required();
+  render->add_option("--set", job.overrides, "override a scene key: key.path=value")
+      ->allow_extra_args(false);
+  render->add_option("--frames", frames, "number of frames (default: camera.frames)")
+      ->check(CLI::PositiveNumber);
+  render->add_option("--seed", seed, "random seed (default: render.seed)");
+  render->add_option("--threads", threads, "worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+  render->add_flag("--ideal", job.ideal,
+                   "pixel-centre ray only; no noise, turbidity, particles, multipath, amplitude "
+                   "threshold or EXR quantisation");
+  render->add_flag("--raw", job.raw, "also write the 9 correlation samples per pixel (raw/)");
+  render->add_flag("--force", job.force, "replace an existing output directory");
+
+  std::string demo_out = "out/demo";
+  bool demo_force = false;
+  std::optional<int> demo_frames;
+  CLI::App* demo = app.add_subcommand("demo", "render the built-in pool-wall scan and summarise it");
+  demo->add_option("--out", demo_out, "output directory (default out/demo)");
+  demo->add_option("--frames", demo_frames, "number of frames")->check(CLI::PositiveNumber);
+  demo->add_option("--threads", threads, "worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+  demo->add_flag("--force", demo_force, "replace an existing output directory");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "aquatof: error: %s (see aquatof --help)\n", OneLine(e.what()).c_str());
+    return kExitBadInput;
+  }
+
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads > 0)
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                  static_cast<std::size_t>(threads));
+  try {
+    if (render->parsed()) {
+      job.scene_file = scene_file;
+      job.out = out;
+      job.frames = frames;
+      job.seed = seed;
+      const aquatof::RenderSummary s = aquatof::RenderDataset(job, ProgressPrinter("render"));
+      std::printf("aquatof render: %s\n", scene_file.c_str());
+      PrintRenderSummary(s);
+    } else if (demo->parsed()) {
+      job.scene_file = "scenes/pool_wall.yaml (built in)";
+      job.out = demo_out;
+      job.force = demo_force;
+      job.frames = demo_frames;
+      const aquatof::Scene scene =
+          aquatof::ParseScene(kDemoSceneYaml, "scenes/pool_wall.yaml (built in)", ".", {});
+      const aquatof::RenderSummary s =
+          aquatof::RenderDataset(scene, job, ProgressPrinter("demo"));
+      std::printf("aquatof demo: a hand-held scan of a tiled pool wall 0.5 m away, under water "
+                  "(Kinect v2, 2 mm air gap, 3 mm Perspex, fresh water at 20 C)\n");
+      PrintRenderSummary(s);
+    }
+  } catch (const aquatof::InputError& e) {
+    std::fprintf(stderr, "aquatof: error: %s\n", OneLine(e.what()).c_str());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "aquatof: failure: %s\n", OneLine(e.what()).c_str());
+    return kExitRuntime;
+  }
+  return 0;
+}

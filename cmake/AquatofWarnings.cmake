@@ -5,7 +5,8 @@ function(aquatof_target_warnings target)
                                            -Wnon-virtual-dtor -Wold-style-cast
                                            -Wcast-align -Wunused -Woverloaded-virtual
                                            -Wconversion -Wno-sign-conversion
-                                           -Wnull-dereference -Wdouble-promotion)
+                                           -Wdouble-promotion)
+  # (-Wnull-dereference is left out: GCC 12 reports false positives inside libstdc++ at -O3.)
   if(AQUATOF_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

@@ -11,11 +11,16 @@ namespace aquatof {
 
 const char* ToString(RayStatus status) {
   switch (status) {
-    case RayStatus::kOk: return "ok";
-    case RayStatus::kBlockedByFrame: return "housing";
-    case RayStatus::kTotalInternalReflection: return "total_internal_reflection";
-    case RayStatus::kMissesPort: return "misses_port";
-    case RayStatus::kPointNotBeyondPort: return "point_not_beyond_port";
+    case RayStatus::kOk:
+      return "ok";
+    case RayStatus::kBlockedByFrame:
+      return "housing";
+    case RayStatus::kTotalInternalReflection:
+      return "total_internal_reflection";
+    case RayStatus::kMissesPort:
+      return "misses_port";
+    case RayStatus::kPointNotBeyondPort:
+      return "point_not_beyond_port";
   }
   return "unknown";
 }
@@ -168,10 +173,10 @@ double FlatPort::Spreading(const Trace& tr, double s) const {
   const double n_p = options_.port.n_phase;
   const double n_w = options_.outside.n_phase;
   const double h_over_sin = g / tr.cos_air + t / (n_p * tr.cos_port) + s / n_w;
-  const double perp = tr.cos_out * (g / (tr.cos_air * tr.cos_air) +
-                                    t / (tr.cos_port * tr.cos_port) * tr.cos_air /
-                                        (n_p * tr.cos_port)) +
-                      s * tr.cos_air / (n_w * tr.cos_out);
+  const double perp =
+      tr.cos_out * (g / (tr.cos_air * tr.cos_air) +
+                    t / (tr.cos_port * tr.cos_port) * tr.cos_air / (n_p * tr.cos_port)) +
+      s * tr.cos_air / (n_w * tr.cos_out);
   return h_over_sin * perp;
 }
 

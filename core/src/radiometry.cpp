@@ -1,1 +1,180 @@
-// radiometry
+#include "aquatof/core/radiometry.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "aquatof/core/constants.h"
+#include "aquatof/core/error.h"
+
+namespace aquatof {
+
+void RadiometryOptions::Check() const {
+  if (!(signal_e_at_1m > 0)) throw InputError("", 0, "sensor.signal_e_at_1m", "must be > 0");
+  if (!(emitter_half_power_rad > 0 && emitter_half_power_rad < kPi / 2))
+    throw InputError("", 0, "sensor.emitter_half_power_deg", "must be in (0, 90) degrees");
+  if (!(emitter_profile_exponent > 0))
+    throw InputError("", 0, "sensor.emitter_profile_exponent", "must be > 0");
+  if (!(vignetting_exponent >= 0))
+    throw InputError("", 0, "sensor.vignetting_exponent", "must be >= 0");
+  if (!emitter_offset_m.allFinite())
+    throw InputError("", 0, "sensor.emitter_offset_m", "must be finite");
+  if (!(backscatter_fraction >= 0 && backscatter_fraction <= 1))
+    throw InputError("", 0, "medium.backscatter_fraction", "must be in [0, 1]");
+}
+
+double EmitterRelativeIntensity(const RadiometryOptions& o, double angle) {
+  return std::exp(-std::log(2.0) *
+                  std::pow(angle / o.emitter_half_power_rad, o.emitter_profile_exponent));
+}
+
+Radiometry::Radiometry(const RadiometryOptions& options, const RefractiveCamera& camera)
+    : options_(options), camera_(camera) {
+  options_.Check();
+  colocated_ = options_.emitter_offset_m.isZero(0.0);
+  const FlatPort& port = camera.port();
+  if (!colocated_ && port.normal().dot(options_.emitter_offset_m) > port.options().air_gap_m)
+    throw InputError("", 0, "sensor.emitter_offset_m",
+                     "the emitter lies in front of the (tilted) port's inner face");
+}
+
+double Radiometry::CameraFactor(const RefractiveCamera::PixelRay& ray) const {
+  if (ray.trace.status != RayStatus::kOk) return 0.0;
+  const double n = camera_.port().outside().n_phase;
+  const double cos_axis = ray.dir_air.z();
+  return kPi * options_.signal_e_at_1m * std::pow(cos_axis, options_.vignetting_exponent) *
+         ray.trace.transmittance / (n * n);
+}
+
+double Radiometry::ColocatedEmitterFactor(const RefractiveCamera::PixelRay& ray) const {
+  if (ray.trace.status != RayStatus::kOk) return 0.0;
+  const double angle = std::acos(std::clamp(ray.dir_air.z(), -1.0, 1.0));
+  return EmitterRelativeIntensity(options_, angle) * ray.trace.transmittance;
+}
+
+double Radiometry::SurfaceStrength(double camera_factor, double emitter_factor, double albedo,
+                                   double cos_incidence, double s, double spreading) const {
+  const double c = camera_.port().outside().attenuation_per_m();
+  return camera_factor * emitter_factor * albedo * cos_incidence / kPi * std::exp(-2.0 * c * s) /
+         spreading;
+}
+
+Illumination Radiometry::EmitterAt(const Eigen::Vector3d& point) const {
+  return colocated_ ? Connect(Eigen::Vector3d::Zero(), point, true)
+                    : Connect(options_.emitter_offset_m, point, false);
+}
+
+Illumination Radiometry::ColocatedEmitterAt(const Eigen::Vector3d& point) const {
+  return Connect(Eigen::Vector3d::Zero(), point, true);
+}
+
+Illumination Radiometry::Connect(const Eigen::Vector3d& origin, const Eigen::Vector3d& point,
+                                 bool apply_window) const {
+  Illumination out;
+  const FlatPort::Connection c = camera_.port().Connect(origin, point, apply_window);
+  if (c.status != RayStatus::kOk) return out;
+  const double angle = std::acos(std::clamp(c.dir_air.z(), -1.0, 1.0));
+  const double spreading = camera_.port().Spreading(c.trace, c.outside_length_m);
+  if (!(spreading > 0)) return out;
+  const double att = camera_.port().outside().attenuation_per_m();
+  out.lit = true;
+  out.irradiance = EmitterRelativeIntensity(options_, angle) * c.trace.transmittance / spreading *
+                   std::exp(-att * c.outside_length_m);
+  out.path_m = c.group_path_m;
+  out.direction_to_emitter = -c.trace.direction_out;
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+void BackscatterTable::Options::Check() const {
+  if (pixel_step < 1) throw InputError("", 0, "backscatter.pixel_step", "must be >= 1");
+  if (distance_knots < 4) throw InputError("", 0, "backscatter.distance_knots", "must be >= 4");
+  if (!(first_knot_m > 0)) throw InputError("", 0, "backscatter.first_knot_m", "must be > 0");
+}
+
+double BackscatterTable::KnotDistance(int k) const {
+  return options_.first_knot_m * std::expm1(k * knot_log_scale_);
+}
+
+BackscatterTable::BackscatterTable(const RefractiveCamera& camera, const Radiometry& radiometry,
+                                   const ModulationOptions& modulation, const Options& options)
+    : options_(options) {
+  options_.Check();
+  const MediumOptics& medium = camera.port().outside();
+  const double c_att = medium.attenuation_per_m();
+  const double beta_pi =
+      medium.scattering_per_m * radiometry.options().backscatter_fraction / (2.0 * kPi);
+  // Beyond 14 / (2 c) the two-way attenuation is below 1e-6; never beyond 6 m.
+  max_distance_m_ = c_att > 0 ? std::min(6.0, 7.0 / c_att) : 6.0;
+  const int n = options_.distance_knots;
+  knot_log_scale_ = std::log1p(max_distance_m_ / options_.first_knot_m) / (n - 1);
+  const int w = camera.width(), h = camera.height();
+  grid_w_ = (w - 1 + options_.pixel_step - 1) / options_.pixel_step + 1;
+  grid_h_ = (h - 1 + options_.pixel_step - 1) / options_.pixel_step + 1;
+  knots_.assign(static_cast<std::size_t>(grid_w_) * grid_h_ * n, Knot{});
+  if (!(beta_pi > 0)) return;
+
+  // 4-point Gauss-Legendre on each knot interval.
+  constexpr double gx[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563,
+                            0.8611363115940526};
+  constexpr double gw[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461,
+                            0.3478548451374538};
+  for (int j = 0; j < grid_h_; ++j) {
+    for (int i = 0; i < grid_w_; ++i) {
+      const int u = std::min(i * options_.pixel_step, w - 1);
+      const int v = std::min(j * options_.pixel_step, h - 1);
+      const RefractiveCamera::PixelRay& ray = camera.Pixel(u, v);
+      Knot* knots = &knots_[(static_cast<std::size_t>(j) * grid_w_ + i) * n];
+      const double cam = radiometry.CameraFactor(ray);
+      if (!(cam > 0)) continue;
+      Knot acc;
+      for (int k = 1; k < n; ++k) {
+        const double a = KnotDistance(k - 1), b = KnotDistance(k);
+        for (int q = 0; q < 4; ++q) {
+          const double s = 0.5 * (a + b) + 0.5 * (b - a) * gx[q];
+          const double ds = 0.5 * (b - a) * gw[q];
+          const Eigen::Vector3d p = ray.trace.exit_point + s * ray.trace.direction_out;
+          const Illumination e = radiometry.EmitterAt(p);
+          if (!e.lit) continue;
+          const double strength = cam * beta_pi * e.irradiance * std::exp(-c_att * s) * ds;
+          const double round_trip = e.path_m + camera.port().PathAtOutsideLength(ray.trace, s);
+          for (int f = 0; f < kNumFrequencies; ++f) {
+            const double cycles =
+                round_trip * modulation.frequency_hz[f] / modulation.speed_of_light_m_per_s;
+            acc.phasor[f] += std::polar(strength, 2.0 * kPi * (cycles - std::floor(cycles)));
+          }
+          acc.dc += strength;
+        }
+        knots[k] = acc;
+      }
+    }
+  }
+}
+
+void BackscatterTable::Accumulate(double u, double v, double s_m, PhasorTriple* phasors,
+                                  double* dc_e) const {
+  const double gx = std::clamp(u / options_.pixel_step, 0.0, static_cast<double>(grid_w_ - 1));
+  const double gy = std::clamp(v / options_.pixel_step, 0.0, static_cast<double>(grid_h_ - 1));
+  const int i = std::min(static_cast<int>(gx), grid_w_ - 2);
+  const int j = std::min(static_cast<int>(gy), grid_h_ - 2);
+  const double fx = gx - i, fy = gy - j;
+  const int n = options_.distance_knots;
+  const double kf =
+      std::clamp(std::log1p(std::max(s_m, 0.0) / options_.first_knot_m) / knot_log_scale_, 0.0,
+                 static_cast<double>(n - 1));
+  const int k = std::min(static_cast<int>(kf), n - 2);
+  const double fk = kf - k;
+  const double weights[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+  const Knot* nodes[4] = {NodeKnots(i, j), NodeKnots(i + 1, j), NodeKnots(i, j + 1),
+                          NodeKnots(i + 1, j + 1)};
+  for (int c = 0; c < 4; ++c) {
+    const Knot& lo = nodes[c][k];
+    const Knot& hi = nodes[c][k + 1];
+    const double w0 = weights[c] * (1 - fk), w1 = weights[c] * fk;
+    for (int f = 0; f < kNumFrequencies; ++f)
+      (*phasors)[f] += w0 * lo.phasor[f] + w1 * hi.phasor[f];
+    *dc_e += w0 * lo.dc + w1 * hi.dc;
+  }
+}
+
+}  // namespace aquatof

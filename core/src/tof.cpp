@@ -11,15 +11,24 @@ namespace aquatof {
 
 const char* ToString(InvalidReason reason) {
   switch (reason) {
-    case InvalidReason::kValid: return "valid";
-    case InvalidReason::kNoReturn: return "no_return";
-    case InvalidReason::kLowAmplitude: return "low_amplitude";
-    case InvalidReason::kInconsistent: return "inconsistent";
-    case InvalidReason::kTooNear: return "too_near";
-    case InvalidReason::kTooFar: return "too_far";
-    case InvalidReason::kSaturated: return "saturated";
-    case InvalidReason::kHousing: return "housing";
-    case InvalidReason::kTotalInternalReflection: return "total_internal_reflection";
+    case InvalidReason::kValid:
+      return "valid";
+    case InvalidReason::kNoReturn:
+      return "no_return";
+    case InvalidReason::kLowAmplitude:
+      return "low_amplitude";
+    case InvalidReason::kInconsistent:
+      return "inconsistent";
+    case InvalidReason::kTooNear:
+      return "too_near";
+    case InvalidReason::kTooFar:
+      return "too_far";
+    case InvalidReason::kSaturated:
+      return "saturated";
+    case InvalidReason::kHousing:
+      return "housing";
+    case InvalidReason::kTotalInternalReflection:
+      return "total_internal_reflection";
   }
   return "unknown";
 }
@@ -126,9 +135,8 @@ DecodedPixel Decode(const Correlations& c, const ModulationOptions& mod,
     out.reason = InvalidReason::kNoReturn;
     return out;
   }
-  if (options.apply_amplitude_thresholds &&
-      (amp_min < options.individual_amplitude_threshold_dn ||
-       amp_sum < options.summed_amplitude_threshold_dn)) {
+  if (options.apply_amplitude_thresholds && (amp_min < options.individual_amplitude_threshold_dn ||
+                                             amp_sum < options.summed_amplitude_threshold_dn)) {
     out.reason = InvalidReason::kLowAmplitude;
     return out;
   }

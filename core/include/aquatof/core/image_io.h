@@ -16,7 +16,8 @@ struct ImageU16 {
   std::uint16_t at(int u, int v) const { return pixels[static_cast<std::size_t>(v) * width + u]; }
 };
 
-// Writes a single-channel 16-bit PNG. Throws RuntimeError on failure.
+// Writes a single-channel 16-bit PNG (through a temporary sibling, replacing an existing file,
+// creating missing parent directories). Throws RuntimeError on failure.
 void WritePng16(const std::filesystem::path& path, const ImageU16& image);
 // Reads a single-channel 16-bit PNG. Throws InputError naming the file if it is missing, corrupt,
 // not single-channel, or not 16-bit.
@@ -30,12 +31,17 @@ struct ExrImage {
   int width = 0;
   int height = 0;
   std::vector<ExrChannel> channels;
-  const ExrChannel* Find(const std::string& name) const;
+  const ExrChannel* Find(const std::string& name) const;  // nullptr if absent
 };
 
-// Writes 32-bit float channels, ZIP compression, lossless. Throws RuntimeError on failure.
+// Writes 32-bit float channels, ZIP compression, lossless, through a temporary sibling like
+// WritePng16. EXR sorts channels by name, so the given order is also stored in the string-vector
+// attribute "aquatof_channel_order". Channel names must be unique and non-empty. Throws
+// RuntimeError on failure.
 void WriteExr(const std::filesystem::path& path, const ExrImage& image);
-// Reads every channel as 32-bit float. Throws InputError naming the file on failure.
+// Reads every channel as 32-bit float (HALF and UINT are converted), in the stored order when
+// "aquatof_channel_order" is present, else alphabetically. Throws InputError naming the file on
+// failure (missing, corrupt, truncated, subsampled channels).
 ExrImage ReadExr(const std::filesystem::path& path);
 
 }  // namespace aquatof

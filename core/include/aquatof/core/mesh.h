@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "aquatof/core/rigid.h"
@@ -16,22 +17,28 @@ struct TriangleMesh {
 
   std::size_t num_triangles() const { return triangles.size(); }
   // Appends `other` transformed by dst_from_other (this mesh's frame <- other's frame).
+  // Appends nir_albedo as it is: an albedo count that does not match shows up in Check().
   void Append(const TriangleMesh& other, const Rigid3& dst_from_other = Rigid3{});
   void Transform(const Rigid3& dst_from_src);
+  // One albedo per current triangle.
   void SetUniformAlbedo(float albedo);
+  // Of all vertices, referenced or not; empty for a mesh without vertices.
   Eigen::AlignedBox3d Bounds() const;
-  double SurfaceArea() const;
+  double SurfaceArea() const;  // square metres
   // Throws RuntimeError if indices are out of range, the albedo count differs from the triangle
   // count, an albedo is outside [0, 1], or a vertex is not finite. `what` names the mesh.
   void Check(const std::string& what) const;
 };
 
 // Binary little-endian PLY: vertex (double x, y, z), face (uchar count, int indices) with a float
-// face property nir_albedo. Written to a temporary sibling and renamed.
+// face property nir_albedo. Checks the mesh first (RuntimeError naming the file), creates missing
+// parent directories, writes to a temporary sibling and renames it over any existing file.
 void WritePlyBinary(const std::filesystem::path& path, const TriangleMesh& mesh);
 // Reads ASCII or binary little-endian PLY with float or double vertex coordinates and triangle
-// (or polygon, fan-triangulated) faces; nir_albedo is read when present (else 0.5).
-// Throws InputError naming the file on malformed input.
+// (or polygon, fan-triangulated) faces; nir_albedo is read when present (else 0.5). Other
+// properties and elements are skipped; a file without a face element gives a mesh without
+// triangles (a point cloud). Throws InputError naming the file on malformed input, including
+// big-endian files, out-of-range indices, non-finite vertices and albedos outside [0, 1].
 TriangleMesh ReadPly(const std::filesystem::path& path);
 
 }  // namespace aquatof

@@ -4,6 +4,7 @@
 // passes through the port's axis (the normal through the centre of projection), so the system is
 // an axial camera. All indices are RELATIVE TO AIR (see media.h). Camera frame, metres.
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 
 #include "aquatof/core/media.h"

@@ -1,0 +1,126 @@
+#pragma once
+// How much signal a return brings (physics.md section 5): emitter angular profile, beam
+// spreading through the port (the generalised 1/r^2), Lambert's cosine, NIR albedo, Fresnel
+// transmission at the port faces both ways, two-way attenuation in water, lens vignetting, and
+// the radiance change n^2 across the interfaces. The strength of a return is the signal it adds
+// to each correlation sample, in electrons; its AC amplitude is modulation_contrast times that.
+//
+// Direct surface returns use the co-located emitter of physics.md section 3 (the thesis's
+// assumption). Volume backscatter and particles, whose signal is dominated by the near field in
+// front of the port, use the emitter at its real offset beside the lens (`emitter_offset_m`):
+// with a co-located point emitter the illuminated and viewed volumes overlap right at the port,
+// where the 1/s^2 spreading makes backscatter orders of magnitude stronger than any real
+// sensor sees. Set the offset to zero for a fully co-located model.
+#include <Eigen/Core>
+#include <vector>
+
+#include "aquatof/core/port.h"
+#include "aquatof/core/refractive_camera.h"
+#include "aquatof/core/tof.h"
+
+namespace aquatof {
+
+struct RadiometryOptions {
+  // Signal, in electrons per correlation sample, of the return of an albedo-1 Lambertian wall
+  // 1 m in front of a bare camera in air, on the optical axis. Calibrated so that the defaults reproduce the
+  // thesis's under-water working range (valid to ~0.65 m actual, Table 3.2 / Fig. 4.1) and
+  // an in-air depth noise of ~2 mm at 1 m (see README, "Calibration of the sensor model").
+  double signal_e_at_1m = 10400.0;  // see the comment above
+  // Emitter profile I(theta)/I(0) = exp(-ln 2 (theta / half_power)^exponent), theta the angle
+  // of the emitted ray (in air) to the optical axis: a flat-topped illuminator shaped to the
+  // 70 x 60 degree field of view.
+  double emitter_half_power_rad = 45.0 * 3.14159265358979323846 / 180.0;
+  double emitter_profile_exponent = 6.0;
+  // Lens relative illumination cos^m(theta) of the air angle to the optical axis.
+  double vignetting_exponent = 3.0;
+  // Emitter position in the camera frame, metres (behind the port, beside the lens).
+  Eigen::Vector3d emitter_offset_m = Eigen::Vector3d(0.045, 0.0, 0.0);
+  // Volume scattering: beta(pi) = b * backscatter_fraction / (2 pi) per metre per steradian,
+  // the backward hemisphere taken as flat (Petzold's average particle: b_b / b = 0.018).
+  double backscatter_fraction = 0.018;
+  void Check() const;
+};
+
+double EmitterRelativeIntensity(const RadiometryOptions& o, double angle_to_axis_rad);
+
+// Light from the emitter arriving at a point in the outside medium.
+struct Illumination {
+  bool lit = false;
+  double irradiance = 0;      // relative intensity * transmittance / spreading * attenuation
+  double path_m = 0;          // one-way group path emitter -> point
+  Eigen::Vector3d direction_to_emitter = Eigen::Vector3d::Zero();  // unit, at the point
+};
+
+class Radiometry {
+ public:
+  Radiometry(const RadiometryOptions& options, const RefractiveCamera& camera);
+
+  const RadiometryOptions& options() const { return options_; }
+
+  // Camera-side factor of a pixel-centre ray: signal_e_at_1m * V(theta) * T_cam / n_out^2.
+  // (For the co-located direct return, multiply by PixelEmitterFactor.)
+  double CameraFactor(const RefractiveCamera::PixelRay& ray) const;
+  // Emitter-side factor of the co-located emitter along a pixel's ray: I_rel(theta) * T.
+  double ColocatedEmitterFactor(const RefractiveCamera::PixelRay& ray) const;
+
+  // Strength of a Lambertian surface return along a ray with the co-located emitter:
+  // camera_factor * emitter_factor * albedo * cos_in / pi * exp(-2 c s) / J(s).
+  double SurfaceStrength(double camera_factor, double emitter_factor, double albedo,
+                         double cos_incidence, double outside_length_m, double spreading) const;
+
+  // Light of the offset emitter (options.emitter_offset_m) at a point beyond the port; with a
+  // zero offset this is the co-located emitter. Attenuation exp(-c s_e) in the outside medium
+  // is included; the housing frame does not shadow the emitter.
+  Illumination EmitterAt(const Eigen::Vector3d& point_in_camera) const;
+  // The co-located emitter (physics.md section 3) at a point, e.g. for interreflections; its
+  // light passes the camera's own window.
+  Illumination ColocatedEmitterAt(const Eigen::Vector3d& point_in_camera) const;
+
+ private:
+  RadiometryOptions options_;
+  Illumination Connect(const Eigen::Vector3d& origin, const Eigen::Vector3d& point,
+                       bool apply_window) const;
+  const RefractiveCamera& camera_;
+  bool colocated_ = false;
+};
+
+// Single-scattering volume backscatter of the water in front of each pixel (physics.md
+// section 5), tabulated per render: for a coarse grid of pixel-centre rays and a set of
+// distances S along the outside ray, the integral from the port to S of
+//   beta(pi) E_emitter(s) exp(-c s) * camera_factor * exp(i 2 pi f (L_e(s) + L_c(s)) / c_light)
+// per frequency (complex, electrons) and the same integral without the phase (the DC it adds).
+// The housing is rigid with the camera, so the table is valid for every frame of a render.
+class BackscatterTable {
+ public:
+  struct Options {
+    int pixel_step = 8;     // grid spacing in pixels
+    int distance_knots = 64;
+    double first_knot_m = 0.005;  // knot spacing grows geometrically from about this
+    void Check() const;
+  };
+  BackscatterTable(const RefractiveCamera& camera, const Radiometry& radiometry,
+                   const ModulationOptions& modulation, const Options& options);
+
+  // Adds the backscatter from the port to outside distance s_m along the ray of continuous pixel
+  // position (u, v) to `phasors` and `dc_e`.
+  void Accumulate(double u, double v, double s_m, PhasorTriple* phasors, double* dc_e) const;
+  double max_distance_m() const { return max_distance_m_; }
+
+ private:
+  struct Knot {
+    PhasorTriple phasor{};
+    double dc = 0;
+  };
+  const Knot* NodeKnots(int i, int j) const {
+    return &knots_[(static_cast<std::size_t>(j) * grid_w_ + i) * options_.distance_knots];
+  }
+  double KnotDistance(int k) const;
+
+  Options options_;
+  int grid_w_ = 0, grid_h_ = 0;
+  double max_distance_m_ = 0;
+  double knot_log_scale_ = 0;
+  std::vector<Knot> knots_;
+};
+
+}  // namespace aquatof

@@ -1,0 +1,77 @@
+#pragma once
+// The Kinect v2 IR camera in its housing as one model: intrinsics + lens distortion + flat port,
+// with per-pixel tables. This is the single implementation of the forward model (sim) and of
+// the exact inverse (recon): (pixel, reported Z) -> 3-D point, physics.md section 3.
+#include <Eigen/Core>
+#include <vector>
+
+#include "aquatof/core/camera.h"
+#include "aquatof/core/port.h"
+
+namespace aquatof {
+
+class RefractiveCamera {
+ public:
+  // Precomputes the pixel-centre rays of the whole image (Newton undistortion + port trace).
+  // Throws InputError if the lens model cannot be inverted somewhere in the image.
+  RefractiveCamera(const Intrinsics& intrinsics, const FlatPort& port);
+
+  const Intrinsics& intrinsics() const { return intrinsics_; }
+  const FlatPort& port() const { return port_; }
+  int width() const { return intrinsics_.width_px; }
+  int height() const { return intrinsics_.height_px; }
+
+  struct PixelRay {
+    Eigen::Vector2d xu = Eigen::Vector2d::Zero();  // undistorted normalised coordinate (air)
+    double z_per_path = 1;                         // 1 / sqrt(xu^2 + 1): reported Z per path
+    Eigen::Vector3d dir_air = Eigen::Vector3d::UnitZ();
+    FlatPort::Trace trace;  // through the port from the centre of projection
+  };
+  // Pixel-centre ray of integer pixel (u, v).
+  const PixelRay& Pixel(int u, int v) const {
+    return pixels_[static_cast<std::size_t>(v) * intrinsics_.width_px + u];
+  }
+
+  // Undistorted normalised coordinate at a continuous pixel position (u, v in pixel units,
+  // integer = pixel centre), bilinear in a table of exact values at pixel corners and centres
+  // (error ~1e-9 normalised, far below a pixel). Valid for u in [-0.5, W - 0.5] and likewise v.
+  Eigen::Vector2d UndistortedAt(double u, double v) const;
+
+  // The exact inverse: the camera-frame point seen by pixel (u, v) when the device reports Z.
+  // The reported Z gives the one-way optical path L = Z sqrt(xu^2 + 1); the point lies on the
+  // refracted ray where its group path equals L. Returns false if the pixel's ray does not
+  // leave the port (housing frame) or L is shorter than the path inside the housing.
+  bool PointFromReportedZ(int u, int v, double z_m, Eigen::Vector3d* point) const;
+
+  // The same inverse as an affine map in Z, p = origin + Z * slope, per pixel (what a fast
+  // correction stage precomputes: one fused multiply-add per coordinate).
+  struct AffineRay {
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+    Eigen::Vector3d slope = Eigen::Vector3d::Zero();
+    double min_z_m = 0;  // Z at the port's outer face; smaller Z is inside the housing
+    bool valid = false;
+  };
+  AffineRay InverseAffine(int u, int v) const;
+
+  // Forward projection of a camera-frame point in the outside medium: the continuous pixel
+  // position of the air ray that reaches it, the one-way group path, and the Z an ideal device
+  // would report at that pixel position. status != kOk if the point is not beyond the port or
+  // its ray hits the housing frame.
+  struct Projection {
+    RayStatus status = RayStatus::kPointNotBeyondPort;
+    Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
+    double path_m = 0;
+    double reported_z_m = 0;
+  };
+  Projection Project(const Eigen::Vector3d& point_in_camera) const;
+
+ private:
+  Intrinsics intrinsics_;
+  FlatPort port_;
+  std::vector<PixelRay> pixels_;
+  // Undistorted coordinates on the half-pixel lattice u = -0.5, 0, 0.5, ..., W - 0.5.
+  int lattice_w_ = 0, lattice_h_ = 0;
+  std::vector<Eigen::Vector2d> lattice_;
+};
+
+}  // namespace aquatof

@@ -1,0 +1,55 @@
+#pragma once
+// `aquatof render`: renders a scene into the dataset directory of design.md ("Dataset
+// directory"), written into a temporary sibling and renamed when complete.
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aquatof/sim/renderer.h"
+#include "aquatof/sim/scene.h"
+
+namespace aquatof {
+
+inline constexpr const char* kDatasetFormat = "aquatof-dataset/1";
+inline constexpr double kDepthScale = 1000.0;  // PNG depth units per metre
+
+struct RenderJob {
+  std::filesystem::path scene_file;
+  std::vector<std::string> overrides;  // --set
+  std::filesystem::path out;
+  std::optional<int> frames;           // --frames (else camera.frames)
+  std::optional<std::uint64_t> seed;   // --seed (else render.seed)
+  bool ideal = false;
+  bool raw = false;
+  bool force = false;
+};
+
+struct FrameSummary {
+  int index = 0;
+  double valid_fraction = 0;
+  // The centre pixel (width/2, height/2): reported Z and the truth it should be compared with.
+  double centre_reported_z_m = 0;
+  double centre_true_z_m = 0;
+  double centre_true_range_m = 0;  // distance from the centre of projection to the true point
+};
+
+struct RenderSummary {
+  std::filesystem::path out;
+  int frames = 0;
+  double seconds_rendering = 0;
+  std::vector<FrameSummary> per_frame;
+};
+
+// Renders every frame and writes the dataset. `progress(done, total)` is called after each frame
+// (may be empty). Throws InputError for bad input (nothing is left behind) and RuntimeError for
+// failures while writing.
+RenderSummary RenderDataset(const RenderJob& job,
+                            const std::function<void(int, int)>& progress = {});
+
+// The same from an already parsed scene (the demo uses an embedded scene).
+RenderSummary RenderDataset(const Scene& scene, const RenderJob& job,
+                            const std::function<void(int, int)>& progress = {});
+
+}  // namespace aquatof

@@ -1,0 +1,139 @@
+#pragma once
+// The scene file (design.md, "Scene file"), parsed strictly into typed descriptions, and the
+// optical constants it resolves to. Every key, its unit, default and allowed range is documented
+// in scenes/README.md; this header is the typed mirror of that page.
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aquatof/core/camera.h"
+#include "aquatof/core/port.h"
+#include "aquatof/core/radiometry.h"
+#include "aquatof/core/rigid.h"
+#include "aquatof/core/tof.h"
+
+namespace aquatof {
+
+inline constexpr const char* kSceneFormat = "aquatof-scene/1";
+
+struct SensorDescription {
+  std::string preset = "kinect_v2";
+  Intrinsics intrinsics = Intrinsics::KinectV2();
+  double wavelength_m = 850e-9;
+  RadiometryOptions radiometry;
+  SensorNoiseOptions noise;
+  ModulationOptions modulation;  // speed_of_light is set from air's group index on resolve
+  DecoderOptions decoder;
+};
+
+struct HousingDescription {
+  bool present = true;
+  double air_gap_m = 0.002;
+  std::string port_material = "pmma";  // pmma | custom
+  double thickness_m = 0.003;
+  std::optional<double> port_n_phase;  // overrides (relative to air); required for custom
+  std::optional<double> port_n_group;
+  Eigen::Vector2d tilt_rad = Eigen::Vector2d::Zero();
+  // The window in the housing frame (see port.h). The default is sized so that with the
+  // default intrinsics the image edges start to be lost at an air gap of about 4.5 mm, as the
+  // thesis observed (its section 3.2.1).
+  Eigen::Vector2d window_m = Eigen::Vector2d(0.0065, 0.0055);
+};
+
+struct ParticleDescription {
+  double density_per_m3 = 0;
+  double radius_m = 0.0005;
+  double nir_albedo = 0.3;
+  double max_distance_m = 0;  // 0 = auto: where the two-way attenuation reaches 1e-4
+};
+
+struct MediumDescription {
+  std::string kind = "water";  // water | air
+  double temperature_c = 20;
+  double salinity_psu = 0;
+  std::optional<double> absorption_per_m;  // nullopt = auto (Kou 1993 + temperature)
+  double absorption_temperature_coeff_per_m_per_k =
+      kWaterAbsorptionTemperatureCoeffDefault_per_m_per_k;
+  double scattering_per_m = 0;                     // b at the reference wavelength
+  std::optional<double> scattering_reference_m;    // nullopt = b is given at the sensor wavelength
+  std::optional<double> n_phase;  // overrides, relative to air
+  std::optional<double> n_group;
+  ParticleDescription particles;
+};
+
+struct ObjectDescription {
+  std::string asset;                 // "builtin:NAME" or a glTF path relative to the scene file
+  Rigid3 world_from_object;
+  std::optional<double> nir_albedo;  // overrides the asset's own albedo when given
+  std::string where;                 // "FILE:LINE" of the entry, for error messages
+};
+
+enum class TrajectoryKind { kStatic, kLinear, kOrbit, kHandheld, kFile };
+const char* ToString(TrajectoryKind kind);
+
+struct CameraDescription {
+  TrajectoryKind trajectory = TrajectoryKind::kStatic;
+  int frames = 1;  // for file trajectories: every pose of the file unless given
+  bool frames_given = false;
+  double fps = 30.0;  // timestamps are frame / fps (file: the file's timestamps)
+  Rigid3 world_from_camera;  // the start pose
+  // linear: the pose at the last frame.
+  Rigid3 linear_end;
+  // orbit: the camera moves on a circle around `orbit_center` (world) about the world axis
+  // `orbit_axis`, always looking at the centre, sweeping `orbit_sweep_rad` over the frames;
+  // the start pose's position fixes the radius and height.
+  Eigen::Vector3d orbit_center = Eigen::Vector3d(0, 0, 0.5);
+  Eigen::Vector3d orbit_axis = Eigen::Vector3d(0, -1, 0);
+  double orbit_sweep_rad = 0.5;
+  // handheld: a smooth seeded random walk about the start pose (band-limited noise).
+  double handheld_speed_m_per_s = 0.03;
+  double handheld_angular_speed_rad_per_s = 0.05;
+  double handheld_smoothing_s = 0.5;
+  std::uint64_t handheld_seed = 0;  // 0 = derive from render.seed
+  // file: TUM poses.
+  std::filesystem::path path;
+};
+
+struct RenderDescription {
+  int samples_per_pixel = 4;
+  bool noise = true;
+  bool multipath = false;
+  std::uint64_t seed = 1;
+  BackscatterTable::Options backscatter;
+};
+
+struct Scene {
+  std::filesystem::path file;       // the scene file as given
+  std::filesystem::path directory;  // its directory: asset paths resolve here
+  SensorDescription sensor;
+  HousingDescription housing;
+  MediumDescription medium;
+  std::vector<ObjectDescription> objects;
+  CameraDescription camera;
+  RenderDescription render;
+  std::string effective_yaml;  // the document after --set overrides
+};
+
+// Parses a scene file with --set overrides. Throws InputError naming file, line and key for
+// any problem, including unknown keys.
+Scene LoadScene(const std::filesystem::path& file, const std::vector<std::string>& overrides);
+// The same from text (tests); `name` stands for the file in messages, `directory` for assets.
+Scene ParseScene(const std::string& text, const std::string& name,
+                 const std::filesystem::path& directory, const std::vector<std::string>& overrides);
+
+// The optical constants a scene resolves to, recorded in dataset.json.
+struct ResolvedOptics {
+  double wavelength_m = 0;
+  double air_n_phase_vacuum = 1, air_n_group_vacuum = 1;
+  MediumOptics port;                 // relative to air
+  double port_n_phase_vacuum = 1, port_n_group_vacuum = 1;
+  MediumOptics outside;              // relative to air
+  double outside_n_phase_vacuum = 1, outside_n_group_vacuum = 1;
+  double speed_of_light_air_m_per_s = 0;
+};
+ResolvedOptics ResolveOptics(const Scene& scene);
+FlatPort MakePort(const Scene& scene, const ResolvedOptics& optics);
+
+}  // namespace aquatof

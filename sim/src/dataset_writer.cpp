@@ -1,0 +1,258 @@
+#include "aquatof/sim/dataset_writer.h"
+
+#include <aquatof_git_revision.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "aquatof/core/constants.h"
+#include "aquatof/core/error.h"
+#include "aquatof/core/fs.h"
+#include "aquatof/core/image_io.h"
+#include "aquatof/core/mesh.h"
+#include "aquatof/sim/scene_meshes.h"
+#include "aquatof/sim/trajectory.h"
+
+namespace aquatof {
+namespace {
+
+using nlohmann::json;
+
+std::string FrameName(int i) {
+  char buf[16];
+  std::snprintf(buf, sizeof(buf), "%06d", i);
+  return buf;
+}
+
+json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+json PoseJson(const Rigid3& p) {
+  const Eigen::Quaterniond& q = p.rotation;
+  return {{"translation_m", Vec(p.translation)},
+          {"rotation_xyzw", json::array({q.x(), q.y(), q.z(), q.w()})}};
+}
+
+json DatasetJson(const Scene& scene, const Renderer& renderer, const RenderJob& job,
+                 std::uint64_t seed, const std::vector<TimedPose>& poses) {
+  const Intrinsics& k = scene.sensor.intrinsics;
+  const ResolvedOptics& o = renderer.optics();
+  const FlatPort& port = renderer.camera().port();
+  json j;
+  j["format"] = kDatasetFormat;
+  j["generator"] = {{"name", "aquatof"}, {"version", "0.1.0"}, {"git_revision", AQUATOF_GIT_REVISION}};
+  j["seed"] = seed;
+  j["depth_scale"] = kDepthScale;
+  j["depth_unit"] = "reported Z in millimetres, 0 = invalid";
+  j["index_reference"] =
+      "indices n_phase/n_group are relative to air (the device is calibrated in air); "
+      "*_vacuum values are relative to vacuum";
+  j["sensor"] = {
+      {"preset", scene.sensor.preset},
+      {"width", k.width_px},
+      {"height", k.height_px},
+      {"intrinsics",
+       {{"fx", k.fx_px}, {"fy", k.fy_px}, {"cx", k.cx_px}, {"cy", k.cy_px}, {"k1", k.k1},
+        {"k2", k.k2}, {"p1", k.p1}, {"p2", k.p2}, {"k3", k.k3}}},
+      {"wavelength_nm", scene.sensor.wavelength_m * 1e9},
+      {"signal_e_at_1m", scene.sensor.radiometry.signal_e_at_1m},
+      {"emitter_half_power_deg", scene.sensor.radiometry.emitter_half_power_rad / kDegToRad},
+      {"emitter_profile_exponent", scene.sensor.radiometry.emitter_profile_exponent},
+      {"vignetting_exponent", scene.sensor.radiometry.vignetting_exponent},
+      {"emitter_offset_m", Vec(scene.sensor.radiometry.emitter_offset_m)},
+      {"gain_e_per_dn", scene.sensor.noise.gain_e_per_dn},
+      {"read_noise_e", scene.sensor.noise.read_noise_e},
+      {"ambient_e", scene.sensor.noise.ambient_e},
+      {"full_well_e", scene.sensor.noise.full_well_e},
+      {"modulation_contrast", scene.sensor.noise.modulation_contrast},
+      {"decoder",
+       {{"individual_amplitude_threshold_dn", scene.sensor.decoder.individual_amplitude_threshold_dn},
+        {"summed_amplitude_threshold_dn", scene.sensor.decoder.summed_amplitude_threshold_dn},
+        {"consistency_deg",
+         json::array({scene.sensor.decoder.consistency_min_rad / kDegToRad,
+                      scene.sensor.decoder.consistency_max_rad / kDegToRad})},
+        {"consistency_scale", scene.sensor.decoder.consistency_scale},
+        {"consistency_exponent", scene.sensor.decoder.consistency_exponent},
+        {"range_m", json::array({scene.sensor.decoder.min_z_m, scene.sensor.decoder.max_z_m})},
+        {"amplitude_thresholds_applied", !job.ideal}}}};
+  j["modulation_hz"] = json::array({renderer.modulation().frequency_hz[0],
+                                    renderer.modulation().frequency_hz[1],
+                                    renderer.modulation().frequency_hz[2]});
+  j["speed_of_light_m_per_s"] = renderer.modulation().speed_of_light_m_per_s;
+  j["air"] = {{"n_phase_vacuum", o.air_n_phase_vacuum}, {"n_group_vacuum", o.air_n_group_vacuum}};
+  if (scene.housing.present) {
+    j["housing"] = {{"present", true},
+                    {"air_gap_m", scene.housing.air_gap_m},
+                    {"thickness_m", scene.housing.thickness_m},
+                    {"material", scene.housing.port_material},
+                    {"tilt_deg", json::array({scene.housing.tilt_rad.x() / kDegToRad,
+                                              scene.housing.tilt_rad.y() / kDegToRad})},
+                    {"normal_in_camera", Vec(port.normal())},
+                    {"window_m", json::array({scene.housing.window_m.x(), scene.housing.window_m.y()})},
+                    {"n_phase", o.port.n_phase},
+                    {"n_group", o.port.n_group},
+                    {"n_phase_vacuum", o.port_n_phase_vacuum},
+                    {"n_group_vacuum", o.port_n_group_vacuum}};
+  } else {
+    j["housing"] = {{"present", false}};
+  }
+  json medium = {{"kind", scene.medium.kind},
+                 {"n_phase", o.outside.n_phase},
+                 {"n_group", o.outside.n_group},
+                 {"n_phase_vacuum", o.outside_n_phase_vacuum},
+                 {"n_group_vacuum", o.outside_n_group_vacuum},
+                 {"absorption_per_m", o.outside.absorption_per_m},
+                 {"absorption_source", scene.medium.absorption_per_m
+                                           ? "scene file"
+                                           : "Kou, Labrie & Chylek 1993 + temperature coefficient"},
+                 {"scattering_per_m", o.outside.scattering_per_m},
+                 {"backscatter_fraction", scene.sensor.radiometry.backscatter_fraction},
+                 {"temperature_c", scene.medium.temperature_c},
+                 {"salinity_psu", scene.medium.salinity_psu},
+                 {"particles",
+                  {{"density_per_m3", scene.medium.particles.density_per_m3},
+                   {"radius_m", scene.medium.particles.radius_m},
+                   {"nir_albedo", scene.medium.particles.nir_albedo},
+                   {"max_distance_m", renderer.particle_max_distance_m()}}}};
+  j["medium"] = medium;
+  j["water"] = scene.medium.kind == "water" ? medium : json(nullptr);
+  j["render"] = {{"ideal", job.ideal},
+                 {"raw", job.raw},
+                 {"samples_per_pixel", renderer.samples_per_pixel()},
+                 {"noise", renderer.noise()},
+                 {"turbidity", renderer.turbidity()},
+                 {"particles", renderer.particles()},
+                 {"multipath", renderer.multipath()},
+                 {"depth_quantised_mm_in_exr", !job.ideal}};
+  json codes = json::object();
+  for (int c = 0; c <= static_cast<int>(InvalidReason::kTotalInternalReflection); ++c)
+    codes[std::to_string(c)] = ToString(static_cast<InvalidReason>(c));
+  j["invalid_reason_codes"] = codes;
+  j["scene"] = {{"file", job.scene_file.string()},
+                {"overrides", job.overrides},
+                {"effective_yaml", scene.effective_yaml}};
+  j["camera"] = {{"trajectory", ToString(scene.camera.trajectory)}, {"fps", scene.camera.fps}};
+  json frames = json::array();
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const std::string name = FrameName(static_cast<int>(i));
+    json f = {{"index", i},
+              {"timestamp_s", poses[i].timestamp_s},
+              {"depth", "depth/" + name + ".png"},
+              {"ir", "ir/" + name + ".png"},
+              {"exr", "exr/" + name + ".exr"},
+              {"world_from_camera", PoseJson(poses[i].world_from_camera)}};
+    if (job.raw) f["raw"] = "raw/" + name + ".exr";
+    frames.push_back(f);
+  }
+  j["frames"] = frames;
+  return j;
+}
+
+ImageU16 ToPng(const std::vector<float>& values, int w, int h, double scale) {
+  ImageU16 img;
+  img.width = w;
+  img.height = h;
+  img.pixels.resize(values.size());
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const double x = std::round(static_cast<double>(values[i]) * scale);
+    img.pixels[i] = static_cast<std::uint16_t>(std::clamp(x, 0.0, 65535.0));
+  }
+  return img;
+}
+
+}  // namespace
+
+RenderSummary RenderDataset(const RenderJob& job, const std::function<void(int, int)>& progress) {
+  const Scene scene = LoadScene(job.scene_file, job.overrides);
+  return RenderDataset(scene, job, progress);
+}
+
+RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
+                            const std::function<void(int, int)>& progress) {
+  Scene scene = scene_in;
+  if (job.seed) scene.render.seed = *job.seed;
+  int frames = job.frames.value_or(scene.camera.frames);
+  if (scene.camera.trajectory == TrajectoryKind::kFile && !job.frames && !scene.camera.frames_given)
+    frames = static_cast<int>(ReadTumTrajectory(scene.camera.path).size());
+  if (frames < 1) throw InputError("--frames", 0, "", "must be >= 1");
+  const std::vector<TimedPose> poses = MakeTrajectory(scene.camera, frames, scene.render.seed);
+
+  // Everything that can fail on bad input happens before the output directory is created.
+  std::vector<TriangleMesh> meshes = LoadSceneMeshes(scene);
+  TriangleMesh truth;
+  for (const TriangleMesh& m : meshes) truth.Append(m);
+  RenderSettings settings;
+  settings.ideal = job.ideal;
+  settings.raw = job.raw;
+  const Renderer renderer(scene, meshes, settings);
+
+  StagedDirectory dir(job.out, job.force);
+  const std::filesystem::path& root = dir.staging();
+  for (const char* sub : {"depth", "ir", "exr"}) std::filesystem::create_directories(root / sub);
+  if (job.raw) std::filesystem::create_directories(root / "raw");
+
+  RenderSummary summary;
+  summary.out = job.out;
+  summary.frames = frames;
+  std::ostringstream groundtruth, depth_list;
+  groundtruth << "# ground truth trajectory (world_from_camera)\n"
+              << "# timestamp tx ty tz qx qy qz qw\n";
+  depth_list << "# depth maps (uint16 PNG, reported Z, depth_scale 1000 per metre)\n"
+             << "# timestamp filename\n";
+  const int w = renderer.camera().width(), h = renderer.camera().height();
+  for (int i = 0; i < frames; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const RenderedFrame f = renderer.Render(i, poses[static_cast<std::size_t>(i)].world_from_camera);
+    summary.seconds_rendering +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::string name = FrameName(i);
+    WritePng16(root / "depth" / (name + ".png"), ToPng(f.depth_m, w, h, kDepthScale));
+    WritePng16(root / "ir" / (name + ".png"), ToPng(f.amplitude_dn, w, h, 1.0));
+    ExrImage exr;
+    exr.width = w;
+    exr.height = h;
+    exr.channels = {{"depth", f.depth_m},   {"amplitude", f.amplitude_dn},
+                    {"true_x", f.true_x},   {"true_y", f.true_y},
+                    {"true_z", f.true_z},   {"invalid_reason", f.invalid_reason}};
+    WriteExr(root / "exr" / (name + ".exr"), exr);
+    if (job.raw) {
+      ExrImage raw;
+      raw.width = w;
+      raw.height = h;
+      for (int fi = 0; fi < kNumFrequencies; ++fi)
+        for (int k = 0; k < kNumPhaseSteps; ++k)
+          raw.channels.push_back({std::string("c") + kFrequencyNames[fi] + "_" + std::to_string(k),
+                                  f.raw[static_cast<std::size_t>(fi * kNumPhaseSteps + k)]});
+      WriteExr(root / "raw" / (name + ".exr"), raw);
+    }
+    groundtruth << FormatTumLine(poses[static_cast<std::size_t>(i)]) << '\n';
+    char ts[32];
+    std::snprintf(ts, sizeof(ts), "%.6f", poses[static_cast<std::size_t>(i)].timestamp_s);
+    depth_list << ts << " depth/" << name << ".png\n";
+
+    FrameSummary fs;
+    fs.index = i;
+    std::size_t valid = 0;
+    for (float z : f.depth_m) valid += z > 0;
+    fs.valid_fraction = static_cast<double>(valid) / static_cast<double>(f.depth_m.size());
+    const std::size_t c = f.index(w / 2, h / 2);
+    fs.centre_reported_z_m = f.depth_m[c];
+    fs.centre_true_z_m = f.true_z[c];
+    fs.centre_true_range_m =
+        Eigen::Vector3d(f.true_x[c], f.true_y[c], f.true_z[c]).norm();
+    summary.per_frame.push_back(fs);
+    if (progress) progress(i + 1, frames);
+  }
+  WriteFileAtomic(root / "groundtruth.txt", groundtruth.str(), false);
+  WriteFileAtomic(root / "depth.txt", depth_list.str(), false);
+  WriteFileAtomic(root / "scene.yaml", scene.effective_yaml, false);
+  WritePlyBinary(root / "truth.ply", truth);
+  WriteFileAtomic(root / "dataset.json",
+                  DatasetJson(scene, renderer, job, scene.render.seed, poses).dump(2) + "\n", false);
+  dir.Commit();
+  return summary;
+}
+
+}  // namespace aquatof

@@ -1,0 +1,464 @@
+#include "aquatof/sim/renderer.h"
+
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <string>
+
+#include "aquatof/core/constants.h"
+#include "aquatof/core/error.h"
+#include "aquatof/core/rng.h"
+
+namespace aquatof {
+namespace {
+
+constexpr float kMaxRayDistance_m = 50.0f;
+// Stream identifiers of the counter-based RNG (conventions.md section 5).
+constexpr std::uint64_t kStreamSamples = 1;
+constexpr std::uint64_t kStreamNoise = 2;
+constexpr std::uint64_t kStreamParticles = 3;
+constexpr std::uint64_t kStreamMultipath = 4;
+
+double RadicalInverse2(std::uint32_t i) {
+  i = (i << 16) | (i >> 16);
+  i = ((i & 0x55555555u) << 1) | ((i & 0xAAAAAAAAu) >> 1);
+  i = ((i & 0x33333333u) << 2) | ((i & 0xCCCCCCCCu) >> 2);
+  i = ((i & 0x0F0F0F0Fu) << 4) | ((i & 0xF0F0F0F0u) >> 4);
+  i = ((i & 0x00FF00FFu) << 8) | ((i & 0xFF00FF00u) >> 8);
+  return static_cast<double>(i) * (1.0 / 4294967296.0);
+}
+
+// Embree device errors are surfaced, never swallowed (conventions.md section 11): the callback
+// records the first error and the code that triggered it throws.
+struct DeviceErrors {
+  std::mutex mutex;
+  std::string first;
+};
+void ErrorCallback(void* user, RTCError code, const char* message) {
+  if (code == RTC_ERROR_NONE) return;
+  auto* errors = static_cast<DeviceErrors*>(user);
+  std::lock_guard<std::mutex> lock(errors->mutex);
+  if (errors->first.empty()) errors->first = std::string("Embree error: ") + (message ? message : "");
+}
+
+struct Hit {
+  bool hit = false;
+  float t = 0;
+  unsigned geom = RTC_INVALID_GEOMETRY_ID;
+  unsigned prim = 0;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // unit, geometric, in the ray's frame
+};
+
+Hit Intersect(RTCScene scene, const Eigen::Vector3d& org, const Eigen::Vector3d& dir, float tnear,
+              float tfar) {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = static_cast<float>(org.x());
+  rh.ray.org_y = static_cast<float>(org.y());
+  rh.ray.org_z = static_cast<float>(org.z());
+  rh.ray.dir_x = static_cast<float>(dir.x());
+  rh.ray.dir_y = static_cast<float>(dir.y());
+  rh.ray.dir_z = static_cast<float>(dir.z());
+  rh.ray.tnear = tnear;
+  rh.ray.tfar = tfar;
+  rh.ray.time = 0;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene, &context, &rh);
+  Hit h;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
+  h.hit = true;
+  h.t = rh.ray.tfar;
+  h.geom = rh.hit.geomID;
+  h.prim = rh.hit.primID;
+  h.normal = Eigen::Vector3d(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z).normalized();
+  return h;
+}
+
+bool Occluded(RTCScene scene, const Eigen::Vector3d& org, const Eigen::Vector3d& dir, float tfar) {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray;
+  ray.org_x = static_cast<float>(org.x());
+  ray.org_y = static_cast<float>(org.y());
+  ray.org_z = static_cast<float>(org.z());
+  ray.dir_x = static_cast<float>(dir.x());
+  ray.dir_y = static_cast<float>(dir.y());
+  ray.dir_z = static_cast<float>(dir.z());
+  ray.tnear = 1e-4f;
+  ray.tfar = tfar;
+  ray.time = 0;
+  ray.mask = 0xFFFFFFFFu;
+  ray.id = 0;
+  ray.flags = 0;
+  rtcOccluded1(scene, &context, &ray);
+  return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  RenderSettings settings;
+  ResolvedOptics optics;
+  ModulationOptions modulation;
+  SensorNoiseOptions noise_options;
+  DecoderOptions decoder;
+  std::unique_ptr<RefractiveCamera> camera;
+  std::unique_ptr<Radiometry> radiometry;
+  std::unique_ptr<BackscatterTable> backscatter;
+  std::vector<float> camera_factor, emitter_factor;  // per pixel (co-located direct return)
+  std::uint64_t seed = 1;
+  int spp = 1;
+  bool noise = false, turbid = false, with_particles = false, with_multipath = false;
+  ParticleDescription particles;
+  double particle_max_m = 0;
+  Eigen::AlignedBox3d particle_box;  // camera frame
+
+  DeviceErrors errors;
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  std::vector<std::vector<float>> albedo;  // per geometry, per triangle
+
+  void ThrowIfDeviceError() {
+    std::lock_guard<std::mutex> lock(errors.mutex);
+    if (!errors.first.empty()) throw RuntimeError(errors.first);
+  }
+
+  ~Impl() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+
+  RTCScene BuildParticles(int frame_index, std::vector<float>* albedo_out) const;
+  void RenderPixel(int u, int v, int frame_index, const Rigid3& world_from_camera,
+                   RTCScene particle_scene, RenderedFrame* out) const;
+};
+
+Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
+                   const RenderSettings& settings)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.settings = settings;
+  m.optics = ResolveOptics(scene);
+  m.modulation = scene.sensor.modulation;
+  m.modulation.speed_of_light_m_per_s = m.optics.speed_of_light_air_m_per_s;
+  m.modulation.Check();
+  m.noise_options = scene.sensor.noise;
+  m.noise_options.Check();
+  m.decoder = scene.sensor.decoder;
+  m.decoder.apply_amplitude_thresholds = !settings.ideal;
+  m.decoder.Check();
+  m.camera = std::make_unique<RefractiveCamera>(scene.sensor.intrinsics, MakePort(scene, m.optics));
+  m.radiometry = std::make_unique<Radiometry>(scene.sensor.radiometry, *m.camera);
+  m.seed = scene.render.seed;
+  m.spp = settings.ideal ? 1 : scene.render.samples_per_pixel;
+  m.noise = !settings.ideal && scene.render.noise;
+  m.turbid = !settings.ideal && m.optics.outside.scattering_per_m > 0;
+  m.with_particles = !settings.ideal && scene.medium.particles.density_per_m3 > 0;
+  m.with_multipath = !settings.ideal && scene.render.multipath;
+  m.particles = scene.medium.particles;
+
+  const int w = m.camera->width(), h = m.camera->height();
+  m.camera_factor.resize(static_cast<std::size_t>(w) * h);
+  m.emitter_factor.resize(m.camera_factor.size());
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const auto& ray = m.camera->Pixel(u, v);
+      m.camera_factor[static_cast<std::size_t>(v) * w + u] =
+          static_cast<float>(m.radiometry->CameraFactor(ray));
+      m.emitter_factor[static_cast<std::size_t>(v) * w + u] =
+          static_cast<float>(m.radiometry->ColocatedEmitterFactor(ray));
+    }
+  if (m.turbid) {
+    m.backscatter = std::make_unique<BackscatterTable>(*m.camera, *m.radiometry, m.modulation,
+                                                       scene.render.backscatter);
+  }
+  if (m.with_particles) {
+    const double c = m.optics.outside.attenuation_per_m();
+    m.particle_max_m = m.particles.max_distance_m > 0 ? m.particles.max_distance_m
+                                                      : std::min(4.0, 4.6 / std::max(c, 1e-3));
+    // The water volume the camera sees out to particle_max_m: the box around the exit points
+    // and far points of the border pixels' rays.
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        if (!(u == 0 || v == 0 || u == w - 1 || v == h - 1 || (u == w / 2 && v == h / 2))) continue;
+        const auto& tr = m.camera->Pixel(u, v).trace;
+        if (tr.status != RayStatus::kOk) continue;
+        m.particle_box.extend(tr.exit_point);
+        m.particle_box.extend(tr.exit_point + m.particle_max_m * tr.direction_out);
+      }
+  }
+
+  m.device = rtcNewDevice(nullptr);
+  if (!m.device) throw RuntimeError("cannot create the Embree device");
+  rtcSetDeviceErrorFunction(m.device, ErrorCallback, &m.errors);
+  m.scene = rtcNewScene(m.device);
+  rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    const TriangleMesh& mesh = meshes[i];
+    if (mesh.triangles.empty()) continue;
+    RTCGeometry g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertices.size()));
+    auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.triangles.size()));
+    m.ThrowIfDeviceError();
+    for (std::size_t k = 0; k < mesh.vertices.size(); ++k)
+      for (int c = 0; c < 3; ++c) vb[3 * k + c] = static_cast<float>(mesh.vertices[k][c]);
+    for (std::size_t k = 0; k < mesh.triangles.size(); ++k)
+      for (int c = 0; c < 3; ++c) ib[3 * k + c] = static_cast<unsigned>(mesh.triangles[k][c]);
+    rtcCommitGeometry(g);
+    const unsigned id = rtcAttachGeometry(m.scene, g);
+    rtcReleaseGeometry(g);
+    if (m.albedo.size() <= id) m.albedo.resize(id + 1);
+    m.albedo[id] = mesh.nir_albedo;
+  }
+  rtcCommitScene(m.scene);
+  m.ThrowIfDeviceError();
+}
+
+Renderer::~Renderer() = default;
+
+const RefractiveCamera& Renderer::camera() const { return *impl_->camera; }
+const ResolvedOptics& Renderer::optics() const { return impl_->optics; }
+const ModulationOptions& Renderer::modulation() const { return impl_->modulation; }
+int Renderer::samples_per_pixel() const { return impl_->spp; }
+bool Renderer::noise() const { return impl_->noise; }
+bool Renderer::turbidity() const { return impl_->turbid; }
+bool Renderer::particles() const { return impl_->with_particles; }
+bool Renderer::multipath() const { return impl_->with_multipath; }
+double Renderer::particle_max_distance_m() const { return impl_->particle_max_m; }
+
+RTCScene Renderer::Impl::BuildParticles(int frame_index, std::vector<float>* albedo_out) const {
+  const Eigen::Vector3d size = particle_box.sizes();
+  const double volume = size.prod();
+  const RandomStream rng(seed, kStreamParticles, static_cast<std::uint64_t>(frame_index));
+  const std::uint64_t count = rng.Poisson(0, particles.density_per_m3 * volume);
+  RTCScene s = rtcNewScene(device);
+  if (count > 0) {
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                           RTC_FORMAT_FLOAT4, 4 * sizeof(float),
+                                                           count));
+    for (std::uint64_t k = 0; k < count; ++k) {
+      const std::uint64_t base = 1 + 3 * k;
+      vb[4 * k + 0] = static_cast<float>(particle_box.min().x() + size.x() * rng.Uniform(base));
+      vb[4 * k + 1] = static_cast<float>(particle_box.min().y() + size.y() * rng.Uniform(base + 1));
+      vb[4 * k + 2] = static_cast<float>(particle_box.min().z() + size.z() * rng.Uniform(base + 2));
+      vb[4 * k + 3] = static_cast<float>(particles.radius_m);
+    }
+    rtcCommitGeometry(g);
+    rtcAttachGeometry(s, g);
+    rtcReleaseGeometry(g);
+  }
+  rtcCommitScene(s);
+  albedo_out->assign(1, static_cast<float>(particles.nir_albedo));
+  return s;
+}
+
+void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wfc,
+                                 RTCScene particle_scene, RenderedFrame* out) const {
+  const std::size_t idx = out->index(u, v);
+  const RefractiveCamera::PixelRay& centre = camera->Pixel(u, v);
+  const FlatPort& port = camera->port();
+  const Eigen::Matrix3d r_wc = wfc.rotation.toRotationMatrix();
+  const Rigid3 cfw = wfc.Inverse();
+
+  // Ground truth: the scene point hit by the pixel-centre ray (particles excluded).
+  if (centre.trace.status == RayStatus::kOk) {
+    const Hit h = Intersect(scene, wfc * centre.trace.exit_point, r_wc * centre.trace.direction_out,
+                            0.0f, kMaxRayDistance_m);
+    if (h.hit) {
+      const Eigen::Vector3d p = centre.trace.exit_point + static_cast<double>(h.t) *
+                                                              centre.trace.direction_out;
+      out->true_x[idx] = static_cast<float>(p.x());
+      out->true_y[idx] = static_cast<float>(p.y());
+      out->true_z[idx] = static_cast<float>(p.z());
+    }
+  }
+
+  const std::uint64_t pixel_key = static_cast<std::uint64_t>(v) * 65536u + static_cast<std::uint64_t>(u);
+  const RandomStream sample_rng(seed, kStreamSamples, static_cast<std::uint64_t>(frame_index),
+                                pixel_key);
+  const double rot_u = sample_rng.Uniform(0), rot_v = sample_rng.Uniform(1);
+  const double cam_factor = static_cast<double>(camera_factor[idx]);
+  const double emit_factor = static_cast<double>(emitter_factor[idx]);
+  const double n_group = port.outside().n_group;
+  const double c_att = port.outside().attenuation_per_m();
+
+  PhasorTriple sum{};
+  double dc = 0;
+  int blocked = 0;
+  bool tir = false;
+  for (int i = 0; i < spp; ++i) {
+    double du = 0, dv = 0;
+    if (spp > 1) {
+      du = std::fmod((i + 0.5) / spp + rot_u, 1.0) - 0.5;
+      dv = std::fmod(RadicalInverse2(static_cast<std::uint32_t>(i)) + rot_v, 1.0) - 0.5;
+    }
+    FlatPort::Trace tr;
+    if (spp == 1) {
+      tr = centre.trace;
+    } else {
+      tr = port.TraceFromCamera(RayFromUndistorted(camera->UndistortedAt(u + du, v + dv)));
+    }
+    if (tr.status != RayStatus::kOk) {
+      ++blocked;
+      tir |= tr.status == RayStatus::kTotalInternalReflection;
+      continue;
+    }
+    const Eigen::Vector3d org_w = wfc * tr.exit_point;
+    const Eigen::Vector3d dir_w = r_wc * tr.direction_out;
+    const Hit surface = Intersect(scene, org_w, dir_w, 0.0f, kMaxRayDistance_m);
+    double end_s = surface.hit ? static_cast<double>(surface.t) : std::numeric_limits<double>::infinity();
+
+    bool particle_hit = false;
+    if (particle_scene) {
+      const float tfar = static_cast<float>(std::min(end_s, particle_max_m));
+      const Hit p = Intersect(particle_scene, tr.exit_point, tr.direction_out, 0.0f, tfar);
+      if (p.hit) {
+        particle_hit = true;
+        end_s = static_cast<double>(p.t);
+        const Eigen::Vector3d point = tr.exit_point + end_s * tr.direction_out;
+        const Illumination e = radiometry->EmitterAt(point);
+        double cos_in = e.lit ? p.normal.dot(e.direction_to_emitter) : 0.0;
+        if (p.normal.dot(tr.direction_out) > 0) cos_in = -cos_in;  // normal facing the camera
+        if (cos_in > 0) {
+          const double strength = cam_factor * particles.nir_albedo * cos_in / kPi * e.irradiance *
+                                  std::exp(-c_att * end_s);
+          const double round_trip = e.path_m + port.PathAtOutsideLength(tr, end_s);
+          const PhasorTriple ph = ReturnPhasors(modulation, 0.5 * round_trip, strength);
+          for (int f = 0; f < kNumFrequencies; ++f) sum[f] += ph[f];
+          dc += strength;
+        }
+      }
+    }
+    if (surface.hit && !particle_hit) {
+      const double s = static_cast<double>(surface.t);
+      const std::vector<float>& alb = albedo[surface.geom];
+      const double rho = static_cast<double>(alb[surface.prim]);
+      const double cos_in = std::abs(surface.normal.dot(dir_w));
+      const double spreading = port.Spreading(tr, s);
+      const double strength =
+          radiometry->SurfaceStrength(cam_factor, emit_factor, rho, cos_in, s, spreading);
+      const double path = port.PathAtOutsideLength(tr, s);
+      const PhasorTriple ph = ReturnPhasors(modulation, path, strength);
+      for (int f = 0; f < kNumFrequencies; ++f) sum[f] += ph[f];
+      dc += strength;
+
+      if (with_multipath && rho > 0) {
+        // One diffuse interreflection: a cosine-weighted direction from the hit X to a surface Y
+        // lit by the (co-located) emitter; X's radiance estimate is rho_X * L_Y.
+        const RandomStream mp(seed, kStreamMultipath, static_cast<std::uint64_t>(frame_index),
+                              pixel_key * 64u + static_cast<std::uint64_t>(i));
+        Eigen::Vector3d n = surface.normal;
+        if (n.dot(dir_w) > 0) n = -n;
+        const double r1 = mp.Uniform(0), r2 = mp.Uniform(1);
+        const double radius = std::sqrt(r1), phi = 2.0 * kPi * r2;
+        const Eigen::Vector3d t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+        const Eigen::Vector3d omega = radius * std::cos(phi) * t1 + radius * std::sin(phi) * t2 +
+                                      std::sqrt(std::max(0.0, 1.0 - r1)) * n;
+        const Eigen::Vector3d x_w = org_w + s * dir_w;
+        const Hit y = Intersect(scene, x_w + 1e-5 * n, omega, 0.0f, kMaxRayDistance_m);
+        if (y.hit) {
+          const Eigen::Vector3d y_w = x_w + 1e-5 * n + static_cast<double>(y.t) * omega;
+          const Eigen::Vector3d y_c = cfw * y_w;
+          const Illumination e = radiometry->ColocatedEmitterAt(y_c);
+          if (e.lit) {
+            const Eigen::Vector3d to_emitter_w = r_wc * e.direction_to_emitter;
+            Eigen::Vector3d ny = y.normal;
+            if (ny.dot(omega) > 0) ny = -ny;
+            const double cos_y = ny.dot(to_emitter_w);
+            // Visibility of Y from the port: no occluder between Y and where its emitter ray
+            // leaves the port.
+            const Eigen::Vector3d exit_w =
+                wfc * camera->port()
+                          .Connect(Eigen::Vector3d::Zero(), y_c, true)
+                          .trace.exit_point;
+            const double to_exit = (exit_w - y_w).norm();
+            if (cos_y > 0 && !Occluded(scene, y_w, (exit_w - y_w) / to_exit,
+                                       static_cast<float>(to_exit * 0.999))) {
+              const double rho_y = static_cast<double>(albedo[y.geom][y.prim]);
+              const double radiance_y = rho_y * e.irradiance * cos_y / kPi;
+              const double strength_mp = cam_factor * std::exp(-c_att * s) * rho *
+                                         radiance_y * std::exp(-c_att * static_cast<double>(y.t));
+              const double round_trip = e.path_m + n_group * static_cast<double>(y.t) + path;
+              const PhasorTriple pm = ReturnPhasors(modulation, 0.5 * round_trip, strength_mp);
+              for (int f = 0; f < kNumFrequencies; ++f) sum[f] += pm[f];
+              dc += strength_mp;
+            }
+          }
+        }
+      }
+    }
+    if (backscatter) {
+      backscatter->Accumulate(u + du, v + dv, std::min(end_s, backscatter->max_distance_m()), &sum,
+                              &dc);
+    }
+  }
+
+  DecodedPixel decoded;
+  if (blocked == spp) {
+    decoded.reason = tir ? InvalidReason::kTotalInternalReflection : InvalidReason::kHousing;
+  } else {
+    const double inv = 1.0 / spp;
+    for (auto& p : sum) p *= inv;
+    dc *= inv;
+    const RandomStream noise_rng(seed, kStreamNoise, static_cast<std::uint64_t>(frame_index),
+                                 pixel_key);
+    const Correlations corr = MakeCorrelations(sum, dc, noise_options, noise, noise_rng);
+    decoded = Decode(corr, modulation, noise_options, decoder, centre.z_per_path);
+    if (settings.raw) {
+      for (int f = 0; f < kNumFrequencies; ++f)
+        for (int k = 0; k < kNumPhaseSteps; ++k)
+          out->raw[static_cast<std::size_t>(f * kNumPhaseSteps + k)][idx] =
+              static_cast<float>(corr.m[f][k] / noise_options.gain_e_per_dn);
+    }
+  }
+  double z = decoded.reason == InvalidReason::kValid ? decoded.z_m : 0.0;
+  if (!settings.ideal) z = std::round(z * 1000.0) / 1000.0;  // the device reports whole mm
+  out->depth_m[idx] = static_cast<float>(z);
+  out->amplitude_dn[idx] = static_cast<float>(decoded.mean_amplitude_dn);
+  out->invalid_reason[idx] = static_cast<float>(static_cast<int>(decoded.reason));
+}
+
+RenderedFrame Renderer::Render(int frame_index, const Rigid3& world_from_camera) const {
+  Impl& m = *impl_;
+  RenderedFrame out;
+  out.width = m.camera->width();
+  out.height = m.camera->height();
+  const std::size_t n = static_cast<std::size_t>(out.width) * out.height;
+  for (auto* ch : {&out.depth_m, &out.amplitude_dn, &out.true_x, &out.true_y, &out.true_z,
+                   &out.invalid_reason})
+    ch->assign(n, 0.0f);
+  if (m.settings.raw)
+    for (auto& ch : out.raw) ch.assign(n, 0.0f);
+
+  const int u0 = std::clamp(m.settings.roi_u0, 0, out.width);
+  const int v0 = std::clamp(m.settings.roi_v0, 0, out.height);
+  const int u1 = m.settings.roi_width < 0 ? out.width : std::min(out.width, u0 + m.settings.roi_width);
+  const int v1 =
+      m.settings.roi_height < 0 ? out.height : std::min(out.height, v0 + m.settings.roi_height);
+
+  std::vector<float> particle_albedo;
+  RTCScene particle_scene = m.with_particles ? m.BuildParticles(frame_index, &particle_albedo) : nullptr;
+  m.ThrowIfDeviceError();
+  tbb::parallel_for(tbb::blocked_range<int>(v0, v1, 4), [&](const tbb::blocked_range<int>& rows) {
+    for (int v = rows.begin(); v < rows.end(); ++v)
+      for (int u = u0; u < u1; ++u) m.RenderPixel(u, v, frame_index, world_from_camera, particle_scene, &out);
+  });
+  if (particle_scene) rtcReleaseScene(particle_scene);
+  m.ThrowIfDeviceError();
+  return out;
+}
+
+}  // namespace aquatof

@@ -1,0 +1,341 @@
+#include "aquatof/sim/scene.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "aquatof/core/config.h"
+#include "aquatof/core/constants.h"
+#include "aquatof/core/error.h"
+#include "aquatof/core/media.h"
+
+namespace aquatof {
+
+const char* ToString(TrajectoryKind kind) {
+  switch (kind) {
+    case TrajectoryKind::kStatic: return "static";
+    case TrajectoryKind::kLinear: return "linear";
+    case TrajectoryKind::kOrbit: return "orbit";
+    case TrajectoryKind::kHandheld: return "handheld";
+    case TrajectoryKind::kFile: return "file";
+  }
+  return "unknown";
+}
+
+namespace {
+
+constexpr double kBig = 1e9;
+
+std::string Where(const ConfigNode& n) {
+  std::ostringstream s;
+  s << n.file();
+  if (n.line() > 0) s << ':' << n.line();
+  return s.str();
+}
+
+Rigid3 ParsePose(const ConfigNode& node) {
+  Rigid3 pose;
+  pose.translation = node.GetVector3("translation_m", Eigen::Vector3d::Zero());
+  const Eigen::Vector3d deg = node.GetVector3("rotation_deg", Eigen::Vector3d::Zero());
+  pose.rotation = Eigen::Quaterniond(RotationFromXyzFixed(deg * kDegToRad));
+  return pose;
+}
+
+void ParseSensor(const ConfigNode& n, SensorDescription* s) {
+  s->preset = n.GetString("preset", "kinect_v2");
+  if (s->preset != "kinect_v2") n.Child("preset").Fail("unknown preset (only kinect_v2)");
+  if (auto k = n.Optional("intrinsics")) {
+    Intrinsics& in = s->intrinsics;
+    in.fx_px = k->GetDoubleIn("fx", in.fx_px, 1, 1e5);
+    in.fy_px = k->GetDoubleIn("fy", in.fy_px, 1, 1e5);
+    in.cx_px = k->GetDoubleIn("cx", in.cx_px, -1e4, 1e4);
+    in.cy_px = k->GetDoubleIn("cy", in.cy_px, -1e4, 1e4);
+    in.k1 = k->GetDoubleIn("k1", in.k1, -100, 100);
+    in.k2 = k->GetDoubleIn("k2", in.k2, -100, 100);
+    in.p1 = k->GetDoubleIn("p1", in.p1, -10, 10);
+    in.p2 = k->GetDoubleIn("p2", in.p2, -10, 10);
+    in.k3 = k->GetDoubleIn("k3", in.k3, -100, 100);
+  }
+  s->wavelength_m = n.GetDoubleIn("wavelength_nm", 850, 400, 1100) * 1e-9;
+  RadiometryOptions& r = s->radiometry;
+  r.signal_e_at_1m = n.GetDoubleIn("signal_e_at_1m", r.signal_e_at_1m, 1e-6, 1e12);
+  r.emitter_half_power_rad =
+      n.GetDoubleIn("emitter_half_power_deg", r.emitter_half_power_rad / kDegToRad, 1, 89) *
+      kDegToRad;
+  r.emitter_profile_exponent =
+      n.GetDoubleIn("emitter_profile_exponent", r.emitter_profile_exponent, 0.1, 100);
+  r.vignetting_exponent = n.GetDoubleIn("vignetting_exponent", r.vignetting_exponent, 0, 20);
+  r.emitter_offset_m = n.GetVector3("emitter_offset_m", r.emitter_offset_m);
+  if (r.emitter_offset_m.z() != 0)
+    n.Child("emitter_offset_m").Fail("the emitter must lie in the lens plane (z = 0)");
+  if (r.emitter_offset_m.norm() > 0.5)
+    n.Child("emitter_offset_m").Fail("an emitter more than 0.5 m from the lens is not a Kinect");
+  SensorNoiseOptions& no = s->noise;
+  no.gain_e_per_dn = n.GetDoubleIn("gain_e_per_dn", no.gain_e_per_dn, 1e-6, 1e6);
+  no.read_noise_e = n.GetDoubleIn("read_noise_e", no.read_noise_e, 0, 1e6);
+  no.ambient_e = n.GetDoubleIn("ambient_e", no.ambient_e, 0, 1e9);
+  no.full_well_e = n.GetDoubleIn("full_well_e", no.full_well_e, 1, 1e12);
+  no.modulation_contrast = n.GetDoubleIn("modulation_contrast", no.modulation_contrast, 1e-3, 1);
+  if (auto m = n.Optional("modulation_hz")) {
+    const auto f = m->AsDoubles(kNumFrequencies);
+    for (int i = 0; i < kNumFrequencies; ++i) {
+      if (!(f[i] >= 1e6 && f[i] <= 1e9) || f[i] != std::round(f[i]))
+        m->Fail("frequencies must be whole hertz in [1 MHz, 1 GHz]");
+      s->modulation.frequency_hz[i] = f[i];
+    }
+  }
+  if (auto d = n.Optional("decoder")) {
+    DecoderOptions& o = s->decoder;
+    o.individual_amplitude_threshold_dn =
+        d->GetDoubleIn("individual_amplitude_threshold_dn", o.individual_amplitude_threshold_dn, 0,
+                       1e6);
+    o.summed_amplitude_threshold_dn =
+        d->GetDoubleIn("summed_amplitude_threshold_dn", o.summed_amplitude_threshold_dn, 0, 1e6);
+    o.consistency_scale = d->GetDoubleIn("consistency_scale", o.consistency_scale, 0, 1e6);
+    o.consistency_exponent = d->GetDoubleIn("consistency_exponent", o.consistency_exponent, -10, 10);
+    if (auto c = d->Optional("consistency_deg")) {
+      const auto v = c->AsDoubles(2);
+      if (!(v[0] > 0 && v[1] >= v[0] && v[1] <= 180)) c->Fail("need 0 < min <= max <= 180");
+      o.consistency_min_rad = v[0] * kDegToRad;
+      o.consistency_max_rad = v[1] * kDegToRad;
+    }
+    if (auto c = d->Optional("range_m")) {
+      const auto v = c->AsDoubles(2);
+      if (!(v[0] >= 0 && v[1] > v[0] && v[1] <= 65.535)) c->Fail("need 0 <= min < max <= 65.535");
+      o.min_z_m = v[0];
+      o.max_z_m = v[1];
+    }
+  }
+}
+
+void ParseHousing(const ConfigNode& n, HousingDescription* h) {
+  h->present = true;
+  h->air_gap_m = n.GetDoubleIn("air_gap_m", h->air_gap_m, 0, 0.5);
+  if (auto p = n.Optional("port")) {
+    h->port_material = p->GetString("material", h->port_material);
+    if (h->port_material != "pmma" && h->port_material != "custom")
+      p->Child("material").Fail("unknown material (pmma, or custom with n_phase and n_group)");
+    h->thickness_m = p->GetDoubleIn("thickness_m", h->thickness_m, 0, 0.2);
+    h->port_n_phase = p->GetAutoDouble("n_phase");
+    h->port_n_group = p->GetAutoDouble("n_group");
+    for (const char* key : {"n_phase", "n_group"}) {
+      if (auto v = p->GetAutoDouble(key); v && !(*v >= 1.0 && *v <= 5.0))
+        p->Child(key).Fail("refractive index must be in [1, 5] (relative to air)");
+    }
+    if (h->port_material == "custom" && (!h->port_n_phase || !h->port_n_group))
+      p->Child("material").Fail("a custom port needs n_phase and n_group");
+  }
+  const Eigen::Vector2d tilt_deg = n.GetVector2("tilt_deg", Eigen::Vector2d::Zero());
+  if (tilt_deg.cwiseAbs().maxCoeff() > 45) n.Child("tilt_deg").Fail("tilt must be within 45 deg");
+  h->tilt_rad = tilt_deg * kDegToRad;
+  h->window_m = n.GetVector2("window_m", h->window_m);
+  if (h->window_m.minCoeff() < 0) n.Child("window_m").Fail("window sizes must be >= 0 (0 = none)");
+}
+
+void ParseMedium(const ConfigNode& n, MediumDescription* m, RadiometryOptions* r) {
+  m->kind = n.GetString("kind", m->kind);
+  if (m->kind != "water" && m->kind != "air") n.Child("kind").Fail("must be water or air");
+  m->temperature_c = n.GetDoubleIn("temperature_c", m->temperature_c, 0, 40);
+  m->salinity_psu = n.GetDoubleIn("salinity_psu", m->salinity_psu, 0, 45);
+  m->absorption_per_m = n.GetAutoDouble("absorption_per_m");
+  if (m->absorption_per_m && *m->absorption_per_m < 0)
+    n.Child("absorption_per_m").Fail("must be >= 0 per metre (or auto)");
+  m->absorption_temperature_coeff_per_m_per_k =
+      n.GetDoubleIn("absorption_temperature_coeff_per_m_per_k",
+                    m->absorption_temperature_coeff_per_m_per_k, -1, 1);
+  m->scattering_per_m = n.GetDoubleIn("scattering_per_m", m->scattering_per_m, 0, 100);
+  if (n.Has("scattering_reference_nm"))
+    m->scattering_reference_m = n.GetDoubleIn("scattering_reference_nm", 530, 300, 1100) * 1e-9;
+  r->backscatter_fraction = n.GetDoubleIn("backscatter_fraction", r->backscatter_fraction, 0, 1);
+  m->n_phase = n.GetAutoDouble("n_phase");
+  m->n_group = n.GetAutoDouble("n_group");
+  for (const char* key : {"n_phase", "n_group"}) {
+    if (auto v = n.GetAutoDouble(key); v && !(*v >= 1.0 && *v <= 5.0))
+      n.Child(key).Fail("refractive index must be in [1, 5] (relative to air)");
+  }
+  if (auto p = n.Optional("particles")) {
+    ParticleDescription& q = m->particles;
+    q.density_per_m3 = p->GetDoubleIn("density_per_m3", q.density_per_m3, 0, 1e7);
+    q.radius_m = p->GetDoubleIn("radius_m", q.radius_m, 1e-5, 0.05);
+    q.nir_albedo = p->GetDoubleIn("nir_albedo", q.nir_albedo, 0, 1);
+    q.max_distance_m = p->GetDoubleIn("max_distance_m", q.max_distance_m, 0, 10);
+  }
+  if (m->kind == "air" && (m->particles.density_per_m3 > 0 || m->scattering_per_m > 0))
+    n.Fail("turbidity and particles need kind: water");
+}
+
+void ParseCamera(const ConfigNode& n, CameraDescription* c, const Scene& scene) {
+  const std::string kind = n.GetString("trajectory", "static");
+  if (kind == "static") c->trajectory = TrajectoryKind::kStatic;
+  else if (kind == "linear") c->trajectory = TrajectoryKind::kLinear;
+  else if (kind == "orbit") c->trajectory = TrajectoryKind::kOrbit;
+  else if (kind == "handheld") c->trajectory = TrajectoryKind::kHandheld;
+  else if (kind == "file") c->trajectory = TrajectoryKind::kFile;
+  else n.Child("trajectory").Fail("unknown trajectory (static, linear, orbit, handheld, file)");
+  c->frames_given = n.Has("frames");
+  c->frames = static_cast<int>(n.GetIntIn("frames", c->frames, 1, 1000000));
+  c->fps = n.GetDoubleIn("fps", c->fps, 0.1, 1000);
+  if (auto p = n.Optional("pose")) c->world_from_camera = ParsePose(*p);
+  // Trajectory-specific keys are read only for their trajectory, so a key of another
+  // trajectory is reported as unknown.
+  switch (c->trajectory) {
+    case TrajectoryKind::kStatic: break;
+    case TrajectoryKind::kLinear: c->linear_end = ParsePose(n.Child("end_pose")); break;
+    case TrajectoryKind::kOrbit:
+      if (auto o = n.Optional("orbit")) {
+        c->orbit_center = o->GetVector3("center_m", c->orbit_center);
+        c->orbit_axis = o->GetVector3("axis", c->orbit_axis);
+        if (c->orbit_axis.norm() < 1e-9) o->Child("axis").Fail("axis must be non-zero");
+        c->orbit_axis.normalize();
+        c->orbit_sweep_rad = o->GetDoubleIn("sweep_deg", c->orbit_sweep_rad / kDegToRad, -3600,
+                                            3600) *
+                             kDegToRad;
+      }
+      break;
+    case TrajectoryKind::kHandheld:
+      if (auto h = n.Optional("handheld")) {
+        c->handheld_speed_m_per_s =
+            h->GetDoubleIn("speed_m_per_s", c->handheld_speed_m_per_s, 0, 2);
+        c->handheld_angular_speed_rad_per_s =
+            h->GetDoubleIn("angular_speed_deg_per_s", c->handheld_angular_speed_rad_per_s / kDegToRad,
+                           0, 90) *
+            kDegToRad;
+        c->handheld_smoothing_s = h->GetDoubleIn("smoothing_s", c->handheld_smoothing_s, 0.05, 60);
+        c->handheld_seed = static_cast<std::uint64_t>(h->GetIntIn("seed", 0, 0, kBig));
+      }
+      break;
+    case TrajectoryKind::kFile: {
+      const ConfigNode p = n.Child("path");
+      std::filesystem::path path = p.AsString();
+      if (path.is_relative()) path = scene.directory / path;
+      if (!std::filesystem::is_regular_file(path)) p.Fail("trajectory file not found: " + path.string());
+      c->path = path;
+      break;
+    }
+  }
+}
+
+void ParseRender(const ConfigNode& n, RenderDescription* r) {
+  r->samples_per_pixel = static_cast<int>(n.GetIntIn("samples_per_pixel", r->samples_per_pixel, 1, 1024));
+  r->noise = n.GetBool("noise", r->noise);
+  r->multipath = n.GetBool("multipath", r->multipath);
+  r->seed = static_cast<std::uint64_t>(n.GetIntIn("seed", static_cast<long long>(r->seed), 0, kBig));
+  if (auto b = n.Optional("backscatter")) {
+    r->backscatter.pixel_step = static_cast<int>(b->GetIntIn("pixel_step", r->backscatter.pixel_step, 1, 64));
+    r->backscatter.distance_knots =
+        static_cast<int>(b->GetIntIn("distance_knots", r->backscatter.distance_knots, 8, 1024));
+  }
+}
+
+Scene ParseDocument(ConfigDocument& doc, const std::filesystem::path& file,
+                    const std::filesystem::path& directory) {
+  Scene scene;
+  scene.file = file;
+  scene.directory = directory;
+  ConfigNode root = doc.Root();
+  const ConfigNode format = root.Child("format");
+  if (format.AsString() != kSceneFormat)
+    format.Fail(std::string("unsupported format (expected ") + kSceneFormat + ")");
+  if (auto s = root.Optional("sensor")) ParseSensor(*s, &scene.sensor);
+  scene.housing.present = false;
+  if (auto h = root.Optional("housing")) {
+    if (!(h->IsScalar() && h->AsString() == "none")) ParseHousing(*h, &scene.housing);
+  }
+  if (auto m = root.Optional("medium")) ParseMedium(*m, &scene.medium, &scene.sensor.radiometry);
+  if (scene.medium.kind == "air") {
+    if (!scene.medium.absorption_per_m) scene.medium.absorption_per_m = 0.0;
+  } else if (!scene.medium.absorption_per_m &&
+             !(scene.sensor.wavelength_m >= kKouTableMinWavelength_m &&
+               scene.sensor.wavelength_m <= kKouTableMaxWavelength_m)) {
+    root.Child("sensor").Child("wavelength_nm")
+        .Fail("water absorption is tabulated for 700-1000 nm; set medium.absorption_per_m");
+  }
+  const ConfigNode objects = root.Child("objects");
+  for (const ConfigNode& o : objects.Elements()) {
+    ObjectDescription d;
+    d.where = Where(o);
+    d.asset = o.Child("asset").AsString();
+    if (d.asset.empty()) o.Child("asset").Fail("must not be empty");
+    if (auto p = o.Optional("pose")) d.world_from_object = ParsePose(*p);
+    if (o.Has("nir_albedo")) d.nir_albedo = o.GetDoubleIn("nir_albedo", 0.5, 0, 1);
+    scene.objects.push_back(d);
+  }
+  if (scene.objects.empty()) objects.Fail("the scene needs at least one object");
+  if (auto c = root.Optional("camera")) ParseCamera(*c, &scene.camera, scene);
+  if (auto r = root.Optional("render")) ParseRender(*r, &scene.render);
+  doc.RequireAllKeysRead();
+  scene.effective_yaml = doc.EffectiveYaml();
+  return scene;
+}
+
+}  // namespace
+
+Scene LoadScene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  if (!std::filesystem::exists(file)) throw InputError(file.string(), 0, "", "scene file not found");
+  ConfigDocument doc = ConfigDocument::Load(file.string());
+  doc.ApplyOverrides(overrides);
+  std::filesystem::path dir = file.parent_path();
+  if (dir.empty()) dir = ".";
+  return ParseDocument(doc, file, dir);
+}
+
+Scene ParseScene(const std::string& text, const std::string& name,
+                 const std::filesystem::path& directory, const std::vector<std::string>& overrides) {
+  ConfigDocument doc = ConfigDocument::Parse(text, name);
+  doc.ApplyOverrides(overrides);
+  return ParseDocument(doc, name, directory);
+}
+
+ResolvedOptics ResolveOptics(const Scene& scene) {
+  ResolvedOptics r;
+  const double l = scene.sensor.wavelength_m;
+  const double t = scene.medium.temperature_c;
+  r.wavelength_m = l;
+  r.air_n_phase_vacuum = AirPhaseIndex(l, t);
+  r.air_n_group_vacuum = AirGroupIndex(l, t);
+  r.speed_of_light_air_m_per_s = kSpeedOfLightVacuum_m_per_s / r.air_n_group_vacuum;
+
+  // Port: PMMA from Sultanova's fit unless overridden (overrides are relative to air).
+  r.port_n_phase_vacuum = PmmaPhaseIndex(l);
+  r.port_n_group_vacuum = PmmaGroupIndex(l);
+  r.port.n_phase = scene.housing.port_n_phase.value_or(r.port_n_phase_vacuum / r.air_n_phase_vacuum);
+  r.port.n_group = scene.housing.port_n_group.value_or(r.port_n_group_vacuum / r.air_n_group_vacuum);
+  if (scene.housing.port_n_phase) r.port_n_phase_vacuum = r.port.n_phase * r.air_n_phase_vacuum;
+  if (scene.housing.port_n_group) r.port_n_group_vacuum = r.port.n_group * r.air_n_group_vacuum;
+
+  const MediumDescription& m = scene.medium;
+  if (m.kind == "water") {
+    r.outside_n_phase_vacuum = WaterPhaseIndex(l, t, m.salinity_psu);
+    r.outside_n_group_vacuum = WaterGroupIndex(l, t, m.salinity_psu);
+  } else {
+    r.outside_n_phase_vacuum = r.air_n_phase_vacuum;
+    r.outside_n_group_vacuum = r.air_n_group_vacuum;
+  }
+  r.outside.n_phase = m.n_phase.value_or(r.outside_n_phase_vacuum / r.air_n_phase_vacuum);
+  r.outside.n_group = m.n_group.value_or(r.outside_n_group_vacuum / r.air_n_group_vacuum);
+  if (m.n_phase) r.outside_n_phase_vacuum = r.outside.n_phase * r.air_n_phase_vacuum;
+  if (m.n_group) r.outside_n_group_vacuum = r.outside.n_group * r.air_n_group_vacuum;
+  r.outside.absorption_per_m =
+      m.absorption_per_m.value_or(m.kind == "water"
+                                      ? PureWaterAbsorption_per_m(
+                                            l, t, m.absorption_temperature_coeff_per_m_per_k)
+                                      : 0.0);
+  double b = m.scattering_per_m;
+  if (m.scattering_reference_m) b *= *m.scattering_reference_m / l;  // lambda^-1 scaling
+  r.outside.scattering_per_m = b;
+  return r;
+}
+
+FlatPort MakePort(const Scene& scene, const ResolvedOptics& optics) {
+  if (!scene.housing.present) return FlatPort::Bare(optics.outside);
+  FlatPort::Options o;
+  o.air_gap_m = scene.housing.air_gap_m;
+  o.thickness_m = scene.housing.thickness_m;
+  o.tilt_rad = scene.housing.tilt_rad;
+  o.port = optics.port;
+  o.outside = optics.outside;
+  o.window_width_m = scene.housing.window_m.x();
+  o.window_height_m = scene.housing.window_m.y();
+  return FlatPort(o);
+}
+
+}  // namespace aquatof

@@ -1,1 +1,0 @@
-// placeholder translation unit, replaced as sim sources land

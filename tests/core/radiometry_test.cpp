@@ -1,0 +1,134 @@
+// Radiometry: normalisation, inverse-square law through the port, and the volume backscatter
+// table against direct numerical integration.
+#include "aquatof/core/radiometry.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace aquatof {
+namespace {
+
+FlatPort WaterPort(double scattering) {
+  FlatPort::Options o;
+  o.port.n_phase = 1.4831;
+  o.port.n_group = 1.4959;
+  o.outside.n_phase = 1.3274;
+  o.outside.n_group = 1.3412;
+  o.outside.absorption_per_m = 4.17;
+  o.outside.scattering_per_m = scattering;
+  return FlatPort(o);
+}
+
+TEST(Radiometry, EmitterProfile) {
+  // Oracle: the profile's definition: 1 on axis, 1/2 at the half-power angle.
+  const RadiometryOptions o;
+  EXPECT_DOUBLE_EQ(EmitterRelativeIntensity(o, 0.0), 1.0);
+  EXPECT_NEAR(EmitterRelativeIntensity(o, o.emitter_half_power_rad), 0.5, 1e-15);
+}
+
+TEST(Radiometry, NormalisationOfTheSignalUnit) {
+  // Oracle: signal_e_at_1m is by definition the return of an albedo-1 wall 1 m in front of a
+  // bare camera in air on the axis; it falls as 1/s^2 and scales with albedo and cos.
+  const RefractiveCamera cam(Intrinsics::KinectV2(), FlatPort::Bare(MediumOptics{}));
+  const RadiometryOptions o;
+  const Radiometry r(o, cam);
+  RefractiveCamera::PixelRay axis;
+  axis.trace = cam.port().TraceFromCamera(Eigen::Vector3d::UnitZ());
+  const double cf = r.CameraFactor(axis), ef = r.ColocatedEmitterFactor(axis);
+  EXPECT_NEAR(r.SurfaceStrength(cf, ef, 1.0, 1.0, 1.0, cam.port().Spreading(axis.trace, 1.0)),
+              o.signal_e_at_1m, 1e-9);
+  EXPECT_NEAR(r.SurfaceStrength(cf, ef, 0.5, 0.8, 2.0, cam.port().Spreading(axis.trace, 2.0)),
+              o.signal_e_at_1m * 0.5 * 0.8 / 4, 1e-9);
+}
+
+TEST(Radiometry, OnAxisReturnUnderWaterInClosedForm) {
+  // Oracle: on the axis the spreading is (g + t/n_p + s/n_w)^2, the radiance changes by 1/n_w^2,
+  // Fresnel losses at normal incidence apply twice per face pair, and absorption two ways.
+  const FlatPort port = WaterPort(0.0);
+  const RefractiveCamera cam(Intrinsics::KinectV2(), port);
+  const RadiometryOptions o;
+  const Radiometry r(o, cam);
+  RefractiveCamera::PixelRay axis;
+  axis.trace = port.TraceFromCamera(Eigen::Vector3d::UnitZ());
+  const double s = 0.5, np = 1.4831, nw = 1.3274;
+  const double t_face = (1 - std::pow((1 - np) / (1 + np), 2)) * (1 - std::pow((np - nw) / (np + nw), 2));
+  const double r_eff = 0.002 + 0.003 / np + s / nw;
+  const double expected = o.signal_e_at_1m * t_face * t_face * 0.5 * std::exp(-2 * 4.17 * s) /
+                          (r_eff * r_eff * nw * nw);
+  EXPECT_NEAR(r.SurfaceStrength(r.CameraFactor(axis), r.ColocatedEmitterFactor(axis), 0.5, 1.0, s,
+                                port.Spreading(axis.trace, s)),
+              expected, 1e-9 * expected);
+}
+
+TEST(Radiometry, BackscatterTableMatchesDirectIntegration) {
+  // Oracle: the same integrand integrated directly with 200000 midpoint steps (co-located and
+  // offset emitter), at the centre pixel and a corner, for several distances. Tolerance: 0.5 % of
+  // the pixel's whole backscatter (what the phasor error is relative to in a measurement).
+  const double b = 0.5;
+  const RefractiveCamera cam(Intrinsics::KinectV2(), WaterPort(b));
+  for (const Eigen::Vector3d& offset : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.045, 0, 0)}) {
+    RadiometryOptions o;
+    o.emitter_offset_m = offset;
+    const Radiometry r(o, cam);
+    const ModulationOptions mod;
+    const BackscatterTable table(cam, r, mod, BackscatterTable::Options{});
+    const double beta = b * o.backscatter_fraction / (2 * kPi);
+    const double c = cam.port().outside().attenuation_per_m();
+    for (const auto& [u, v] : {std::pair{256, 208}, std::pair{8, 8}}) {
+      const auto& ray = cam.Pixel(u, v);
+      const double cf = r.CameraFactor(ray);
+      PhasorTriple whole{};
+      double dc_whole = 0;
+      table.Accumulate(u, v, table.max_distance_m(), &whole, &dc_whole);
+      for (double s_end : {0.05, 0.3, 1.0}) {
+        PhasorTriple direct{};
+        double dc_direct = 0;
+        const int steps = 200000;
+        const double ds = s_end / steps;
+        for (int i = 0; i < steps; ++i) {
+          const double s = (i + 0.5) * ds;
+          const Illumination e = r.EmitterAt(ray.trace.exit_point + s * ray.trace.direction_out);
+          if (!e.lit) continue;
+          const double strength = cf * beta * e.irradiance * std::exp(-c * s) * ds;
+          const double rt = e.path_m + cam.port().PathAtOutsideLength(ray.trace, s);
+          for (int f = 0; f < kNumFrequencies; ++f)
+            direct[f] += std::polar(strength, 2 * kPi * rt * mod.frequency_hz[f] / mod.speed_of_light_m_per_s);
+          dc_direct += strength;
+        }
+        PhasorTriple tab{};
+        double dc_tab = 0;
+        table.Accumulate(u, v, s_end, &tab, &dc_tab);
+        EXPECT_NEAR(dc_tab, dc_direct, 5e-3 * dc_whole) << u << " " << s_end;
+        for (int f = 0; f < kNumFrequencies; ++f)
+          EXPECT_LT(std::abs(tab[f] - direct[f]), 5e-3 * dc_whole) << u << " " << s_end << " f" << f;
+      }
+    }
+  }
+}
+
+TEST(Radiometry, BackscatterScalesWithTurbidityAndOffsetReducesIt) {
+  // Oracle: single scattering is linear in b at fixed attenuation; moving the emitter away from
+  // the lens removes the near-port overlap and so the backscatter.
+  const ModulationOptions mod;
+  auto dc_of = [&](double b, Eigen::Vector3d offset) {
+    FlatPort::Options po = WaterPort(0).options();
+    po.outside.scattering_per_m = b;
+    po.outside.absorption_per_m = 4.17 - b;  // same attenuation c
+    const RefractiveCamera cam(Intrinsics::KinectV2(), FlatPort(po));
+    RadiometryOptions o;
+    o.emitter_offset_m = offset;
+    const Radiometry r(o, cam);
+    const BackscatterTable t(cam, r, mod, BackscatterTable::Options{});
+    PhasorTriple p{};
+    double dc = 0;
+    t.Accumulate(256, 212, 1.0, &p, &dc);
+    return dc;
+  };
+  const Eigen::Vector3d zero(0, 0, 0), side(0.045, 0, 0);
+  EXPECT_NEAR(dc_of(1.0, side), 2 * dc_of(0.5, side), 1e-9 * dc_of(1.0, side));
+  EXPECT_LT(dc_of(0.5, side), 0.5 * dc_of(0.5, zero));
+}
+
+}  // namespace
+}  // namespace aquatof

@@ -1,0 +1,570 @@
+// Tests of LoadGltf. Every glTF file is generated here, at test time, in a fresh temporary
+// directory; the oracles are closed-form transforms of a unit square.
+#include "aquatof/sim/gltf_loader.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "aquatof/core/error.h"
+
+namespace aquatof {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+constexpr float kDefaultAlbedo = 0.7f;
+
+// A fresh directory under the system temporary directory, removed with its content.
+class TempDir {
+ public:
+  TempDir() {
+    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    path_ = fs::temp_directory_path() / ("aquatof_gltf_" + std::to_string(::getpid()) + "_" + test);
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+void WriteFile(const fs::path& path, const std::string& bytes) {
+  fs::create_directories(path.parent_path());
+  std::ofstream stream(path, std::ios::binary);
+  stream.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  ASSERT_TRUE(stream.good()) << path;
+}
+
+template <typename T>
+void Append(std::string* bytes, T value) {
+  char raw[sizeof(T)];
+  std::memcpy(raw, &value, sizeof(T));
+  bytes->append(raw, sizeof(T));
+}
+
+std::string Base64(const std::string& bytes) {
+  static const char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    std::uint32_t group = static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[i])) << 16;
+    if (i + 1 < bytes.size()) group |= static_cast<unsigned char>(bytes[i + 1]) * 256u;
+    if (i + 2 < bytes.size()) group |= static_cast<unsigned char>(bytes[i + 2]);
+    out += kAlphabet[(group >> 18) & 63u];
+    out += kAlphabet[(group >> 12) & 63u];
+    out += i + 1 < bytes.size() ? kAlphabet[(group >> 6) & 63u] : '=';
+    out += i + 2 < bytes.size() ? kAlphabet[group & 63u] : '=';
+  }
+  return out;
+}
+
+std::string DataUri(const std::string& bytes) {
+  return "data:application/octet-stream;base64," + Base64(bytes);
+}
+
+// The unit square in z = 0, counter-clockwise seen from +z, as two triangles.
+const std::vector<Eigen::Vector3d> kSquare = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+const std::vector<Eigen::Vector3i> kSquareTriangles = {{0, 1, 2}, {0, 2, 3}};
+
+// 48 bytes of float positions, then 12 bytes of u16 indices.
+std::string SquareBytes() {
+  std::string bytes;
+  for (const Eigen::Vector3d& p : kSquare) {
+    for (int k = 0; k < 3; ++k) Append(&bytes, static_cast<float>(p[k]));
+  }
+  for (const Eigen::Vector3i& t : kSquareTriangles) {
+    for (int k = 0; k < 3; ++k) Append(&bytes, static_cast<std::uint16_t>(t[k]));
+  }
+  return bytes;
+}
+
+// One mesh (the square), one node instancing it, one scene; `buffer` is buffers[0].
+Json SquareDocument(const Json& buffer) {
+  Json doc;
+  doc["asset"] = {{"version", "2.0"}};
+  doc["scene"] = 0;
+  doc["scenes"] = Json::array({{{"nodes", {0}}}});
+  doc["nodes"] = Json::array({{{"mesh", 0}}});
+  doc["meshes"] = Json::array(
+      {{{"primitives", Json::array({{{"attributes", {{"POSITION", 0}}}, {"indices", 1}}})}}});
+  doc["accessors"] =
+      Json::array({{{"bufferView", 0}, {"componentType", 5126}, {"count", 4}, {"type", "VEC3"}},
+                   {{"bufferView", 1}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}}});
+  doc["bufferViews"] = Json::array({{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 48}},
+                                    {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 12}}});
+  doc["buffers"] = Json::array({buffer});
+  return doc;
+}
+
+Json EmbeddedSquareDocument() {
+  return SquareDocument({{"byteLength", 60}, {"uri", DataUri(SquareBytes())}});
+}
+
+void ExpectVerticesNear(const TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& expected,
+                        double tolerance) {
+  ASSERT_EQ(mesh.vertices.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_LE((mesh.vertices[i] - expected[i]).cwiseAbs().maxCoeff(), tolerance)
+        << "vertex " << i << " is " << mesh.vertices[i].transpose() << ", expected "
+        << expected[i].transpose();
+  }
+}
+
+Eigen::Vector3d TriangleNormal(const TriangleMesh& mesh, std::size_t t) {
+  const Eigen::Vector3i& tri = mesh.triangles[t];
+  const Eigen::Vector3d& a = mesh.vertices[static_cast<std::size_t>(tri[0])];
+  const Eigen::Vector3d& b = mesh.vertices[static_cast<std::size_t>(tri[1])];
+  const Eigen::Vector3d& c = mesh.vertices[static_cast<std::size_t>(tri[2])];
+  return (b - a).cross(c - a).normalized();
+}
+
+struct Failure {
+  std::string what;
+  std::string key;
+};
+
+// The InputError LoadGltf throws; a test failure if it throws nothing.
+Failure LoadFailure(const fs::path& file, const fs::path& root) {
+  try {
+    LoadGltf(file, root, kDefaultAlbedo);
+  } catch (const InputError& e) {
+    return {e.what(), e.key()};
+  }
+  ADD_FAILURE() << "LoadGltf(" << file << ") did not throw InputError";
+  return {};
+}
+
+void ExpectOneLineNaming(const Failure& failure, const fs::path& file) {
+  EXPECT_NE(failure.what.find(file.string()), std::string::npos) << failure.what;
+  EXPECT_EQ(failure.what.find('\n'), std::string::npos) << failure.what;
+  EXPECT_EQ(failure.what.find('\r'), std::string::npos) << failure.what;
+}
+
+// Oracle: rotating (x, y, 0) by +90 degrees about z gives (-y, x, 0); then add (0, 0, 0.5).
+std::vector<Eigen::Vector3d> RotatedTranslatedSquare() {
+  std::vector<Eigen::Vector3d> expected;
+  for (const Eigen::Vector3d& p : kSquare) expected.emplace_back(-p.y(), p.x(), 0.5);
+  return expected;
+}
+
+Json RotatedTranslatedNode() {
+  const double half = std::sqrt(0.5);  // sin(45 deg) = cos(45 deg); glTF order (x, y, z, w)
+  return {{"mesh", 0}, {"translation", {0.0, 0.0, 0.5}}, {"rotation", {0.0, 0.0, half, half}}};
+}
+
+// (1) Oracle: closed-form rotation and translation of the square's corners.
+TEST(GltfLoader, EmbeddedBufferWithTranslationAndRotation) {
+  TempDir dir;
+  Json doc = EmbeddedSquareDocument();
+  doc["nodes"][0] = RotatedTranslatedNode();
+  const fs::path file = dir.path() / "square.gltf";
+  WriteFile(file, doc.dump());
+
+  const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
+  ExpectVerticesNear(mesh, RotatedTranslatedSquare(), 1e-12);
+  ASSERT_EQ(mesh.triangles.size(), 2u);
+  EXPECT_EQ(mesh.triangles[0], kSquareTriangles[0]);
+  EXPECT_EQ(mesh.triangles[1], kSquareTriangles[1]);
+  EXPECT_EQ(mesh.nir_albedo, std::vector<float>(2, kDefaultAlbedo));
+}
+
+// (2) Oracle: p_scene = T_parent * S_parent * M_child * p, composed by hand; the child's matrix is
+// a +90 degree rotation about x, (x, y, z) -> (x, -z, y), plus a translation (0, 0, 1).
+TEST(GltfLoader, TwoLevelHierarchyComposesScaleAndMatrix) {
+  TempDir dir;
+  Json doc = EmbeddedSquareDocument();
+  // Column-major, as glTF stores it.
+  const Json child_matrix = {1, 0, 0, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 0, 1, 1};
+  doc["nodes"] = Json::array({{{"children", {1}}, {"translation", {1, 0, 0}}, {"scale", {2, 3, 4}}},
+                              {{"mesh", 0}, {"matrix", child_matrix}}});
+  const fs::path file = dir.path() / "hierarchy.gltf";
+  WriteFile(file, doc.dump());
+
+  const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
+  std::vector<Eigen::Vector3d> expected;
+  for (const Eigen::Vector3d& p : kSquare) {
+    const Eigen::Vector3d in_parent(p.x(), -p.z(), p.y() + 1.0);
+    expected.emplace_back(2.0 * in_parent.x() + 1.0, 3.0 * in_parent.y(), 4.0 * in_parent.z());
+  }
+  ExpectVerticesNear(mesh, expected, 1e-12);
+  // Positive determinant: winding kept. The square's +z normal maps to -y by the rotation about x.
+  ASSERT_EQ(mesh.triangles.size(), 2u);
+  EXPECT_LT((TriangleNormal(mesh, 0) - Eigen::Vector3d(0, -1, 0)).norm(), 1e-12);
+}
+
+// Oracle: a mirror (scale -1 in x) maps the square's outward normal +z to +z (normals transform by
+// the inverse transpose); without the winding flip the vertex-order normal would be -z.
+TEST(GltfLoader, MirroringNodeFlipsWinding) {
+  TempDir dir;
+  Json doc = EmbeddedSquareDocument();
+  doc["nodes"][0]["scale"] = {-1, 1, 1};
+  const fs::path file = dir.path() / "mirror.gltf";
+  WriteFile(file, doc.dump());
+
+  const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
+  ASSERT_EQ(mesh.triangles.size(), 2u);
+  for (std::size_t t = 0; t < 2; ++t) {
+    EXPECT_LT((TriangleNormal(mesh, t) - Eigen::Vector3d(0, 0, 1)).norm(), 1e-12) << t;
+  }
+}
+
+// Oracle: without scenes every root node is instanced (node 0 with child 1, and node 2), each by
+// a pure translation; with "scene": 1 only scene 1's node is.
+TEST(GltfLoader, SceneSelection) {
+  TempDir dir;
+  Json doc = EmbeddedSquareDocument();
+  doc.erase("scene");
+  doc.erase("scenes");
+  doc["nodes"] = Json::array({{{"mesh", 0}, {"children", {1}}, {"translation", {0, 0, 1}}},
+                              {{"mesh", 0}, {"translation", {0, 0, 2}}},
+                              {{"mesh", 0}, {"translation", {0, 0, 5}}}});
+  const fs::path no_scenes = dir.path() / "no_scenes.gltf";
+  WriteFile(no_scenes, doc.dump());
+  const TriangleMesh all_roots = LoadGltf(no_scenes, dir.path(), kDefaultAlbedo);
+  ASSERT_EQ(all_roots.vertices.size(), 12u);
+  std::vector<double> heights;
+  for (std::size_t i = 0; i < 12; i += 4) heights.push_back(all_roots.vertices[i].z());
+  std::sort(heights.begin(), heights.end());
+  EXPECT_EQ(heights, (std::vector<double>{1.0, 3.0, 5.0}));
+
+  doc["scenes"] = Json::array({{{"nodes", {0}}}, {{"nodes", {2}}}});
+  doc["scene"] = 1;
+  const fs::path second_scene = dir.path() / "second_scene.gltf";
+  WriteFile(second_scene, doc.dump());
+  const TriangleMesh scene_one = LoadGltf(second_scene, dir.path(), kDefaultAlbedo);
+  ASSERT_EQ(scene_one.vertices.size(), 4u);
+  EXPECT_EQ(scene_one.vertices[0], Eigen::Vector3d(0, 0, 5));
+}
+
+// (3) Oracle: the untransformed square, read from .bin files next to (and below) the .gltf; the
+// second URI is percent-encoded ("%20" is a space).
+TEST(GltfLoader, ExternalBinBuffer) {
+  TempDir dir;
+  WriteFile(dir.path() / "square.bin", SquareBytes());
+  WriteFile(dir.path() / "sub dir" / "square.bin", SquareBytes());
+  const fs::path file = dir.path() / "external.gltf";
+  WriteFile(file, SquareDocument({{"byteLength", 60}, {"uri", "square.bin"}}).dump());
+  ExpectVerticesNear(LoadGltf(file, dir.path(), kDefaultAlbedo), kSquare, 0.0);
+
+  const fs::path encoded = dir.path() / "encoded.gltf";
+  WriteFile(encoded, SquareDocument({{"byteLength", 60}, {"uri", "sub%20dir/square.bin"}}).dump());
+  ExpectVerticesNear(LoadGltf(encoded, dir.path(), kDefaultAlbedo), kSquare, 0.0);
+}
+
+// (4) Oracle: the policy. The escaping files exist and are valid, so only the policy can reject.
+TEST(GltfLoader, UrisOutsideAllowedRootAreRejected) {
+  TempDir dir;
+  const fs::path root = dir.path() / "scene";
+  const fs::path outside = dir.path() / "outside.bin";
+  WriteFile(outside, SquareBytes());
+  WriteFile(root / "square.bin", SquareBytes());
+  fs::create_symlink(outside, root / "link.bin");
+
+  const std::vector<std::string> uris = {
+      "../outside.bin",        outside.string(),     (root / "square.bin").string(), "link.bin",
+      "sub/../../outside.bin", "%2E%2E/outside.bin", "file:///" + outside.string()};
+  for (std::size_t i = 0; i < uris.size(); ++i) {
+    const fs::path file = root / ("escape" + std::to_string(i) + ".gltf");
+    WriteFile(file, SquareDocument({{"byteLength", 60}, {"uri", uris[i]}}).dump());
+    const Failure failure = LoadFailure(file, root);
+    ExpectOneLineNaming(failure, file);
+    EXPECT_EQ(failure.key, "buffers[0].uri") << uris[i];
+  }
+
+  // Images are held to the same policy although they are never read.
+  Json doc = EmbeddedSquareDocument();
+  doc["images"] = Json::array({{{"uri", "../outside.png"}}});
+  const fs::path image_file = root / "image.gltf";
+  WriteFile(image_file, doc.dump());
+  const Failure failure = LoadFailure(image_file, root);
+  ExpectOneLineNaming(failure, image_file);
+  EXPECT_EQ(failure.key, "images[0].uri");
+}
+
+// Oracle: an image inside the root that is not a decodable image does not matter: images are
+// neither read nor decoded.
+TEST(GltfLoader, ImagesAreIgnored) {
+  TempDir dir;
+  WriteFile(dir.path() / "texture.png", "not a png");
+  Json doc = EmbeddedSquareDocument();
+  doc["images"] = Json::array({{{"uri", "texture.png"}}, {{"uri", "missing.png"}}});
+  const fs::path file = dir.path() / "textured.gltf";
+  WriteFile(file, doc.dump());
+  ExpectVerticesNear(LoadGltf(file, dir.path(), kDefaultAlbedo), kSquare, 0.0);
+}
+
+// (5) Oracle: each input is broken by construction.
+TEST(GltfLoader, BrokenInputsGiveOneLineInputErrors) {
+  TempDir dir;
+  const fs::path malformed = dir.path() / "malformed.gltf";
+  WriteFile(malformed, "{\n  \"asset\": {\"version\": \"2.0\"},\n  \"nodes\": [\n}\n");
+  ExpectOneLineNaming(LoadFailure(malformed, dir.path()), malformed);
+
+  const fs::path missing = dir.path() / "does_not_exist.gltf";
+  ExpectOneLineNaming(LoadFailure(missing, dir.path()), missing);
+
+  const fs::path missing_bin = dir.path() / "missing_bin.gltf";
+  WriteFile(missing_bin, SquareDocument({{"byteLength", 60}, {"uri", "missing.bin"}}).dump());
+  const Failure failure = LoadFailure(missing_bin, dir.path());
+  ExpectOneLineNaming(failure, missing_bin);
+  EXPECT_EQ(failure.key, "buffers[0].uri");
+
+  // Valid JSON that tinygltf itself rejects with two lines ("'uri' is missing ..." and "File not
+  // found ..."): they must come out as one.
+  Json doc = EmbeddedSquareDocument();
+  doc["buffers"][0].erase("uri");
+  const fs::path rejected = dir.path() / "rejected.gltf";
+  WriteFile(rejected, doc.dump());
+  const Failure tinygltf_failure = LoadFailure(rejected, dir.path());
+  ExpectOneLineNaming(tinygltf_failure, rejected);
+  EXPECT_NE(tinygltf_failure.what.find("; "), std::string::npos) << tinygltf_failure.what;
+
+  // A .bin shorter than the accessors need.
+  WriteFile(dir.path() / "short.bin", SquareBytes().substr(0, 40));
+  Json short_doc = SquareDocument({{"byteLength", 40}, {"uri", "short.bin"}});
+  short_doc["bufferViews"][0]["byteLength"] = 40;
+  short_doc["bufferViews"][1]["byteOffset"] = 28;
+  const fs::path short_file = dir.path() / "short.gltf";
+  WriteFile(short_file, short_doc.dump());
+  const Failure out_of_range = LoadFailure(short_file, dir.path());
+  ExpectOneLineNaming(out_of_range, short_file);
+  EXPECT_EQ(out_of_range.key, "accessors[0]");
+}
+
+// Oracle: each geometry is invalid by construction.
+TEST(GltfLoader, InvalidGeometryIsRejected) {
+  TempDir dir;
+  const auto expect_rejected = [&](const std::string& name, const Json& doc,
+                                   const std::string& key) {
+    const fs::path file = dir.path() / (name + ".gltf");
+    WriteFile(file, doc.dump());
+    const Failure failure = LoadFailure(file, dir.path());
+    ExpectOneLineNaming(failure, file);
+    EXPECT_EQ(failure.key, key) << name << ": " << failure.what;
+  };
+  std::string nan_bytes = SquareBytes();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(nan_bytes.data() + 16, &nan, sizeof(float));
+  expect_rejected("nan", SquareDocument({{"byteLength", 60}, {"uri", DataUri(nan_bytes)}}),
+                  "accessors[0]");
+
+  std::string bad_index = SquareBytes();
+  const std::uint16_t four = 4;
+  std::memcpy(bad_index.data() + 50, &four, sizeof(four));
+  expect_rejected("index", SquareDocument({{"byteLength", 60}, {"uri", DataUri(bad_index)}}),
+                  "accessors[1]");
+
+  Json points = EmbeddedSquareDocument();
+  points["meshes"][0]["primitives"][0]["mode"] = 0;
+  expect_rejected("points", points, "");
+
+  Json cycle = EmbeddedSquareDocument();
+  cycle["nodes"] = Json::array({{{"mesh", 0}, {"children", {1}}}, {{"children", {0}}}});
+  expect_rejected("cycle", cycle, "nodes[0]");
+
+  Json draco = EmbeddedSquareDocument();
+  draco["extensionsRequired"] = {"KHR_draco_mesh_compression"};
+  expect_rejected("draco", draco, "extensionsRequired");
+}
+
+// (6) Oracle: the albedo written into the material, and the default where there is none.
+TEST(GltfLoader, MaterialExtrasSetAlbedo) {
+  TempDir dir;
+  Json doc = EmbeddedSquareDocument();
+  const Json primitive = doc["meshes"][0]["primitives"][0];
+  Json with_albedo = primitive;
+  with_albedo["material"] = 0;
+  Json without_albedo = primitive;
+  without_albedo["material"] = 1;
+  doc["meshes"][0]["primitives"] = Json::array({with_albedo, without_albedo, primitive});
+  doc["materials"] = Json::array({{{"extras", {{"nir_albedo", 0.2}}}}, {{"name", "plain"}}});
+  const fs::path file = dir.path() / "albedo.gltf";
+  WriteFile(file, doc.dump());
+
+  const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
+  EXPECT_EQ(mesh.nir_albedo, (std::vector<float>{0.2f, 0.2f, kDefaultAlbedo, kDefaultAlbedo,
+                                                 kDefaultAlbedo, kDefaultAlbedo}));
+
+  doc["materials"][0]["extras"]["nir_albedo"] = 1.5;
+  const fs::path bad = dir.path() / "bad_albedo.gltf";
+  WriteFile(bad, doc.dump());
+  const Failure failure = LoadFailure(bad, dir.path());
+  ExpectOneLineNaming(failure, bad);
+  EXPECT_EQ(failure.key, "materials[0].extras.nir_albedo");
+}
+
+// (7) Oracle: the square's own indices, read back through u8, u16 and u32 index accessors, from
+// positions interleaved with NaN padding (a misread stride or offset gives NaN, which is an
+// error, or a wrong vertex).
+TEST(GltfLoader, IndexTypesAndStridedPositions) {
+  TempDir dir;
+  std::string bytes(8, '\0');  // the bufferView starts at byte 8
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const Eigen::Vector3d& p : kSquare) {
+    for (int k = 0; k < 3; ++k) Append(&bytes, static_cast<float>(p[k]));
+    for (int k = 0; k < 4; ++k) Append(&bytes, nan);  // 28-byte stride
+  }
+  const std::size_t positions_length = bytes.size() - 8;
+  const std::size_t u32_offset = bytes.size();
+  for (const Eigen::Vector3i& t : kSquareTriangles) {
+    for (int k = 0; k < 3; ++k) Append(&bytes, static_cast<std::uint32_t>(t[k]));
+  }
+  const std::size_t u16_offset = bytes.size();
+  for (const Eigen::Vector3i& t : kSquareTriangles) {
+    for (int k = 0; k < 3; ++k) Append(&bytes, static_cast<std::uint16_t>(t[k]));
+  }
+  const std::size_t u8_offset = bytes.size();
+  for (const Eigen::Vector3i& t : kSquareTriangles) {
+    for (int k = 0; k < 3; ++k) Append(&bytes, static_cast<std::uint8_t>(t[k]));
+  }
+
+  Json doc;
+  doc["asset"] = {{"version", "2.0"}};
+  doc["nodes"] = Json::array({{{"mesh", 0}}});
+  Json primitives = Json::array();
+  for (int indices = 1; indices <= 3; ++indices) {
+    primitives.push_back({{"attributes", {{"POSITION", 0}}}, {"indices", indices}});
+  }
+  primitives.push_back({{"attributes", {{"POSITION", 4}}}});  // non-indexed
+  doc["meshes"] = Json::array({{{"primitives", primitives}}});
+  doc["bufferViews"] = Json::array(
+      {{{"buffer", 0}, {"byteOffset", 8}, {"byteLength", positions_length}, {"byteStride", 28}},
+       {{"buffer", 0}, {"byteOffset", u32_offset}, {"byteLength", 24}},
+       {{"buffer", 0}, {"byteOffset", u16_offset}, {"byteLength", 12}},
+       {{"buffer", 0}, {"byteOffset", u8_offset}, {"byteLength", 6}}});
+  doc["accessors"] =
+      Json::array({{{"bufferView", 0}, {"componentType", 5126}, {"count", 4}, {"type", "VEC3"}},
+                   {{"bufferView", 1}, {"componentType", 5125}, {"count", 6}, {"type", "SCALAR"}},
+                   {{"bufferView", 2}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}},
+                   {{"bufferView", 3}, {"componentType", 5121}, {"count", 6}, {"type", "SCALAR"}},
+                   // Vertices 1, 2, 3 through a byteOffset of one stride: one non-indexed triangle.
+                   {{"bufferView", 0},
+                    {"byteOffset", 28},
+                    {"componentType", 5126},
+                    {"count", 3},
+                    {"type", "VEC3"}}});
+  doc["buffers"] = Json::array({{{"byteLength", bytes.size()}, {"uri", DataUri(bytes)}}});
+  const fs::path file = dir.path() / "strided.gltf";
+  WriteFile(file, doc.dump());
+
+  const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
+  std::vector<Eigen::Vector3d> expected;
+  for (int copy = 0; copy < 3; ++copy)
+    expected.insert(expected.end(), kSquare.begin(), kSquare.end());
+  expected.insert(expected.end(), kSquare.begin() + 1, kSquare.end());
+  ExpectVerticesNear(mesh, expected, 0.0);
+  ASSERT_EQ(mesh.triangles.size(), 7u);
+  for (int copy = 0; copy < 3; ++copy) {
+    const Eigen::Vector3i offset = Eigen::Vector3i::Constant(4 * copy);
+    EXPECT_EQ(mesh.triangles[static_cast<std::size_t>(2 * copy)], kSquareTriangles[0] + offset);
+    EXPECT_EQ(mesh.triangles[static_cast<std::size_t>(2 * copy + 1)], kSquareTriangles[1] + offset);
+  }
+  EXPECT_EQ(mesh.triangles[6], Eigen::Vector3i(12, 13, 14));
+
+  // One element too many for the strided bufferView.
+  doc["accessors"][0]["count"] = 5;
+  const fs::path too_long = dir.path() / "too_long.gltf";
+  WriteFile(too_long, doc.dump());
+  const Failure failure = LoadFailure(too_long, dir.path());
+  ExpectOneLineNaming(failure, too_long);
+  EXPECT_EQ(failure.key, "accessors[0]");
+}
+
+// Oracle: the glTF topology definitions; a strip 0 1 3 2 and a fan 0 1 2 3 over the square both
+// give two triangles whose vertex-order normal is the square's +z.
+TEST(GltfLoader, StripsAndFansAreTriangulated) {
+  TempDir dir;
+  std::string bytes = SquareBytes().substr(0, 48);
+  for (const int i : {0, 1, 3, 2}) Append(&bytes, static_cast<std::uint16_t>(i));  // strip
+  for (const int i : {0, 1, 2, 3}) Append(&bytes, static_cast<std::uint16_t>(i));  // fan
+  Json doc = SquareDocument({{"byteLength", bytes.size()}, {"uri", DataUri(bytes)}});
+  doc["bufferViews"][1]["byteLength"] = 16;
+  doc["accessors"][1]["count"] = 4;
+  doc["accessors"].push_back({{"bufferView", 1},
+                              {"byteOffset", 8},
+                              {"componentType", 5123},
+                              {"count", 4},
+                              {"type", "SCALAR"}});
+  doc["meshes"][0]["primitives"] =
+      Json::array({{{"attributes", {{"POSITION", 0}}}, {"indices", 1}, {"mode", 5}},
+                   {{"attributes", {{"POSITION", 0}}}, {"indices", 2}, {"mode", 6}}});
+  const fs::path file = dir.path() / "strip_fan.gltf";
+  WriteFile(file, doc.dump());
+
+  const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
+  ASSERT_EQ(mesh.triangles.size(), 4u);
+  EXPECT_EQ(mesh.triangles[0], Eigen::Vector3i(0, 1, 3));
+  EXPECT_EQ(mesh.triangles[1], Eigen::Vector3i(1, 2, 3));
+  EXPECT_EQ(mesh.triangles[2], Eigen::Vector3i(5, 6, 4));
+  EXPECT_EQ(mesh.triangles[3], Eigen::Vector3i(6, 7, 4));
+  for (std::size_t t = 0; t < 4; ++t) {
+    EXPECT_LT((TriangleNormal(mesh, t) - Eigen::Vector3d(0, 0, 1)).norm(), 1e-12) << t;
+  }
+}
+
+// A GLB container assembled by hand: 12-byte header, JSON chunk padded with spaces, BIN chunk
+// padded with zeros (glTF 2.0 spec, "Binary glTF Layout").
+std::string Glb(const Json& doc, const std::string& bin) {
+  std::string json = doc.dump();
+  while (json.size() % 4 != 0) json += ' ';
+  std::string padded_bin = bin;
+  while (padded_bin.size() % 4 != 0) padded_bin += '\0';
+  const std::size_t bin_chunk_size = padded_bin.empty() ? 0 : 8 + padded_bin.size();
+  std::string glb = "glTF";
+  Append(&glb, std::uint32_t{2});
+  Append(&glb, static_cast<std::uint32_t>(12 + 8 + json.size() + bin_chunk_size));
+  Append(&glb, static_cast<std::uint32_t>(json.size()));
+  Append(&glb, std::uint32_t{0x4E4F534A});  // "JSON"
+  glb += json;
+  if (padded_bin.empty()) return glb;  // the spec says to omit an empty BIN chunk
+  Append(&glb, static_cast<std::uint32_t>(padded_bin.size()));
+  Append(&glb, std::uint32_t{0x004E4942});  // "BIN\0"
+  glb += padded_bin;
+  return glb;
+}
+
+// (8) Oracle: as test (1), from a binary container.
+TEST(GltfLoader, GlbWithEmbeddedBinChunk) {
+  TempDir dir;
+  const fs::path root = dir.path() / "scene";
+  Json doc = SquareDocument({{"byteLength", 60}});
+  doc["nodes"][0] = RotatedTranslatedNode();
+  const fs::path file = root / "square.glb";
+  WriteFile(file, Glb(doc, SquareBytes()));
+
+  const TriangleMesh mesh = LoadGltf(file, root, kDefaultAlbedo);
+  ExpectVerticesNear(mesh, RotatedTranslatedSquare(), 1e-12);
+  ASSERT_EQ(mesh.triangles.size(), 2u);
+  EXPECT_EQ(mesh.triangles[1], kSquareTriangles[1]);
+
+  // The URI policy holds for GLB files too.
+  Json escaping = SquareDocument({{"byteLength", 60}, {"uri", "../outside.bin"}});
+  WriteFile(dir.path() / "outside.bin", SquareBytes());
+  const fs::path escaping_file = root / "escaping.glb";
+  WriteFile(escaping_file, Glb(escaping, ""));
+  const Failure failure = LoadFailure(escaping_file, root);
+  ExpectOneLineNaming(failure, escaping_file);
+  EXPECT_EQ(failure.key, "buffers[0].uri");
+}
+
+}  // namespace
+}  // namespace aquatof
