@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
   render->add_option("--set", job.overrides, "override a scene key: key.path=value")
       ->allow_extra_args(false);
   render->add_option("--frames", frames, "number of frames (default: camera.frames)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1000000));
   render->add_option("--seed", seed, "random seed (default: render.seed)");
   render->add_option("--threads", threads, "worker threads (0 = all cores)")
       ->check(CLI::NonNegativeNumber);
@@ -95,11 +95,22 @@ int main(int argc, char** argv) {
   std::optional<int> demo_frames;
   CLI::App* demo = app.add_subcommand("demo", "render the built-in pool-wall scan and summarise it");
   demo->add_option("--out", demo_out, "output directory (default out/demo)");
-  demo->add_option("--frames", demo_frames, "number of frames")->check(CLI::PositiveNumber);
+  demo->add_option("--frames", demo_frames, "number of frames")->check(CLI::Range(1, 1000000));
   demo->add_option("--threads", threads, "worker threads (0 = all cores)")
       ->check(CLI::NonNegativeNumber);
   demo->add_flag("--force", demo_force, "replace an existing output directory");
 
+  // A mistyped subcommand would otherwise be reported as "a subcommand is required".
+  if (argc >= 2 && argv[1][0] != '-') {
+    const std::string name = argv[1];
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({})) known |= sub->get_name() == name;
+    if (!known) {
+      std::fprintf(stderr, "aquatof: error: unknown subcommand '%s' (expected: render, demo)\n",
+                   OneLine(name).c_str());
+      return kExitBadInput;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

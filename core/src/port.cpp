@@ -89,7 +89,7 @@ bool FlatPort::InsideWindow(const Eigen::Vector3d& p) const {
 }
 
 FlatPort::Trace FlatPort::TraceFrom(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
-                                    bool apply_window) const {
+                                    bool apply_window, bool fresnel) const {
   Trace tr;
   const double g = options_.air_gap_m - normal_.dot(origin);
   tr.cos_air = normal_.dot(d);
@@ -113,8 +113,9 @@ FlatPort::Trace FlatPort::TraceFrom(const Eigen::Vector3d& origin, const Eigen::
   tr.exit_point = p_in + t2 * d_port;
   tr.direction_out = d_out.normalized();
   tr.group_path_to_exit_m = t1 + options_.port.n_group * t2;  // air's group index is 1 (relative)
-  tr.transmittance = FresnelTransmittance(1.0, n_p, tr.cos_air, tr.cos_port) *
-                     FresnelTransmittance(n_p, n_w, tr.cos_port, tr.cos_out);
+  if (fresnel)
+    tr.transmittance = FresnelTransmittance(1.0, n_p, tr.cos_air, tr.cos_port) *
+                       FresnelTransmittance(n_p, n_w, tr.cos_port, tr.cos_out);
   tr.status = RayStatus::kOk;
   return tr;
 }

@@ -66,6 +66,43 @@ PhasorTriple ReturnPhasors(const ModulationOptions& mod, double path_m, double s
   return p;
 }
 
+PhasorGenerator::PhasorGenerator(const ModulationOptions& mod) : mod_(mod) {
+  long long g = 0;
+  for (double f : mod.frequency_hz) g = std::gcd(g, static_cast<long long>(std::llround(f)));
+  use_powers_ = g > 0;
+  for (int f = 0; f < kNumFrequencies && use_powers_; ++f) {
+    const long long m = std::llround(mod.frequency_hz[f]) / g;
+    use_powers_ = m >= 1 && m <= 64;
+    multiple_[f] = static_cast<int>(m);
+  }
+  base_cycles_per_m_ = 2.0 * static_cast<double>(g) / mod.speed_of_light_m_per_s;
+}
+
+PhasorTriple PhasorGenerator::operator()(double path_m, double strength) const {
+  if (!use_powers_) return ReturnPhasors(mod_, path_m, strength);
+  const double cycles = path_m * base_cycles_per_m_;
+  const double angle = kTwoPi * (cycles - std::floor(cycles));
+  const double zr = std::cos(angle), zi = std::sin(angle);
+  PhasorTriple out;
+  for (int f = 0; f < kNumFrequencies; ++f) {
+    // Binary exponentiation with plain arithmetic (std::complex's operator* checks for
+    // infinities and NaN through a library call).
+    double rr = 1.0, ri = 0.0, br = zr, bi = zi;
+    for (int m = multiple_[f]; m > 0; m >>= 1) {
+      if (m & 1) {
+        const double t = rr * br - ri * bi;
+        ri = rr * bi + ri * br;
+        rr = t;
+      }
+      const double t = br * br - bi * bi;
+      bi = 2.0 * br * bi;
+      br = t;
+    }
+    out[f] = Phasor(strength * rr, strength * ri);
+  }
+  return out;
+}
+
 void SensorNoiseOptions::Check() const {
   if (!(gain_e_per_dn > 0)) throw InputError("", 0, "sensor.gain_e_per_dn", "must be > 0");
   if (!(read_noise_e >= 0)) throw InputError("", 0, "sensor.read_noise_e", "must be >= 0");
@@ -80,15 +117,18 @@ Correlations MakeCorrelations(const PhasorTriple& phasors, double dc_signal_e,
                               const RandomStream& rng) {
   Correlations c;
   const double dc = dc_signal_e + noise.ambient_e;
+  // Nine standard normals from five Box-Muller pairs (indices 0..4 of the stream).
+  std::array<double, 10> normal{};
+  if (noisy)
+    for (int i = 0; i < 5; ++i)
+      rng.NormalPair(static_cast<std::uint64_t>(i), &normal[2 * i], &normal[2 * i + 1]);
+  const double read2 = noise.read_noise_e * noise.read_noise_e;
   for (int f = 0; f < kNumFrequencies; ++f) {
     const Phasor p = noise.modulation_contrast * phasors[f];
     for (int k = 0; k < kNumPhaseSteps; ++k) {
       // Re(P e^{i theta_k}) = Re(P) cos(theta_k) - Im(P) sin(theta_k)
       double m = dc + p.real() * kCos[k] - p.imag() * kSin[k];
-      if (noisy) {
-        const double variance = std::max(m, 0.0) + noise.read_noise_e * noise.read_noise_e;
-        m += std::sqrt(variance) * rng.Normal(static_cast<std::uint64_t>(f * kNumPhaseSteps + k));
-      }
+      if (noisy) m += std::sqrt(std::max(m, 0.0) + read2) * normal[f * kNumPhaseSteps + k];
       if (m >= noise.full_well_e) c.saturated = true;
       c.m[f][k] = m;
     }
@@ -107,22 +147,42 @@ void DecoderOptions::Check() const {
     throw InputError("", 0, "decoder.range_m", "need 0 <= min < max");
 }
 
+namespace {
+// Nearest integer without a library call (the values here are far below 2^52).
+inline double Nearest(double x) {
+  return static_cast<double>(static_cast<long long>(x < 0 ? x - 0.5 : x + 0.5));
+}
+}  // namespace
+
+Decoder::Decoder(const ModulationOptions& mod, const SensorNoiseOptions& noise,
+                 const DecoderOptions& options)
+    : options_(options), inv_gain_(1.0 / noise.gain_e_per_dn) {
+  for (int f = 0; f < kNumFrequencies; ++f) {
+    wrap_[f] = mod.WrapPath_m(f);
+    inv_wrap_[f] = 1.0 / wrap_[f];
+    if (wrap_[f] > wrap_[coarse_]) coarse_ = f;
+  }
+  hypotheses_ = std::max(1, static_cast<int>(std::lround(mod.UnambiguousPath_m() / wrap_[coarse_])));
+}
+
 DecodedPixel Decode(const Correlations& c, const ModulationOptions& mod,
                     const SensorNoiseOptions& noise, const DecoderOptions& options,
                     double z_per_path) {
+  return Decoder(mod, noise, options)(c, z_per_path);
+}
+
+DecodedPixel Decoder::operator()(const Correlations& c, double z_per_path) const {
+  const DecoderOptions& options = options_;
   DecodedPixel out;
   std::array<double, kNumFrequencies> frac{}, amp_e{};
   for (int f = 0; f < kNumFrequencies; ++f) {
-    double i_sum = 0, q_sum = 0;
-    for (int k = 0; k < kNumPhaseSteps; ++k) {
-      i_sum += c.m[f][k] * kCos[k];
-      q_sum -= c.m[f][k] * kSin[k];
-    }
-    amp_e[f] = (2.0 / 3.0) * std::hypot(i_sum, q_sum);
+    const double i_sum = c.m[f][0] - 0.5 * (c.m[f][1] + c.m[f][2]);
+    const double q_sum = -kSin[1] * (c.m[f][1] - c.m[f][2]);
+    amp_e[f] = (2.0 / 3.0) * std::sqrt(i_sum * i_sum + q_sum * q_sum);
     double phase = std::atan2(q_sum, i_sum);
     if (phase < 0) phase += kTwoPi;
     frac[f] = phase / kTwoPi;
-    out.amplitude_dn[f] = amp_e[f] / noise.gain_e_per_dn;
+    out.amplitude_dn[f] = amp_e[f] * inv_gain_;
   }
   const double amp_sum = out.amplitude_dn[0] + out.amplitude_dn[1] + out.amplitude_dn[2];
   const double amp_min = std::min({out.amplitude_dn[0], out.amplitude_dn[1], out.amplitude_dn[2]});
@@ -146,51 +206,49 @@ DecodedPixel Decode(const Correlations& c, const ModulationOptions& mod,
   // three unwrapped paths are fused by inverse phase variance (weights (A_f / W_f)^2), and the
   // wraps are re-chosen once around the fused path. The hypothesis whose phases agree best
   // (residuals weighted by A_f^2) wins.
-  std::array<double, kNumFrequencies> wrap{};
-  int coarse = 0;
-  for (int f = 0; f < kNumFrequencies; ++f) {
-    wrap[f] = mod.WrapPath_m(f);
-    if (wrap[f] > wrap[coarse]) coarse = f;
-  }
   std::array<double, kNumFrequencies> weight{};
   double weight_sum = 0;
   for (int f = 0; f < kNumFrequencies; ++f) {
-    weight[f] = (amp_e[f] / wrap[f]) * (amp_e[f] / wrap[f]);
+    weight[f] = (amp_e[f] * inv_wrap_[f]) * (amp_e[f] * inv_wrap_[f]);
     weight_sum += weight[f];
   }
-  const int hypotheses = static_cast<int>(std::lround(mod.UnambiguousPath_m() / wrap[coarse]));
+  const double inv_weight_sum = 1.0 / weight_sum;
   double best_cost = std::numeric_limits<double>::infinity();
-  for (int n = 0; n < hypotheses; ++n) {
-    double fused = (frac[coarse] + n) * wrap[coarse];
+  for (int n = 0; n < hypotheses_; ++n) {
+    double fused = (frac[coarse_] + n) * wrap_[coarse_];
     std::array<double, kNumFrequencies> path{};
     for (int pass = 0; pass < 2; ++pass) {
       double lsum = 0;
       for (int f = 0; f < kNumFrequencies; ++f) {
-        path[f] = f == coarse && pass == 0
+        path[f] = f == coarse_ && pass == 0
                       ? fused
-                      : (frac[f] + std::round(fused / wrap[f] - frac[f])) * wrap[f];
+                      : (frac[f] + Nearest(fused * inv_wrap_[f] - frac[f])) * wrap_[f];
         lsum += weight[f] * path[f];
       }
-      fused = lsum / weight_sum;
+      fused = lsum * inv_weight_sum;
     }
     double cost = 0, norm2 = 0;
     for (int f = 0; f < kNumFrequencies; ++f) {
-      const double e = kTwoPi * (fused - path[f]) / wrap[f];
+      const double e = kTwoPi * (fused - path[f]) * inv_wrap_[f];
       cost += amp_e[f] * amp_e[f] * e * e;
       norm2 += e * e;
     }
     if (cost < best_cost) {
       best_cost = cost;
       out.path_m = fused;
-      out.residual_rad = std::sqrt(norm2);
+      out.residual_rad = norm2;  // squared for now
     }
   }
-  const double tolerance =
-      std::clamp(options.consistency_scale * std::pow(amp_min, options.consistency_exponent),
-                 options.consistency_min_rad, options.consistency_max_rad);
-  if (out.residual_rad > tolerance) {
-    out.reason = InvalidReason::kInconsistent;
-    return out;
+  out.residual_rad = std::sqrt(out.residual_rad);
+  // The tolerance narrows with amplitude; evaluate the power law only when it can matter.
+  if (out.residual_rad > options.consistency_min_rad) {
+    const double tolerance =
+        std::clamp(options.consistency_scale * std::pow(amp_min, options.consistency_exponent),
+                   options.consistency_min_rad, options.consistency_max_rad);
+    if (out.residual_rad > tolerance) {
+      out.reason = InvalidReason::kInconsistent;
+      return out;
+    }
   }
   const double z = out.path_m * z_per_path;
   if (z < options.min_z_m) {

@@ -171,6 +171,9 @@ RenderSummary RenderDataset(const RenderJob& job, const std::function<void(int, 
 
 RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
                             const std::function<void(int, int)>& progress) {
+  // Refuse an existing output before any expensive work (StagedDirectory checks again).
+  if (!job.force && std::filesystem::exists(job.out))
+    throw InputError(job.out.string(), 0, "", "already exists; use --force to overwrite");
   Scene scene = scene_in;
   if (job.seed) scene.render.seed = *job.seed;
   int frames = job.frames.value_or(scene.camera.frames);

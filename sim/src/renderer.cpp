@@ -112,6 +112,8 @@ struct Renderer::Impl {
   ModulationOptions modulation;
   SensorNoiseOptions noise_options;
   DecoderOptions decoder;
+  std::unique_ptr<PhasorGenerator> phasors;
+  std::unique_ptr<Decoder> decode;
   std::unique_ptr<RefractiveCamera> camera;
   std::unique_ptr<Radiometry> radiometry;
   std::unique_ptr<BackscatterTable> backscatter;
@@ -139,8 +141,17 @@ struct Renderer::Impl {
   }
 
   RTCScene BuildParticles(int frame_index, std::vector<float>* albedo_out) const;
-  void RenderPixel(int u, int v, int frame_index, const Rigid3& world_from_camera,
-                   RTCScene particle_scene, RenderedFrame* out) const;
+  // The frame's pose, as matrices (computed once per frame, not per pixel).
+  struct FramePose {
+    Eigen::Matrix3d r_wc;
+    Eigen::Vector3d t_wc;
+    Eigen::Matrix3d r_cw;
+    Eigen::Vector3d t_cw;
+    Eigen::Vector3d ToWorld(const Eigen::Vector3d& p) const { return r_wc * p + t_wc; }
+    Eigen::Vector3d ToCamera(const Eigen::Vector3d& p) const { return r_cw * p + t_cw; }
+  };
+  void RenderPixel(int u, int v, int frame_index, const FramePose& pose, RTCScene particle_scene,
+                   RenderedFrame* out) const;
 };
 
 Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
@@ -152,11 +163,13 @@ Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
   m.modulation = scene.sensor.modulation;
   m.modulation.speed_of_light_m_per_s = m.optics.speed_of_light_air_m_per_s;
   m.modulation.Check();
+  m.phasors = std::make_unique<PhasorGenerator>(m.modulation);
   m.noise_options = scene.sensor.noise;
   m.noise_options.Check();
   m.decoder = scene.sensor.decoder;
   m.decoder.apply_amplitude_thresholds = !settings.ideal;
   m.decoder.Check();
+  m.decode = std::make_unique<Decoder>(m.modulation, m.noise_options, m.decoder);
   m.camera = std::make_unique<RefractiveCamera>(scene.sensor.intrinsics, MakePort(scene, m.optics));
   m.radiometry = std::make_unique<Radiometry>(scene.sensor.radiometry, *m.camera);
   m.seed = scene.render.seed;
@@ -265,18 +278,19 @@ RTCScene Renderer::Impl::BuildParticles(int frame_index, std::vector<float>* alb
   return s;
 }
 
-void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wfc,
+void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose& pose,
                                  RTCScene particle_scene, RenderedFrame* out) const {
   const std::size_t idx = out->index(u, v);
   const RefractiveCamera::PixelRay& centre = camera->Pixel(u, v);
   const FlatPort& port = camera->port();
-  const Eigen::Matrix3d r_wc = wfc.rotation.toRotationMatrix();
-  const Rigid3 cfw = wfc.Inverse();
+  const Eigen::Matrix3d& r_wc = pose.r_wc;
 
   // Ground truth: the scene point hit by the pixel-centre ray (particles excluded).
+  Hit centre_hit;
   if (centre.trace.status == RayStatus::kOk) {
-    const Hit h = Intersect(scene, wfc * centre.trace.exit_point, r_wc * centre.trace.direction_out,
+    const Hit h = Intersect(scene, pose.ToWorld(centre.trace.exit_point), r_wc * centre.trace.direction_out,
                             0.0f, kMaxRayDistance_m);
+    centre_hit = h;
     if (h.hit) {
       const Eigen::Vector3d p = centre.trace.exit_point + static_cast<double>(h.t) *
                                                               centre.trace.direction_out;
@@ -287,9 +301,17 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wf
   }
 
   const std::uint64_t pixel_key = static_cast<std::uint64_t>(v) * 65536u + static_cast<std::uint64_t>(u);
-  const RandomStream sample_rng(seed, kStreamSamples, static_cast<std::uint64_t>(frame_index),
-                                pixel_key);
-  const double rot_u = sample_rng.Uniform(0), rot_v = sample_rng.Uniform(1);
+  // The sub-pixel sampling pattern (and the multipath directions below) are a fixed
+  // integration rule per pixel, not per frame: with noise and particles off, frames of a static
+  // scene are identical; temporal noise comes only from the sensor model.
+  const RandomStream sample_rng(seed, kStreamSamples, pixel_key);
+  // Samples: a Hammersley set over the pixel's footprint (box filter), toroidally shifted per
+  // pixel so that one randomly chosen sample lands exactly on the pixel centre; that sample
+  // reuses the pixel-centre ray already traced for the ground truth.
+  const int centre_sample =
+      std::min(spp - 1, static_cast<int>(sample_rng.Uniform(0) * static_cast<double>(spp)));
+  const double rot_u = 0.5 - (centre_sample + 0.5) / spp;
+  const double rot_v = 0.5 - RadicalInverse2(static_cast<std::uint32_t>(centre_sample));
   const double cam_factor = static_cast<double>(camera_factor[idx]);
   const double emit_factor = static_cast<double>(emitter_factor[idx]);
   const double n_group = port.outside().n_group;
@@ -297,28 +319,36 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wf
 
   PhasorTriple sum{};
   double dc = 0;
+  double single_path = 0;  // the one return of an ideal pixel
   int blocked = 0;
   bool tir = false;
   for (int i = 0; i < spp; ++i) {
     double du = 0, dv = 0;
     if (spp > 1) {
-      du = std::fmod((i + 0.5) / spp + rot_u, 1.0) - 0.5;
-      dv = std::fmod(RadicalInverse2(static_cast<std::uint32_t>(i)) + rot_v, 1.0) - 0.5;
+      du = (i + 0.5) / spp + rot_u;
+      dv = RadicalInverse2(static_cast<std::uint32_t>(i)) + rot_v;
+      du -= std::floor(du) + 0.5;
+      dv -= std::floor(dv) + 0.5;
     }
     FlatPort::Trace tr;
-    if (spp == 1) {
+    const bool at_centre = i == centre_sample;
+    if (at_centre) {
       tr = centre.trace;
+      du = dv = 0;
     } else {
-      tr = port.TraceFromCamera(RayFromUndistorted(camera->UndistortedAt(u + du, v + dv)));
+      // Fresnel transmittance is taken per pixel (camera_factor, emitter_factor).
+      tr = port.TraceFrom(Eigen::Vector3d::Zero(),
+                          RayFromUndistorted(camera->UndistortedAt(u + du, v + dv)), true, false);
     }
     if (tr.status != RayStatus::kOk) {
       ++blocked;
       tir |= tr.status == RayStatus::kTotalInternalReflection;
       continue;
     }
-    const Eigen::Vector3d org_w = wfc * tr.exit_point;
+    const Eigen::Vector3d org_w = pose.ToWorld(tr.exit_point);
     const Eigen::Vector3d dir_w = r_wc * tr.direction_out;
-    const Hit surface = Intersect(scene, org_w, dir_w, 0.0f, kMaxRayDistance_m);
+    const Hit surface =
+        at_centre ? centre_hit : Intersect(scene, org_w, dir_w, 0.0f, kMaxRayDistance_m);
     double end_s = surface.hit ? static_cast<double>(surface.t) : std::numeric_limits<double>::infinity();
 
     bool particle_hit = false;
@@ -336,7 +366,7 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wf
           const double strength = cam_factor * particles.nir_albedo * cos_in / kPi * e.irradiance *
                                   std::exp(-c_att * end_s);
           const double round_trip = e.path_m + port.PathAtOutsideLength(tr, end_s);
-          const PhasorTriple ph = ReturnPhasors(modulation, 0.5 * round_trip, strength);
+          const PhasorTriple ph = (*phasors)(0.5 * round_trip, strength);
           for (int f = 0; f < kNumFrequencies; ++f) sum[f] += ph[f];
           dc += strength;
         }
@@ -351,15 +381,15 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wf
       const double strength =
           radiometry->SurfaceStrength(cam_factor, emit_factor, rho, cos_in, s, spreading);
       const double path = port.PathAtOutsideLength(tr, s);
-      const PhasorTriple ph = ReturnPhasors(modulation, path, strength);
+      single_path = path;
+      const PhasorTriple ph = (*phasors)(path, strength);
       for (int f = 0; f < kNumFrequencies; ++f) sum[f] += ph[f];
       dc += strength;
 
       if (with_multipath && rho > 0) {
         // One diffuse interreflection: a cosine-weighted direction from the hit X to a surface Y
         // lit by the (co-located) emitter; X's radiance estimate is rho_X * L_Y.
-        const RandomStream mp(seed, kStreamMultipath, static_cast<std::uint64_t>(frame_index),
-                              pixel_key * 64u + static_cast<std::uint64_t>(i));
+        const RandomStream mp(seed, kStreamMultipath, pixel_key * 64u + static_cast<std::uint64_t>(i));
         Eigen::Vector3d n = surface.normal;
         if (n.dot(dir_w) > 0) n = -n;
         const double r1 = mp.Uniform(0), r2 = mp.Uniform(1);
@@ -371,7 +401,7 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wf
         const Hit y = Intersect(scene, x_w + 1e-5 * n, omega, 0.0f, kMaxRayDistance_m);
         if (y.hit) {
           const Eigen::Vector3d y_w = x_w + 1e-5 * n + static_cast<double>(y.t) * omega;
-          const Eigen::Vector3d y_c = cfw * y_w;
+          const Eigen::Vector3d y_c = pose.ToCamera(y_w);
           const Illumination e = radiometry->ColocatedEmitterAt(y_c);
           if (e.lit) {
             const Eigen::Vector3d to_emitter_w = r_wc * e.direction_to_emitter;
@@ -381,9 +411,9 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wf
             // Visibility of Y from the port: no occluder between Y and where its emitter ray
             // leaves the port.
             const Eigen::Vector3d exit_w =
-                wfc * camera->port()
+                pose.ToWorld(camera->port()
                           .Connect(Eigen::Vector3d::Zero(), y_c, true)
-                          .trace.exit_point;
+                          .trace.exit_point);
             const double to_exit = (exit_w - y_w).norm();
             if (cos_y > 0 && !Occluded(scene, y_w, (exit_w - y_w) / to_exit,
                                        static_cast<float>(to_exit * 0.999))) {
@@ -392,7 +422,7 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wf
               const double strength_mp = cam_factor * std::exp(-c_att * s) * rho *
                                          radiance_y * std::exp(-c_att * static_cast<double>(y.t));
               const double round_trip = e.path_m + n_group * static_cast<double>(y.t) + path;
-              const PhasorTriple pm = ReturnPhasors(modulation, 0.5 * round_trip, strength_mp);
+              const PhasorTriple pm = (*phasors)(0.5 * round_trip, strength_mp);
               for (int f = 0; f < kNumFrequencies; ++f) sum[f] += pm[f];
               dc += strength_mp;
             }
@@ -409,6 +439,22 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wf
   DecodedPixel decoded;
   if (blocked == spp) {
     decoded.reason = tir ? InvalidReason::kTotalInternalReflection : InvalidReason::kHousing;
+  } else if (settings.ideal && !settings.raw) {
+    // --ideal: one noiseless return (no backscatter, particles or multipath), which the decoder
+    // returns exactly (core/tof tests); skip the correlations. IdealRender.ShortcutIsTheDecoder
+    // checks this against the full decode that --raw runs.
+    const double a = noise_options.modulation_contrast * dc / noise_options.gain_e_per_dn;
+    decoded.amplitude_dn.fill(a);
+    decoded.mean_amplitude_dn = a;
+    decoded.path_m = single_path;
+    const double z = single_path * centre.z_per_path;
+    if (!(dc > 0)) decoded.reason = InvalidReason::kNoReturn;
+    else if (z < decoder.min_z_m) decoded.reason = InvalidReason::kTooNear;
+    else if (z > decoder.max_z_m) decoded.reason = InvalidReason::kTooFar;
+    else {
+      decoded.reason = InvalidReason::kValid;
+      decoded.z_m = z;
+    }
   } else {
     const double inv = 1.0 / spp;
     for (auto& p : sum) p *= inv;
@@ -416,7 +462,7 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wf
     const RandomStream noise_rng(seed, kStreamNoise, static_cast<std::uint64_t>(frame_index),
                                  pixel_key);
     const Correlations corr = MakeCorrelations(sum, dc, noise_options, noise, noise_rng);
-    decoded = Decode(corr, modulation, noise_options, decoder, centre.z_per_path);
+    decoded = (*decode)(corr, centre.z_per_path);
     if (settings.raw) {
       for (int f = 0; f < kNumFrequencies; ++f)
         for (int k = 0; k < kNumPhaseSteps; ++k)
@@ -432,33 +478,50 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const Rigid3& wf
 }
 
 RenderedFrame Renderer::Render(int frame_index, const Rigid3& world_from_camera) const {
-  Impl& m = *impl_;
   RenderedFrame out;
-  out.width = m.camera->width();
-  out.height = m.camera->height();
-  const std::size_t n = static_cast<std::size_t>(out.width) * out.height;
-  for (auto* ch : {&out.depth_m, &out.amplitude_dn, &out.true_x, &out.true_y, &out.true_z,
-                   &out.invalid_reason})
-    ch->assign(n, 0.0f);
-  if (m.settings.raw)
-    for (auto& ch : out.raw) ch.assign(n, 0.0f);
+  Render(frame_index, world_from_camera, &out);
+  return out;
+}
 
-  const int u0 = std::clamp(m.settings.roi_u0, 0, out.width);
-  const int v0 = std::clamp(m.settings.roi_v0, 0, out.height);
-  const int u1 = m.settings.roi_width < 0 ? out.width : std::min(out.width, u0 + m.settings.roi_width);
+void Renderer::Render(int frame_index, const Rigid3& world_from_camera, RenderedFrame* out) const {
+  Impl& m = *impl_;
+  out->width = m.camera->width();
+  out->height = m.camera->height();
+  const std::size_t n = static_cast<std::size_t>(out->width) * out->height;
+  const bool full = m.settings.roi_width < 0 && m.settings.roi_height < 0 && m.settings.roi_u0 == 0 &&
+                    m.settings.roi_v0 == 0;
+  // Every pixel of a full frame is written below; only a sub-window needs the rest cleared.
+  for (auto* ch : {&out->depth_m, &out->amplitude_dn, &out->true_x, &out->true_y, &out->true_z,
+                   &out->invalid_reason}) {
+    if (ch->size() != n || !full) ch->assign(n, 0.0f);
+  }
+  for (auto& ch : out->raw) {
+    if (!m.settings.raw) ch.clear();
+    else if (ch.size() != n || !full) ch.assign(n, 0.0f);
+  }
+
+  const int u0 = std::clamp(m.settings.roi_u0, 0, out->width);
+  const int v0 = std::clamp(m.settings.roi_v0, 0, out->height);
+  const int u1 =
+      m.settings.roi_width < 0 ? out->width : std::min(out->width, u0 + m.settings.roi_width);
   const int v1 =
-      m.settings.roi_height < 0 ? out.height : std::min(out.height, v0 + m.settings.roi_height);
+      m.settings.roi_height < 0 ? out->height : std::min(out->height, v0 + m.settings.roi_height);
 
   std::vector<float> particle_albedo;
-  RTCScene particle_scene = m.with_particles ? m.BuildParticles(frame_index, &particle_albedo) : nullptr;
+  RTCScene particle_scene =
+      m.with_particles ? m.BuildParticles(frame_index, &particle_albedo) : nullptr;
   m.ThrowIfDeviceError();
+  Impl::FramePose pose;
+  pose.r_wc = world_from_camera.rotation.normalized().toRotationMatrix();
+  pose.t_wc = world_from_camera.translation;
+  pose.r_cw = pose.r_wc.transpose();
+  pose.t_cw = -(pose.r_cw * pose.t_wc);
   tbb::parallel_for(tbb::blocked_range<int>(v0, v1, 4), [&](const tbb::blocked_range<int>& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v)
-      for (int u = u0; u < u1; ++u) m.RenderPixel(u, v, frame_index, world_from_camera, particle_scene, &out);
+      for (int u = u0; u < u1; ++u) m.RenderPixel(u, v, frame_index, pose, particle_scene, out);
   });
   if (particle_scene) rtcReleaseScene(particle_scene);
   m.ThrowIfDeviceError();
-  return out;
 }
 
 }  // namespace aquatof

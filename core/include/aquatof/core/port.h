@@ -80,8 +80,9 @@ class FlatPort {
     return TraceFrom(Eigen::Vector3d::Zero(), dir_air, true);
   }
   // Trace from any point in the air behind the inner face (e.g. an emitter beside the lens).
+  // Without `fresnel`, transmittance is left at 1 (callers that take it per pixel save the cost).
   Trace TraceFrom(const Eigen::Vector3d& origin_air, const Eigen::Vector3d& dir_air,
-                  bool apply_window) const;
+                  bool apply_window, bool fresnel = true) const;
 
   // The exact inverse along a traced ray: the point whose one-way group path is path_m.
   Eigen::Vector3d PointAtPath(const Trace& trace, double path_m) const {

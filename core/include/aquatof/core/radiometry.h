@@ -25,7 +25,7 @@ struct RadiometryOptions {
   // 1 m in front of a bare camera in air, on the optical axis. Calibrated so that the defaults reproduce the
   // thesis's under-water working range (valid to ~0.65 m actual, Table 3.2 / Fig. 4.1) and
   // an in-air depth noise of ~2 mm at 1 m (see README, "Calibration of the sensor model").
-  double signal_e_at_1m = 10400.0;  // see the comment above
+  double signal_e_at_1m = 15600.0;  // see the comment above
   // Emitter profile I(theta)/I(0) = exp(-ln 2 (theta / half_power)^exponent), theta the angle
   // of the emitted ray (in air) to the optical axis: a flat-topped illuminator shaped to the
   // 70 x 60 degree field of view.

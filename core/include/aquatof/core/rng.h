@@ -50,6 +50,13 @@ class RandomStream {
     const double u2 = Uniform(2 * i + 1);
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
   }
+  // Two independent standard normals from uniforms 2i and 2i+1 (both Box-Muller outputs).
+  void NormalPair(std::uint64_t i, double* a, double* b) const {
+    const double r = std::sqrt(-2.0 * std::log(1.0 - Uniform(2 * i)));
+    const double angle = 6.283185307179586 * Uniform(2 * i + 1);
+    *a = r * std::cos(angle);
+    *b = r * std::sin(angle);
+  }
   // Poisson-distributed count with the given mean. Inversion for small means, a normal
   // approximation rounded to an integer for large means (mean > 1e3).
   std::uint64_t Poisson(std::uint64_t i, double mean) const;

@@ -51,6 +51,21 @@ struct ModulationOptions {
 // The phasor of a return at one-way path L: strength * exp(i 2 pi f 2L / c) per frequency.
 PhasorTriple ReturnPhasors(const ModulationOptions& mod, double path_m, double strength);
 
+// The same, fast: one sincos at the frequencies' common divisor (8 MHz for the Kinect) and
+// integer powers for each frequency (80 = 10 x 8, 16 = 2 x 8, 120 = 15 x 8 MHz); falls back to
+// ReturnPhasors when the multiples exceed 64. Agrees with ReturnPhasors to ~1e-14 relative.
+class PhasorGenerator {
+ public:
+  explicit PhasorGenerator(const ModulationOptions& mod);
+  PhasorTriple operator()(double path_m, double strength) const;
+
+ private:
+  ModulationOptions mod_;
+  double base_cycles_per_m_ = 0;  // 2 f_base / c
+  std::array<int, kNumFrequencies> multiple_{};
+  bool use_powers_ = false;
+};
+
 struct SensorNoiseOptions {
   double gain_e_per_dn = 16.0;     // electrons per digital number (DN) of amplitude and samples
   double read_noise_e = 10.0;      // Gaussian read noise per correlation sample, electrons
@@ -68,7 +83,7 @@ struct Correlations {
 
 // Forms the correlation samples from the summed return phasors (electrons) and the summed return
 // strengths (the DC they add), then, if `noisy`, adds shot noise (Gaussian with variance equal
-// to the mean) and read noise using `rng` indices [0, 2 * 9).
+// to the mean) and read noise, using normal pairs 0..4 of `rng`.
 Correlations MakeCorrelations(const PhasorTriple& phasors, double dc_signal_e,
                               const SensorNoiseOptions& noise, bool noisy, const RandomStream& rng);
 
@@ -97,7 +112,23 @@ struct DecodedPixel {
   double residual_rad = 0;       // consistency residual of the chosen unwrapping
 };
 
-// Decodes one pixel. z_per_path = 1 / sqrt(xu^2 + yu^2 + 1) of the pixel (see camera.h).
+// The decoder with its per-configuration constants precomputed (wrap lengths, hypotheses).
+class Decoder {
+ public:
+  Decoder(const ModulationOptions& mod, const SensorNoiseOptions& noise,
+          const DecoderOptions& options);
+  // Decodes one pixel. z_per_path = 1 / sqrt(xu^2 + yu^2 + 1) of the pixel (see camera.h).
+  DecodedPixel operator()(const Correlations& c, double z_per_path) const;
+
+ private:
+  DecoderOptions options_;
+  double inv_gain_ = 1;
+  std::array<double, kNumFrequencies> wrap_{}, inv_wrap_{};
+  int coarse_ = 0;
+  int hypotheses_ = 1;
+};
+
+// One-off convenience: constructs a Decoder and decodes one pixel.
 DecodedPixel Decode(const Correlations& c, const ModulationOptions& mod,
                     const SensorNoiseOptions& noise, const DecoderOptions& options,
                     double z_per_path);

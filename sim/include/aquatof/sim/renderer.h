@@ -46,6 +46,8 @@ class Renderer {
   // Renders frame `frame_index` (it keys the noise and particle draws) at the given pose.
   // Thread-safe to call from one thread at a time; parallel inside (TBB).
   RenderedFrame Render(int frame_index, const Rigid3& world_from_camera) const;
+  // The same into an existing frame, reusing its buffers.
+  void Render(int frame_index, const Rigid3& world_from_camera, RenderedFrame* out) const;
 
   const RefractiveCamera& camera() const;
   const ResolvedOptics& optics() const;
