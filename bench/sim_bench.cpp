@@ -40,8 +40,8 @@ void BM_RawEmbreePrimaryRays(benchmark::State& state) {
   rtcSetSceneBuildQuality(rtc, RTC_BUILD_QUALITY_HIGH);
   for (const TriangleMesh& m : meshes) {
     RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                           RTC_FORMAT_FLOAT3, 12, m.vertices.size()));
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, m.vertices.size()));
     auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
         g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 12, m.triangles.size()));
     for (std::size_t k = 0; k < m.vertices.size(); ++k)
@@ -82,7 +82,8 @@ void BM_RawEmbreePrimaryRays(benchmark::State& state) {
     });
     benchmark::DoNotOptimize(t_hit.data());
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double rays = static_cast<double>(state.iterations()) * static_cast<double>(t_hit.size());
   g_raw_ns_per_ray = 1e9 * seconds / rays;
   state.counters["rays_per_s"] = rays / seconds;
@@ -91,7 +92,8 @@ void BM_RawEmbreePrimaryRays(benchmark::State& state) {
   rtcReleaseDevice(device);
 }
 
-void RenderBenchmark(benchmark::State& state, bool ideal, const std::vector<std::string>& overrides) {
+void RenderBenchmark(benchmark::State& state, bool ideal,
+                     const std::vector<std::string>& overrides) {
   const Scene scene = ParseScene(kScene, "bench", ".", overrides);
   RenderSettings settings;
   settings.ideal = ideal;
@@ -104,9 +106,10 @@ void RenderBenchmark(benchmark::State& state, bool ideal, const std::vector<std:
     renderer.Render(++i, Rigid3{}, &frame);
     benchmark::DoNotOptimize(frame.depth_m.data());
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const double samples = static_cast<double>(state.iterations()) * static_cast<double>(frame.depth_m.size()) *
-                         renderer.samples_per_pixel();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double samples = static_cast<double>(state.iterations()) *
+                         static_cast<double>(frame.depth_m.size()) * renderer.samples_per_pixel();
   state.counters["frames_per_s"] = static_cast<double>(state.iterations()) / seconds;
   state.counters["samples_per_pixel"] = renderer.samples_per_pixel();
   const double ns_per_sample = 1e9 * seconds / samples;
@@ -128,15 +131,25 @@ int main(int argc, char** argv) {
       ->Unit(benchmark::kMillisecond)
       ->MinTime(2.0)
       ->UseRealTime();
-  benchmark::RegisterBenchmark("RenderIdeal_1spp", [](benchmark::State& s) {
-    RenderBenchmark(s, true, {});
-  })->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
-  benchmark::RegisterBenchmark("RenderDefaults_4spp", [](benchmark::State& s) {
-    RenderBenchmark(s, false, {});
-  })->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
-  benchmark::RegisterBenchmark("RenderDefaults_4spp_turbidity_particles", [](benchmark::State& s) {
-    RenderBenchmark(s, false, {"medium.scattering_per_m=0.1", "medium.particles.density_per_m3=2000"});
-  })->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+  benchmark::RegisterBenchmark("RenderIdeal_1spp",
+                               [](benchmark::State& s) { RenderBenchmark(s, true, {}); })
+      ->Unit(benchmark::kMillisecond)
+      ->MinTime(3.0)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("RenderDefaults_4spp",
+                               [](benchmark::State& s) { RenderBenchmark(s, false, {}); })
+      ->Unit(benchmark::kMillisecond)
+      ->MinTime(3.0)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark(
+      "RenderDefaults_4spp_turbidity_particles",
+      [](benchmark::State& s) {
+        RenderBenchmark(s, false,
+                        {"medium.scattering_per_m=0.1", "medium.particles.density_per_m3=2000"});
+      })
+      ->Unit(benchmark::kMillisecond)
+      ->MinTime(3.0)
+      ->UseRealTime();
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -54,16 +54,18 @@ void PrintRenderSummary(const aquatof::RenderSummary& s) {
       std::printf(" (reported / true z = %.3f)", f0.centre_reported_z_m / f0.centre_true_z_m);
     std::printf("\n");
   }
-  std::printf("  files:             %s/ (depth/, ir/, exr/, groundtruth.txt, depth.txt, "
-              "truth.ply, dataset.json, scene.yaml)\n",
-              s.out.string().c_str());
+  std::printf(
+      "  files:             %s/ (depth/, ir/, exr/, groundtruth.txt, depth.txt, "
+      "truth.ply, dataset.json, scene.yaml)\n",
+      s.out.string().c_str());
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"aquatof: a physical simulator and validation testbench for time-of-flight depth "
-               "cameras under water"};
+  CLI::App app{
+      "aquatof: a physical simulator and validation testbench for time-of-flight depth "
+      "cameras under water"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "aquatof 0.1.0");
   int threads = 0;
@@ -93,7 +95,8 @@ int main(int argc, char** argv) {
   std::string demo_out = "out/demo";
   bool demo_force = false;
   std::optional<int> demo_frames;
-  CLI::App* demo = app.add_subcommand("demo", "render the built-in pool-wall scan and summarise it");
+  CLI::App* demo =
+      app.add_subcommand("demo", "render the built-in pool-wall scan and summarise it");
   demo->add_option("--out", demo_out, "output directory (default out/demo)");
   demo->add_option("--frames", demo_frames, "number of frames")->check(CLI::Range(1, 1000000));
   demo->add_option("--threads", threads, "worker threads (0 = all cores)")
@@ -144,10 +147,10 @@ int main(int argc, char** argv) {
       job.frames = demo_frames;
       const aquatof::Scene scene =
           aquatof::ParseScene(kDemoSceneYaml, "scenes/pool_wall.yaml (built in)", ".", {});
-      const aquatof::RenderSummary s =
-          aquatof::RenderDataset(scene, job, ProgressPrinter("demo"));
-      std::printf("aquatof demo: a hand-held scan of a tiled pool wall 0.5 m away, under water "
-                  "(Kinect v2, 2 mm air gap, 3 mm Perspex, fresh water at 20 C)\n");
+      const aquatof::RenderSummary s = aquatof::RenderDataset(scene, job, ProgressPrinter("demo"));
+      std::printf(
+          "aquatof demo: a hand-held scan of a tiled pool wall 0.5 m away, under water "
+          "(Kinect v2, 2 mm air gap, 3 mm Perspex, fresh water at 20 C)\n");
       PrintRenderSummary(s);
     }
   } catch (const aquatof::InputError& e) {

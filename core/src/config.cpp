@@ -169,8 +169,7 @@ void ConfigDocument::RequireAllKeysRead() const {
             std::string source = s.file;
             for (const auto& o : s.overridden)
               if (IsUnder(p, o) || IsUnder(o, p)) source = "--set " + o;
-            throw InputError(source, overridden ? 0 : LineOf(kv.first),
-                             p, "unknown key");
+            throw InputError(source, overridden ? 0 : LineOf(kv.first), p, "unknown key");
           }
           Walk(kv.second, p);
         }

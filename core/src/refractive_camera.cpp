@@ -6,8 +6,8 @@
 
 #include "aquatof/core/error.h"
 
-#include <atomic>
 #include <tbb/parallel_for.h>
+#include <atomic>
 
 namespace aquatof {
 
@@ -30,8 +30,8 @@ RefractiveCamera::RefractiveCamera(const Intrinsics& intrinsics, const FlatPort&
   if (failed_index >= 0) {
     std::ostringstream msg;
     msg << "the lens distortion model cannot be inverted at pixel ("
-        << 0.5 * (failed_index % lattice_w_) - 0.5 << ", " << 0.5 * (failed_index / lattice_w_) - 0.5
-        << "); check k1, k2, p1, p2, k3";
+        << 0.5 * (failed_index % lattice_w_) - 0.5 << ", "
+        << 0.5 * (failed_index / lattice_w_) - 0.5 << "); check k1, k2, p1, p2, k3";
     throw InputError("", 0, "sensor.intrinsics", msg.str());
   }
   pixels_.resize(static_cast<std::size_t>(w) * h);

@@ -162,7 +162,8 @@ Decoder::Decoder(const ModulationOptions& mod, const SensorNoiseOptions& noise,
     inv_wrap_[f] = 1.0 / wrap_[f];
     if (wrap_[f] > wrap_[coarse_]) coarse_ = f;
   }
-  hypotheses_ = std::max(1, static_cast<int>(std::lround(mod.UnambiguousPath_m() / wrap_[coarse_])));
+  hypotheses_ =
+      std::max(1, static_cast<int>(std::lround(mod.UnambiguousPath_m() / wrap_[coarse_])));
 }
 
 DecodedPixel Decode(const Correlations& c, const ModulationOptions& mod,

@@ -27,7 +27,9 @@ std::string FrameName(int i) {
   return buf;
 }
 
-json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+json Vec(const Eigen::Vector3d& v) {
+  return json::array({v.x(), v.y(), v.z()});
+}
 
 json PoseJson(const Rigid3& p) {
   const Eigen::Quaterniond& q = p.rotation;
@@ -42,7 +44,8 @@ json DatasetJson(const Scene& scene, const Renderer& renderer, const RenderJob& 
   const FlatPort& port = renderer.camera().port();
   json j;
   j["format"] = kDatasetFormat;
-  j["generator"] = {{"name", "aquatof"}, {"version", "0.1.0"}, {"git_revision", AQUATOF_GIT_REVISION}};
+  j["generator"] = {
+      {"name", "aquatof"}, {"version", "0.1.0"}, {"git_revision", AQUATOF_GIT_REVISION}};
   j["seed"] = seed;
   j["depth_scale"] = kDepthScale;
   j["depth_unit"] = "reported Z in millimetres, 0 = invalid";
@@ -54,8 +57,15 @@ json DatasetJson(const Scene& scene, const Renderer& renderer, const RenderJob& 
       {"width", k.width_px},
       {"height", k.height_px},
       {"intrinsics",
-       {{"fx", k.fx_px}, {"fy", k.fy_px}, {"cx", k.cx_px}, {"cy", k.cy_px}, {"k1", k.k1},
-        {"k2", k.k2}, {"p1", k.p1}, {"p2", k.p2}, {"k3", k.k3}}},
+       {{"fx", k.fx_px},
+        {"fy", k.fy_px},
+        {"cx", k.cx_px},
+        {"cy", k.cy_px},
+        {"k1", k.k1},
+        {"k2", k.k2},
+        {"p1", k.p1},
+        {"p2", k.p2},
+        {"k3", k.k3}}},
       {"wavelength_nm", scene.sensor.wavelength_m * 1e9},
       {"signal_e_at_1m", scene.sensor.radiometry.signal_e_at_1m},
       {"emitter_half_power_deg", scene.sensor.radiometry.emitter_half_power_rad / kDegToRad},
@@ -68,33 +78,34 @@ json DatasetJson(const Scene& scene, const Renderer& renderer, const RenderJob& 
       {"full_well_e", scene.sensor.noise.full_well_e},
       {"modulation_contrast", scene.sensor.noise.modulation_contrast},
       {"decoder",
-       {{"individual_amplitude_threshold_dn", scene.sensor.decoder.individual_amplitude_threshold_dn},
+       {{"individual_amplitude_threshold_dn",
+         scene.sensor.decoder.individual_amplitude_threshold_dn},
         {"summed_amplitude_threshold_dn", scene.sensor.decoder.summed_amplitude_threshold_dn},
-        {"consistency_deg",
-         json::array({scene.sensor.decoder.consistency_min_rad / kDegToRad,
-                      scene.sensor.decoder.consistency_max_rad / kDegToRad})},
+        {"consistency_deg", json::array({scene.sensor.decoder.consistency_min_rad / kDegToRad,
+                                         scene.sensor.decoder.consistency_max_rad / kDegToRad})},
         {"consistency_scale", scene.sensor.decoder.consistency_scale},
         {"consistency_exponent", scene.sensor.decoder.consistency_exponent},
         {"range_m", json::array({scene.sensor.decoder.min_z_m, scene.sensor.decoder.max_z_m})},
         {"amplitude_thresholds_applied", !job.ideal}}}};
-  j["modulation_hz"] = json::array({renderer.modulation().frequency_hz[0],
-                                    renderer.modulation().frequency_hz[1],
-                                    renderer.modulation().frequency_hz[2]});
+  j["modulation_hz"] =
+      json::array({renderer.modulation().frequency_hz[0], renderer.modulation().frequency_hz[1],
+                   renderer.modulation().frequency_hz[2]});
   j["speed_of_light_m_per_s"] = renderer.modulation().speed_of_light_m_per_s;
   j["air"] = {{"n_phase_vacuum", o.air_n_phase_vacuum}, {"n_group_vacuum", o.air_n_group_vacuum}};
   if (scene.housing.present) {
-    j["housing"] = {{"present", true},
-                    {"air_gap_m", scene.housing.air_gap_m},
-                    {"thickness_m", scene.housing.thickness_m},
-                    {"material", scene.housing.port_material},
-                    {"tilt_deg", json::array({scene.housing.tilt_rad.x() / kDegToRad,
-                                              scene.housing.tilt_rad.y() / kDegToRad})},
-                    {"normal_in_camera", Vec(port.normal())},
-                    {"window_m", json::array({scene.housing.window_m.x(), scene.housing.window_m.y()})},
-                    {"n_phase", o.port.n_phase},
-                    {"n_group", o.port.n_group},
-                    {"n_phase_vacuum", o.port_n_phase_vacuum},
-                    {"n_group_vacuum", o.port_n_group_vacuum}};
+    j["housing"] = {
+        {"present", true},
+        {"air_gap_m", scene.housing.air_gap_m},
+        {"thickness_m", scene.housing.thickness_m},
+        {"material", scene.housing.port_material},
+        {"tilt_deg", json::array({scene.housing.tilt_rad.x() / kDegToRad,
+                                  scene.housing.tilt_rad.y() / kDegToRad})},
+        {"normal_in_camera", Vec(port.normal())},
+        {"window_m", json::array({scene.housing.window_m.x(), scene.housing.window_m.y()})},
+        {"n_phase", o.port.n_phase},
+        {"n_group", o.port.n_group},
+        {"n_phase_vacuum", o.port_n_phase_vacuum},
+        {"n_group_vacuum", o.port_n_group_vacuum}};
   } else {
     j["housing"] = {{"present", false}};
   }
@@ -207,7 +218,8 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
   const int w = renderer.camera().width(), h = renderer.camera().height();
   for (int i = 0; i < frames; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
-    const RenderedFrame f = renderer.Render(i, poses[static_cast<std::size_t>(i)].world_from_camera);
+    const RenderedFrame f =
+        renderer.Render(i, poses[static_cast<std::size_t>(i)].world_from_camera);
     summary.seconds_rendering +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::string name = FrameName(i);
@@ -216,9 +228,9 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
     ExrImage exr;
     exr.width = w;
     exr.height = h;
-    exr.channels = {{"depth", f.depth_m},   {"amplitude", f.amplitude_dn},
-                    {"true_x", f.true_x},   {"true_y", f.true_y},
-                    {"true_z", f.true_z},   {"invalid_reason", f.invalid_reason}};
+    exr.channels = {{"depth", f.depth_m}, {"amplitude", f.amplitude_dn},
+                    {"true_x", f.true_x}, {"true_y", f.true_y},
+                    {"true_z", f.true_z}, {"invalid_reason", f.invalid_reason}};
     WriteExr(root / "exr" / (name + ".exr"), exr);
     if (job.raw) {
       ExrImage raw;
@@ -243,8 +255,7 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
     const std::size_t c = f.index(w / 2, h / 2);
     fs.centre_reported_z_m = f.depth_m[c];
     fs.centre_true_z_m = f.true_z[c];
-    fs.centre_true_range_m =
-        Eigen::Vector3d(f.true_x[c], f.true_y[c], f.true_z[c]).norm();
+    fs.centre_true_range_m = Eigen::Vector3d(f.true_x[c], f.true_y[c], f.true_z[c]).norm();
     summary.per_frame.push_back(fs);
     if (progress) progress(i + 1, frames);
   }
@@ -253,7 +264,8 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
   WriteFileAtomic(root / "scene.yaml", scene.effective_yaml, false);
   WritePlyBinary(root / "truth.ply", truth);
   WriteFileAtomic(root / "dataset.json",
-                  DatasetJson(scene, renderer, job, scene.render.seed, poses).dump(2) + "\n", false);
+                  DatasetJson(scene, renderer, job, scene.render.seed, poses).dump(2) + "\n",
+                  false);
   dir.Commit();
   return summary;
 }

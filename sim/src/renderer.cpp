@@ -43,7 +43,8 @@ void ErrorCallback(void* user, RTCError code, const char* message) {
   if (code == RTC_ERROR_NONE) return;
   auto* errors = static_cast<DeviceErrors*>(user);
   std::lock_guard<std::mutex> lock(errors->mutex);
-  if (errors->first.empty()) errors->first = std::string("Embree error: ") + (message ? message : "");
+  if (errors->first.empty())
+    errors->first = std::string("Embree error: ") + (message ? message : "");
 }
 
 struct Hit {
@@ -222,8 +223,9 @@ Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
     RTCGeometry g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
     auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
         g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertices.size()));
-    auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-        g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.triangles.size()));
+    auto* ib = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                mesh.triangles.size()));
     m.ThrowIfDeviceError();
     for (std::size_t k = 0; k < mesh.vertices.size(); ++k)
       for (int c = 0; c < 3; ++c) vb[3 * k + c] = static_cast<float>(mesh.vertices[k][c]);
@@ -241,15 +243,33 @@ Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
 
 Renderer::~Renderer() = default;
 
-const RefractiveCamera& Renderer::camera() const { return *impl_->camera; }
-const ResolvedOptics& Renderer::optics() const { return impl_->optics; }
-const ModulationOptions& Renderer::modulation() const { return impl_->modulation; }
-int Renderer::samples_per_pixel() const { return impl_->spp; }
-bool Renderer::noise() const { return impl_->noise; }
-bool Renderer::turbidity() const { return impl_->turbid; }
-bool Renderer::particles() const { return impl_->with_particles; }
-bool Renderer::multipath() const { return impl_->with_multipath; }
-double Renderer::particle_max_distance_m() const { return impl_->particle_max_m; }
+const RefractiveCamera& Renderer::camera() const {
+  return *impl_->camera;
+}
+const ResolvedOptics& Renderer::optics() const {
+  return impl_->optics;
+}
+const ModulationOptions& Renderer::modulation() const {
+  return impl_->modulation;
+}
+int Renderer::samples_per_pixel() const {
+  return impl_->spp;
+}
+bool Renderer::noise() const {
+  return impl_->noise;
+}
+bool Renderer::turbidity() const {
+  return impl_->turbid;
+}
+bool Renderer::particles() const {
+  return impl_->with_particles;
+}
+bool Renderer::multipath() const {
+  return impl_->with_multipath;
+}
+double Renderer::particle_max_distance_m() const {
+  return impl_->particle_max_m;
+}
 
 RTCScene Renderer::Impl::BuildParticles(int frame_index, std::vector<float>* albedo_out) const {
   const Eigen::Vector3d size = particle_box.sizes();
@@ -259,9 +279,8 @@ RTCScene Renderer::Impl::BuildParticles(int frame_index, std::vector<float>* alb
   RTCScene s = rtcNewScene(device);
   if (count > 0) {
     RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
-    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                           RTC_FORMAT_FLOAT4, 4 * sizeof(float),
-                                                           count));
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), count));
     for (std::uint64_t k = 0; k < count; ++k) {
       const std::uint64_t base = 1 + 3 * k;
       vb[4 * k + 0] = static_cast<float>(particle_box.min().x() + size.x() * rng.Uniform(base));
@@ -288,19 +307,20 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
   // Ground truth: the scene point hit by the pixel-centre ray (particles excluded).
   Hit centre_hit;
   if (centre.trace.status == RayStatus::kOk) {
-    const Hit h = Intersect(scene, pose.ToWorld(centre.trace.exit_point), r_wc * centre.trace.direction_out,
-                            0.0f, kMaxRayDistance_m);
+    const Hit h = Intersect(scene, pose.ToWorld(centre.trace.exit_point),
+                            r_wc * centre.trace.direction_out, 0.0f, kMaxRayDistance_m);
     centre_hit = h;
     if (h.hit) {
-      const Eigen::Vector3d p = centre.trace.exit_point + static_cast<double>(h.t) *
-                                                              centre.trace.direction_out;
+      const Eigen::Vector3d p =
+          centre.trace.exit_point + static_cast<double>(h.t) * centre.trace.direction_out;
       out->true_x[idx] = static_cast<float>(p.x());
       out->true_y[idx] = static_cast<float>(p.y());
       out->true_z[idx] = static_cast<float>(p.z());
     }
   }
 
-  const std::uint64_t pixel_key = static_cast<std::uint64_t>(v) * 65536u + static_cast<std::uint64_t>(u);
+  const std::uint64_t pixel_key =
+      static_cast<std::uint64_t>(v) * 65536u + static_cast<std::uint64_t>(u);
   // The sub-pixel sampling pattern (and the multipath directions below) are a fixed
   // integration rule per pixel, not per frame: with noise and particles off, frames of a static
   // scene are identical; temporal noise comes only from the sensor model.
@@ -349,7 +369,8 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
     const Eigen::Vector3d dir_w = r_wc * tr.direction_out;
     const Hit surface =
         at_centre ? centre_hit : Intersect(scene, org_w, dir_w, 0.0f, kMaxRayDistance_m);
-    double end_s = surface.hit ? static_cast<double>(surface.t) : std::numeric_limits<double>::infinity();
+    double end_s =
+        surface.hit ? static_cast<double>(surface.t) : std::numeric_limits<double>::infinity();
 
     bool particle_hit = false;
     if (particle_scene) {
@@ -389,7 +410,8 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
       if (with_multipath && rho > 0) {
         // One diffuse interreflection: a cosine-weighted direction from the hit X to a surface Y
         // lit by the (co-located) emitter; X's radiance estimate is rho_X * L_Y.
-        const RandomStream mp(seed, kStreamMultipath, pixel_key * 64u + static_cast<std::uint64_t>(i));
+        const RandomStream mp(seed, kStreamMultipath,
+                              pixel_key * 64u + static_cast<std::uint64_t>(i));
         Eigen::Vector3d n = surface.normal;
         if (n.dot(dir_w) > 0) n = -n;
         const double r1 = mp.Uniform(0), r2 = mp.Uniform(1);
@@ -410,17 +432,15 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
             const double cos_y = ny.dot(to_emitter_w);
             // Visibility of Y from the port: no occluder between Y and where its emitter ray
             // leaves the port.
-            const Eigen::Vector3d exit_w =
-                pose.ToWorld(camera->port()
-                          .Connect(Eigen::Vector3d::Zero(), y_c, true)
-                          .trace.exit_point);
+            const Eigen::Vector3d exit_w = pose.ToWorld(
+                camera->port().Connect(Eigen::Vector3d::Zero(), y_c, true).trace.exit_point);
             const double to_exit = (exit_w - y_w).norm();
             if (cos_y > 0 && !Occluded(scene, y_w, (exit_w - y_w) / to_exit,
                                        static_cast<float>(to_exit * 0.999))) {
               const double rho_y = static_cast<double>(albedo[y.geom][y.prim]);
               const double radiance_y = rho_y * e.irradiance * cos_y / kPi;
-              const double strength_mp = cam_factor * std::exp(-c_att * s) * rho *
-                                         radiance_y * std::exp(-c_att * static_cast<double>(y.t));
+              const double strength_mp = cam_factor * std::exp(-c_att * s) * rho * radiance_y *
+                                         std::exp(-c_att * static_cast<double>(y.t));
               const double round_trip = e.path_m + n_group * static_cast<double>(y.t) + path;
               const PhasorTriple pm = (*phasors)(0.5 * round_trip, strength_mp);
               for (int f = 0; f < kNumFrequencies; ++f) sum[f] += pm[f];
@@ -448,9 +468,12 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
     decoded.mean_amplitude_dn = a;
     decoded.path_m = single_path;
     const double z = single_path * centre.z_per_path;
-    if (!(dc > 0)) decoded.reason = InvalidReason::kNoReturn;
-    else if (z < decoder.min_z_m) decoded.reason = InvalidReason::kTooNear;
-    else if (z > decoder.max_z_m) decoded.reason = InvalidReason::kTooFar;
+    if (!(dc > 0))
+      decoded.reason = InvalidReason::kNoReturn;
+    else if (z < decoder.min_z_m)
+      decoded.reason = InvalidReason::kTooNear;
+    else if (z > decoder.max_z_m)
+      decoded.reason = InvalidReason::kTooFar;
     else {
       decoded.reason = InvalidReason::kValid;
       decoded.z_m = z;
@@ -488,16 +511,18 @@ void Renderer::Render(int frame_index, const Rigid3& world_from_camera, Rendered
   out->width = m.camera->width();
   out->height = m.camera->height();
   const std::size_t n = static_cast<std::size_t>(out->width) * out->height;
-  const bool full = m.settings.roi_width < 0 && m.settings.roi_height < 0 && m.settings.roi_u0 == 0 &&
-                    m.settings.roi_v0 == 0;
+  const bool full = m.settings.roi_width < 0 && m.settings.roi_height < 0 &&
+                    m.settings.roi_u0 == 0 && m.settings.roi_v0 == 0;
   // Every pixel of a full frame is written below; only a sub-window needs the rest cleared.
   for (auto* ch : {&out->depth_m, &out->amplitude_dn, &out->true_x, &out->true_y, &out->true_z,
                    &out->invalid_reason}) {
     if (ch->size() != n || !full) ch->assign(n, 0.0f);
   }
   for (auto& ch : out->raw) {
-    if (!m.settings.raw) ch.clear();
-    else if (ch.size() != n || !full) ch.assign(n, 0.0f);
+    if (!m.settings.raw)
+      ch.clear();
+    else if (ch.size() != n || !full)
+      ch.assign(n, 0.0f);
   }
 
   const int u0 = std::clamp(m.settings.roi_u0, 0, out->width);

@@ -12,11 +12,16 @@ namespace aquatof {
 
 const char* ToString(TrajectoryKind kind) {
   switch (kind) {
-    case TrajectoryKind::kStatic: return "static";
-    case TrajectoryKind::kLinear: return "linear";
-    case TrajectoryKind::kOrbit: return "orbit";
-    case TrajectoryKind::kHandheld: return "handheld";
-    case TrajectoryKind::kFile: return "file";
+    case TrajectoryKind::kStatic:
+      return "static";
+    case TrajectoryKind::kLinear:
+      return "linear";
+    case TrajectoryKind::kOrbit:
+      return "orbit";
+    case TrajectoryKind::kHandheld:
+      return "handheld";
+    case TrajectoryKind::kFile:
+      return "file";
   }
   return "unknown";
 }
@@ -85,13 +90,13 @@ void ParseSensor(const ConfigNode& n, SensorDescription* s) {
   }
   if (auto d = n.Optional("decoder")) {
     DecoderOptions& o = s->decoder;
-    o.individual_amplitude_threshold_dn =
-        d->GetDoubleIn("individual_amplitude_threshold_dn", o.individual_amplitude_threshold_dn, 0,
-                       1e6);
+    o.individual_amplitude_threshold_dn = d->GetDoubleIn(
+        "individual_amplitude_threshold_dn", o.individual_amplitude_threshold_dn, 0, 1e6);
     o.summed_amplitude_threshold_dn =
         d->GetDoubleIn("summed_amplitude_threshold_dn", o.summed_amplitude_threshold_dn, 0, 1e6);
     o.consistency_scale = d->GetDoubleIn("consistency_scale", o.consistency_scale, 0, 1e6);
-    o.consistency_exponent = d->GetDoubleIn("consistency_exponent", o.consistency_exponent, -10, 10);
+    o.consistency_exponent =
+        d->GetDoubleIn("consistency_exponent", o.consistency_exponent, -10, 10);
     if (auto c = d->Optional("consistency_deg")) {
       const auto v = c->AsDoubles(2);
       if (!(v[0] > 0 && v[1] >= v[0] && v[1] <= 180)) c->Fail("need 0 < min <= max <= 180");
@@ -165,12 +170,18 @@ void ParseMedium(const ConfigNode& n, MediumDescription* m, RadiometryOptions* r
 
 void ParseCamera(const ConfigNode& n, CameraDescription* c, const Scene& scene) {
   const std::string kind = n.GetString("trajectory", "static");
-  if (kind == "static") c->trajectory = TrajectoryKind::kStatic;
-  else if (kind == "linear") c->trajectory = TrajectoryKind::kLinear;
-  else if (kind == "orbit") c->trajectory = TrajectoryKind::kOrbit;
-  else if (kind == "handheld") c->trajectory = TrajectoryKind::kHandheld;
-  else if (kind == "file") c->trajectory = TrajectoryKind::kFile;
-  else n.Child("trajectory").Fail("unknown trajectory (static, linear, orbit, handheld, file)");
+  if (kind == "static")
+    c->trajectory = TrajectoryKind::kStatic;
+  else if (kind == "linear")
+    c->trajectory = TrajectoryKind::kLinear;
+  else if (kind == "orbit")
+    c->trajectory = TrajectoryKind::kOrbit;
+  else if (kind == "handheld")
+    c->trajectory = TrajectoryKind::kHandheld;
+  else if (kind == "file")
+    c->trajectory = TrajectoryKind::kFile;
+  else
+    n.Child("trajectory").Fail("unknown trajectory (static, linear, orbit, handheld, file)");
   c->frames_given = n.Has("frames");
   c->frames = static_cast<int>(n.GetIntIn("frames", c->frames, 1, 1000000));
   c->fps = n.GetDoubleIn("fps", c->fps, 0.1, 1000);
@@ -178,17 +189,19 @@ void ParseCamera(const ConfigNode& n, CameraDescription* c, const Scene& scene) 
   // Trajectory-specific keys are read only for their trajectory, so a key of another
   // trajectory is reported as unknown.
   switch (c->trajectory) {
-    case TrajectoryKind::kStatic: break;
-    case TrajectoryKind::kLinear: c->linear_end = ParsePose(n.Child("end_pose")); break;
+    case TrajectoryKind::kStatic:
+      break;
+    case TrajectoryKind::kLinear:
+      c->linear_end = ParsePose(n.Child("end_pose"));
+      break;
     case TrajectoryKind::kOrbit:
       if (auto o = n.Optional("orbit")) {
         c->orbit_center = o->GetVector3("center_m", c->orbit_center);
         c->orbit_axis = o->GetVector3("axis", c->orbit_axis);
         if (c->orbit_axis.norm() < 1e-9) o->Child("axis").Fail("axis must be non-zero");
         c->orbit_axis.normalize();
-        c->orbit_sweep_rad = o->GetDoubleIn("sweep_deg", c->orbit_sweep_rad / kDegToRad, -3600,
-                                            3600) *
-                             kDegToRad;
+        c->orbit_sweep_rad =
+            o->GetDoubleIn("sweep_deg", c->orbit_sweep_rad / kDegToRad, -3600, 3600) * kDegToRad;
       }
       break;
     case TrajectoryKind::kHandheld:
@@ -196,8 +209,8 @@ void ParseCamera(const ConfigNode& n, CameraDescription* c, const Scene& scene) 
         c->handheld_speed_m_per_s =
             h->GetDoubleIn("speed_m_per_s", c->handheld_speed_m_per_s, 0, 2);
         c->handheld_angular_speed_rad_per_s =
-            h->GetDoubleIn("angular_speed_deg_per_s", c->handheld_angular_speed_rad_per_s / kDegToRad,
-                           0, 90) *
+            h->GetDoubleIn("angular_speed_deg_per_s",
+                           c->handheld_angular_speed_rad_per_s / kDegToRad, 0, 90) *
             kDegToRad;
         c->handheld_smoothing_s = h->GetDoubleIn("smoothing_s", c->handheld_smoothing_s, 0.05, 60);
         c->handheld_seed = static_cast<std::uint64_t>(h->GetIntIn("seed", 0, 0, kBig));
@@ -207,7 +220,8 @@ void ParseCamera(const ConfigNode& n, CameraDescription* c, const Scene& scene) 
       const ConfigNode p = n.Child("path");
       std::filesystem::path path = p.AsString();
       if (path.is_relative()) path = scene.directory / path;
-      if (!std::filesystem::is_regular_file(path)) p.Fail("trajectory file not found: " + path.string());
+      if (!std::filesystem::is_regular_file(path))
+        p.Fail("trajectory file not found: " + path.string());
       c->path = path;
       break;
     }
@@ -215,12 +229,15 @@ void ParseCamera(const ConfigNode& n, CameraDescription* c, const Scene& scene) 
 }
 
 void ParseRender(const ConfigNode& n, RenderDescription* r) {
-  r->samples_per_pixel = static_cast<int>(n.GetIntIn("samples_per_pixel", r->samples_per_pixel, 1, 1024));
+  r->samples_per_pixel =
+      static_cast<int>(n.GetIntIn("samples_per_pixel", r->samples_per_pixel, 1, 1024));
   r->noise = n.GetBool("noise", r->noise);
   r->multipath = n.GetBool("multipath", r->multipath);
-  r->seed = static_cast<std::uint64_t>(n.GetIntIn("seed", static_cast<long long>(r->seed), 0, kBig));
+  r->seed =
+      static_cast<std::uint64_t>(n.GetIntIn("seed", static_cast<long long>(r->seed), 0, kBig));
   if (auto b = n.Optional("backscatter")) {
-    r->backscatter.pixel_step = static_cast<int>(b->GetIntIn("pixel_step", r->backscatter.pixel_step, 1, 64));
+    r->backscatter.pixel_step =
+        static_cast<int>(b->GetIntIn("pixel_step", r->backscatter.pixel_step, 1, 64));
     r->backscatter.distance_knots =
         static_cast<int>(b->GetIntIn("distance_knots", r->backscatter.distance_knots, 8, 1024));
   }
@@ -246,7 +263,8 @@ Scene ParseDocument(ConfigDocument& doc, const std::filesystem::path& file,
   } else if (!scene.medium.absorption_per_m &&
              !(scene.sensor.wavelength_m >= kKouTableMinWavelength_m &&
                scene.sensor.wavelength_m <= kKouTableMaxWavelength_m)) {
-    root.Child("sensor").Child("wavelength_nm")
+    root.Child("sensor")
+        .Child("wavelength_nm")
         .Fail("water absorption is tabulated for 700-1000 nm; set medium.absorption_per_m");
   }
   const ConfigNode objects = root.Child("objects");
@@ -270,7 +288,8 @@ Scene ParseDocument(ConfigDocument& doc, const std::filesystem::path& file,
 }  // namespace
 
 Scene LoadScene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
-  if (!std::filesystem::exists(file)) throw InputError(file.string(), 0, "", "scene file not found");
+  if (!std::filesystem::exists(file))
+    throw InputError(file.string(), 0, "", "scene file not found");
   ConfigDocument doc = ConfigDocument::Load(file.string());
   doc.ApplyOverrides(overrides);
   std::filesystem::path dir = file.parent_path();
@@ -279,7 +298,8 @@ Scene LoadScene(const std::filesystem::path& file, const std::vector<std::string
 }
 
 Scene ParseScene(const std::string& text, const std::string& name,
-                 const std::filesystem::path& directory, const std::vector<std::string>& overrides) {
+                 const std::filesystem::path& directory,
+                 const std::vector<std::string>& overrides) {
   ConfigDocument doc = ConfigDocument::Parse(text, name);
   doc.ApplyOverrides(overrides);
   return ParseDocument(doc, name, directory);
@@ -297,8 +317,10 @@ ResolvedOptics ResolveOptics(const Scene& scene) {
   // Port: PMMA from Sultanova's fit unless overridden (overrides are relative to air).
   r.port_n_phase_vacuum = PmmaPhaseIndex(l);
   r.port_n_group_vacuum = PmmaGroupIndex(l);
-  r.port.n_phase = scene.housing.port_n_phase.value_or(r.port_n_phase_vacuum / r.air_n_phase_vacuum);
-  r.port.n_group = scene.housing.port_n_group.value_or(r.port_n_group_vacuum / r.air_n_group_vacuum);
+  r.port.n_phase =
+      scene.housing.port_n_phase.value_or(r.port_n_phase_vacuum / r.air_n_phase_vacuum);
+  r.port.n_group =
+      scene.housing.port_n_group.value_or(r.port_n_group_vacuum / r.air_n_group_vacuum);
   if (scene.housing.port_n_phase) r.port_n_phase_vacuum = r.port.n_phase * r.air_n_phase_vacuum;
   if (scene.housing.port_n_group) r.port_n_group_vacuum = r.port.n_group * r.air_n_group_vacuum;
 
@@ -314,11 +336,10 @@ ResolvedOptics ResolveOptics(const Scene& scene) {
   r.outside.n_group = m.n_group.value_or(r.outside_n_group_vacuum / r.air_n_group_vacuum);
   if (m.n_phase) r.outside_n_phase_vacuum = r.outside.n_phase * r.air_n_phase_vacuum;
   if (m.n_group) r.outside_n_group_vacuum = r.outside.n_group * r.air_n_group_vacuum;
-  r.outside.absorption_per_m =
-      m.absorption_per_m.value_or(m.kind == "water"
-                                      ? PureWaterAbsorption_per_m(
-                                            l, t, m.absorption_temperature_coeff_per_m_per_k)
-                                      : 0.0);
+  r.outside.absorption_per_m = m.absorption_per_m.value_or(
+      m.kind == "water"
+          ? PureWaterAbsorption_per_m(l, t, m.absorption_temperature_coeff_per_m_per_k)
+          : 0.0);
   double b = m.scattering_per_m;
   if (m.scattering_reference_m) b *= *m.scattering_reference_m / l;  // lambda^-1 scaling
   r.outside.scattering_per_m = b;

@@ -104,7 +104,9 @@ std::vector<TimedPose> MakeTrajectory(const CameraDescription& c, int frames, st
     p.timestamp_s = i / c.fps;
     const double f = frames > 1 ? static_cast<double>(i) / (frames - 1) : 0.0;
     switch (c.trajectory) {
-      case TrajectoryKind::kStatic: p.world_from_camera = c.world_from_camera; break;
+      case TrajectoryKind::kStatic:
+        p.world_from_camera = c.world_from_camera;
+        break;
       case TrajectoryKind::kLinear:
         p.world_from_camera = Interpolate(c.world_from_camera, c.linear_end, f);
         break;
@@ -125,7 +127,8 @@ std::vector<TimedPose> MakeTrajectory(const CameraDescription& c, int frames, st
         p.world_from_camera.rotation = c.world_from_camera.rotation * FromRotationVector(dr);
         break;
       }
-      case TrajectoryKind::kFile: break;
+      case TrajectoryKind::kFile:
+        break;
     }
     p.world_from_camera.rotation.normalize();
     out.push_back(p);

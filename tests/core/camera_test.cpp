@@ -32,8 +32,9 @@ TEST(Camera, UndistortAgreesWithOpenCv) {
   std::vector<cv::Point2d> px, und;
   for (int v = 0; v < k.height_px; v += 13)
     for (int u = 0; u < k.width_px; u += 17) px.emplace_back(u, v);
-  cv::undistortPoints(px, und, cam, dist, cv::noArray(), cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-15));
+  cv::undistortPoints(
+      px, und, cam, dist, cv::noArray(), cv::noArray(),
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-15));
   for (std::size_t i = 0; i < px.size(); ++i) {
     const UndistortResult r = Undistort(k, DistortedFromPixel(k, px[i].x, px[i].y));
     EXPECT_NEAR(r.xu.x(), und[i].x, 1e-8);

@@ -18,7 +18,8 @@ std::string ErrorOf(const std::function<void()>& f) {
 }
 
 TEST(Config, ReadsTypedValuesWithDefaults) {
-  ConfigDocument doc = ConfigDocument::Parse("a: 1.5\nb: {c: 3, d: true, e: auto}\nl: [1, 2, 3]\n", "x.yaml");
+  ConfigDocument doc =
+      ConfigDocument::Parse("a: 1.5\nb: {c: 3, d: true, e: auto}\nl: [1, 2, 3]\n", "x.yaml");
   ConfigNode r = doc.Root();
   EXPECT_DOUBLE_EQ(r.GetDouble("a", 0), 1.5);
   EXPECT_DOUBLE_EQ(r.GetDouble("missing", 7), 7);
@@ -32,7 +33,8 @@ TEST(Config, ReadsTypedValuesWithDefaults) {
 
 TEST(Config, UnknownKeyNamesFileLineAndKey) {
   // Oracle: the key "thicknes_m" is on line 3 of the document.
-  ConfigDocument doc = ConfigDocument::Parse("housing:\n  air_gap_m: 0.002\n  thicknes_m: 3\n", "s.yaml");
+  ConfigDocument doc =
+      ConfigDocument::Parse("housing:\n  air_gap_m: 0.002\n  thicknes_m: 3\n", "s.yaml");
   doc.Root().Child("housing").GetDouble("air_gap_m", 0);
   const std::string e = ErrorOf([&] { doc.RequireAllKeysRead(); });
   EXPECT_EQ(e, "s.yaml:3: housing.thicknes_m: unknown key");
@@ -42,7 +44,8 @@ TEST(Config, TypeAndRangeErrorsNameTheLine) {
   ConfigDocument doc = ConfigDocument::Parse("x: 1\ny: abc\nz: -2\n", "t.yaml");
   ConfigNode r = doc.Root();
   EXPECT_EQ(ErrorOf([&] { r.GetDouble("y", 0); }), "t.yaml:2: y: expected a number, got 'abc'");
-  EXPECT_EQ(ErrorOf([&] { r.GetDoubleIn("z", 0, 0, 1); }), "t.yaml:3: z: value -2 must be in [0, 1]");
+  EXPECT_EQ(ErrorOf([&] { r.GetDoubleIn("z", 0, 0, 1); }),
+            "t.yaml:3: z: value -2 must be in [0, 1]");
   EXPECT_EQ(ErrorOf([&] { r.Child("w"); }), "t.yaml:1: missing required key 'w'");
 }
 
@@ -66,14 +69,17 @@ TEST(Config, OverridesEditTheDocument) {
   // An override of an unknown key is reported as coming from --set.
   r.Child("l").Elements()[0].GetInt("x", 0);
   EXPECT_EQ(ErrorOf([&] { doc.RequireAllKeysRead(); }), "--set n.m: n: unknown key");
-  EXPECT_EQ(ErrorOf([&] { doc.ApplyOverrides({"novalue"}); }), "--set novalue: expected key.path=value");
-  EXPECT_NE(ErrorOf([&] { doc.ApplyOverrides({"l.5.x=1"}); }).find("out of range"), std::string::npos);
+  EXPECT_EQ(ErrorOf([&] { doc.ApplyOverrides({"novalue"}); }),
+            "--set novalue: expected key.path=value");
+  EXPECT_NE(ErrorOf([&] { doc.ApplyOverrides({"l.5.x=1"}); }).find("out of range"),
+            std::string::npos);
 }
 
 TEST(Config, ValueErrorsInOverridesNameTheOverride) {
   ConfigDocument doc = ConfigDocument::Parse("a: 1\n", "o.yaml");
   doc.ApplyOverrides({"a=oops"});
-  EXPECT_EQ(ErrorOf([&] { doc.Root().GetDouble("a", 0); }), "--set a: a: expected a number, got 'oops'");
+  EXPECT_EQ(ErrorOf([&] { doc.Root().GetDouble("a", 0); }),
+            "--set a: a: expected a number, got 'oops'");
 }
 
 }  // namespace

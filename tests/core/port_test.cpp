@@ -84,7 +84,8 @@ TEST(Port, FresnelAtNormalIncidence) {
   EXPECT_NEAR(1 - FresnelTransmittance(1.4835, 1.3278, 1, 1), 0.0031, 0.0002);
   // Energy conservation at oblique incidence: T in (0, 1], and symmetric in direction.
   const double ci = std::cos(0.6), ct = std::sqrt(1 - std::pow(std::sin(0.6) / 1.5, 2));
-  EXPECT_NEAR(FresnelTransmittance(1.0, 1.5, ci, ct), FresnelTransmittance(1.5, 1.0, ct, ci), 1e-15);
+  EXPECT_NEAR(FresnelTransmittance(1.0, 1.5, ci, ct), FresnelTransmittance(1.5, 1.0, ct, ci),
+              1e-15);
 }
 
 TEST(Port, ConnectFindsTheRayThroughAPoint) {
@@ -99,11 +100,13 @@ TEST(Port, ConnectFindsTheRayThroughAPoint) {
             Eigen::Vector3d(-0.6, 0.4, 0.7), Eigen::Vector3d(0.01, 0.0, 0.008)}) {
         const FlatPort::Connection c = port.Connect(origin, p, false);
         ASSERT_EQ(c.status, RayStatus::kOk);
-        const Eigen::Vector3d reached = c.trace.exit_point + c.outside_length_m * c.trace.direction_out;
+        const Eigen::Vector3d reached =
+            c.trace.exit_point + c.outside_length_m * c.trace.direction_out;
         EXPECT_LT((reached - p).norm(), 1e-10);
-        EXPECT_NEAR(c.group_path_m,
-                    c.trace.group_path_to_exit_m + o.outside.n_group * (p - c.trace.exit_point).norm(),
-                    1e-12);
+        EXPECT_NEAR(
+            c.group_path_m,
+            c.trace.group_path_to_exit_m + o.outside.n_group * (p - c.trace.exit_point).norm(),
+            1e-12);
       }
     }
   }

@@ -52,7 +52,8 @@ TEST(Radiometry, OnAxisReturnUnderWaterInClosedForm) {
   RefractiveCamera::PixelRay axis;
   axis.trace = port.TraceFromCamera(Eigen::Vector3d::UnitZ());
   const double s = 0.5, np = 1.4831, nw = 1.3274;
-  const double t_face = (1 - std::pow((1 - np) / (1 + np), 2)) * (1 - std::pow((np - nw) / (np + nw), 2));
+  const double t_face =
+      (1 - std::pow((1 - np) / (1 + np), 2)) * (1 - std::pow((np - nw) / (np + nw), 2));
   const double r_eff = 0.002 + 0.003 / np + s / nw;
   const double expected = o.signal_e_at_1m * t_face * t_face * 0.5 * std::exp(-2 * 4.17 * s) /
                           (r_eff * r_eff * nw * nw);
@@ -93,7 +94,8 @@ TEST(Radiometry, BackscatterTableMatchesDirectIntegration) {
           const double strength = cf * beta * e.irradiance * std::exp(-c * s) * ds;
           const double rt = e.path_m + cam.port().PathAtOutsideLength(ray.trace, s);
           for (int f = 0; f < kNumFrequencies; ++f)
-            direct[f] += std::polar(strength, 2 * kPi * rt * mod.frequency_hz[f] / mod.speed_of_light_m_per_s);
+            direct[f] += std::polar(
+                strength, 2 * kPi * rt * mod.frequency_hz[f] / mod.speed_of_light_m_per_s);
           dc_direct += strength;
         }
         PhasorTriple tab{};
@@ -101,7 +103,8 @@ TEST(Radiometry, BackscatterTableMatchesDirectIntegration) {
         table.Accumulate(u, v, s_end, &tab, &dc_tab);
         EXPECT_NEAR(dc_tab, dc_direct, 5e-3 * dc_whole) << u << " " << s_end;
         for (int f = 0; f < kNumFrequencies; ++f)
-          EXPECT_LT(std::abs(tab[f] - direct[f]), 5e-3 * dc_whole) << u << " " << s_end << " f" << f;
+          EXPECT_LT(std::abs(tab[f] - direct[f]), 5e-3 * dc_whole)
+              << u << " " << s_end << " f" << f;
       }
     }
   }

@@ -48,7 +48,9 @@ void CheckRoundTrip(const RefractiveCamera& cam) {
   EXPECT_LT(worst_pixel, 1e-6);
 }
 
-TEST(RefractiveCamera, InverseRoundTripUnderWater) { CheckRoundTrip(RefractiveCamera(Intrinsics::KinectV2(), UnderWater())); }
+TEST(RefractiveCamera, InverseRoundTripUnderWater) {
+  CheckRoundTrip(RefractiveCamera(Intrinsics::KinectV2(), UnderWater()));
+}
 
 TEST(RefractiveCamera, InverseRoundTripTiltedPortWithTangentialDistortion) {
   Intrinsics k = Intrinsics::KinectV2();

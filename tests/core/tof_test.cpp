@@ -54,10 +54,14 @@ TEST(Tof, NoiselessDecodingIsExactOverTheWholeUnambiguousRange) {
 TEST(Tof, ReportedRangeLimits) {
   // Oracle: the device's 0.5 .. 4.5 m limits on reported Z (z_per_path = 1 here).
   const ModulationOptions mod;
-  EXPECT_EQ(Measure(mod, ReturnPhasors(mod, 0.49, 1000), 1000, false, 0).reason, InvalidReason::kTooNear);
-  EXPECT_EQ(Measure(mod, ReturnPhasors(mod, 0.51, 1000), 1000, false, 0).reason, InvalidReason::kValid);
-  EXPECT_EQ(Measure(mod, ReturnPhasors(mod, 4.49, 1000), 1000, false, 0).reason, InvalidReason::kValid);
-  EXPECT_EQ(Measure(mod, ReturnPhasors(mod, 4.51, 1000), 1000, false, 0).reason, InvalidReason::kTooFar);
+  EXPECT_EQ(Measure(mod, ReturnPhasors(mod, 0.49, 1000), 1000, false, 0).reason,
+            InvalidReason::kTooNear);
+  EXPECT_EQ(Measure(mod, ReturnPhasors(mod, 0.51, 1000), 1000, false, 0).reason,
+            InvalidReason::kValid);
+  EXPECT_EQ(Measure(mod, ReturnPhasors(mod, 4.49, 1000), 1000, false, 0).reason,
+            InvalidReason::kValid);
+  EXPECT_EQ(Measure(mod, ReturnPhasors(mod, 4.51, 1000), 1000, false, 0).reason,
+            InvalidReason::kTooFar);
 }
 
 TEST(Tof, AmplitudeThresholds) {
@@ -100,7 +104,8 @@ TEST(Tof, MixedReturnsFlyOrAreRejected) {
 
 TEST(Tof, SaturationIsReported) {
   const ModulationOptions mod;
-  EXPECT_EQ(Measure(mod, ReturnPhasors(mod, 1.0, 6e4), 6e4, false, 0).reason, InvalidReason::kSaturated);
+  EXPECT_EQ(Measure(mod, ReturnPhasors(mod, 1.0, 6e4), 6e4, false, 0).reason,
+            InvalidReason::kSaturated);
 }
 
 TEST(Tof, DepthNoiseMatchesTheShotNoisePrediction) {

@@ -67,10 +67,11 @@ TEST(Effects, ParticlesGiveNearReturnsThatChangeEveryFrame) {
   // salt-and-pepper returns); positions are re-drawn every frame, so the pixels hit differ.
   // 2000 particles of 1 mm radius per m^3 give about 1 % of the pixels a particle in the
   // first 0.5 m (density x area x depth / pixel count).
-  auto sr = MakeRenderer(WallScene(0.6, 0.5),
-                         {"medium.particles.density_per_m3=20000", "medium.particles.radius_m=0.001",
-                          "medium.particles.nir_albedo=0.5", "render.noise=false"},
-                         Roi(0, 0, 512, 424));
+  auto sr =
+      MakeRenderer(WallScene(0.6, 0.5),
+                   {"medium.particles.density_per_m3=20000", "medium.particles.radius_m=0.001",
+                    "medium.particles.nir_albedo=0.5", "render.noise=false"},
+                   Roi(0, 0, 512, 424));
   auto clear = MakeRenderer(WallScene(0.6, 0.5), {"render.noise=false"}, Roi(0, 0, 512, 424));
   const RenderedFrame reference = clear.renderer->Render(0, Rigid3{});
   std::vector<std::vector<bool>> near(2);
@@ -99,7 +100,8 @@ TEST(Effects, FlyingPixelsAtDepthEdgesWithSubPixelSamplingOnly) {
   // slightly rotated, in front of a wall at 2 m; noise off to isolate the mixing.
   const std::string scene =
       "format: aquatof-scene/1\nmedium: {kind: air}\nobjects:\n"
-      "  - asset: builtin:pool_wall\n    pose: {translation_m: [-1.5, 0, 1.0], rotation_deg: [0, 0, 8]}\n"
+      "  - asset: builtin:pool_wall\n    pose: {translation_m: [-1.5, 0, 1.0], rotation_deg: [0, "
+      "0, 8]}\n"
       "  - asset: builtin:pool_wall\n    pose: {translation_m: [0, 0, 2.0]}\n"
       "render: {samples_per_pixel: 16, noise: false}\n";
   auto count_flying = [&](bool ideal) {
@@ -126,7 +128,8 @@ TEST(Effects, MultipathInACornerMakesDepthLonger) {
   const std::string scene =
       "format: aquatof-scene/1\nmedium: {kind: air}\nobjects:\n"
       "  - asset: builtin:pool_wall\n    pose: {translation_m: [0, 0, 1.2]}\n    nir_albedo: 0.9\n"
-      "  - asset: builtin:pool_wall\n    pose: {translation_m: [0.25, 0, 1.2], rotation_deg: [0, -90, 0]}\n"
+      "  - asset: builtin:pool_wall\n    pose: {translation_m: [0.25, 0, 1.2], rotation_deg: [0, "
+      "-90, 0]}\n"
       "    nir_albedo: 0.9\n"
       "render: {samples_per_pixel: 16, noise: false}\n";
   auto off = MakeRenderer(scene, {}, Roi(200, 180, 60, 60));
@@ -141,8 +144,8 @@ TEST(Effects, MultipathInACornerMakesDepthLonger) {
 }
 
 double HousingBlockedFraction(double gap_m) {
-  auto sr = MakeRenderer(WallScene(0.5, 0.5, "air"),
-                         {"housing.air_gap_m=" + std::to_string(gap_m)}, Roi(0, 0, 512, 424, true));
+  auto sr = MakeRenderer(WallScene(0.5, 0.5, "air"), {"housing.air_gap_m=" + std::to_string(gap_m)},
+                         Roi(0, 0, 512, 424, true));
   const RenderedFrame fr = sr.renderer->Render(0, Rigid3{});
   std::size_t blocked = 0;
   for (float r : fr.invalid_reason) blocked += r == static_cast<float>(InvalidReason::kHousing);
@@ -190,7 +193,8 @@ TEST(Effects, FramesDifferWhereNoiseIsOn) {
   const RenderedFrame a = sr.renderer->Render(0, Rigid3{}), b = sr.renderer->Render(1, Rigid3{});
   EXPECT_NE(a.depth_m, b.depth_m);
   auto quiet = MakeRenderer(WallScene(0.5, 0.5), {"render.noise=false"}, Roi(236, 192, 41, 41));
-  EXPECT_EQ(quiet.renderer->Render(0, Rigid3{}).depth_m, quiet.renderer->Render(1, Rigid3{}).depth_m);
+  EXPECT_EQ(quiet.renderer->Render(0, Rigid3{}).depth_m,
+            quiet.renderer->Render(1, Rigid3{}).depth_m);
 }
 
 }  // namespace

@@ -66,8 +66,9 @@ void CheckIdeal(const std::vector<std::string>& overrides, const Eigen::Vector3d
   std::vector<cv::Point2d> px, und;
   for (int v = 0; v < k.height_px; ++v)
     for (int u = 0; u < k.width_px; ++u) px.emplace_back(u, v);
-  cv::undistortPoints(px, und, cam, dist, cv::noArray(), cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-15));
+  cv::undistortPoints(
+      px, und, cam, dist, cv::noArray(), cv::noArray(),
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-15));
   double worst_z = 0, worst_point = 0;
   std::size_t compared = 0;
   for (std::size_t i = 0; i < px.size(); ++i) {
@@ -78,9 +79,9 @@ void CheckIdeal(const std::vector<std::string>& overrides, const Eigen::Vector3d
     const std::size_t idx = f.index(u, v);
     ASSERT_TRUE(p.ok);
     // true_x/y/z: the hit of the pixel-centre ray, whatever the device reports.
-    worst_point = std::max(
-        worst_point,
-        (Eigen::Vector3d(f.true_x[idx], f.true_y[idx], f.true_z[idx]) - p.point).norm());
+    worst_point =
+        std::max(worst_point,
+                 (Eigen::Vector3d(f.true_x[idx], f.true_y[idx], f.true_z[idx]) - p.point).norm());
     const bool in_range = p.reported_z > 0.5 && p.reported_z < 4.5;
     if (!in_range) {
       // Only pixels safely inside the device limits are compared; the limits are tested in core.
@@ -103,11 +104,10 @@ TEST(IdealRender, PerpendicularPlaneBehindTheDefaultHousing) {
 TEST(IdealRender, TiltedPlaneBehindATiltedPortWithDistortion) {
   // Port tilted 3 deg about x then -2 deg about y; the wall tilted 10 deg about y and 5 about x;
   // the default intrinsics carry radial distortion, and tangential terms are added.
-  const Eigen::Vector3d n =
-      (Eigen::AngleAxisd(-2 * kDegToRad, Eigen::Vector3d::UnitY()) *
-       Eigen::AngleAxisd(3 * kDegToRad, Eigen::Vector3d::UnitX()))
-          .toRotationMatrix() *
-      Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d n = (Eigen::AngleAxisd(-2 * kDegToRad, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(3 * kDegToRad, Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix() *
+                            Eigen::Vector3d::UnitZ();
   CheckIdeal({"housing.tilt_deg=[3, -2]", "objects.0.pose.rotation_deg=[5, 10, 0]",
               "objects.0.pose.translation_m=[0.02, -0.01, 0.55]", "sensor.intrinsics.p1=0.001",
               "sensor.intrinsics.p2=-0.0008"},
@@ -132,7 +132,9 @@ TEST(IdealRender, ShortcutIsTheDecoder) {
   for (std::size_t i = 0; i < fa.depth_m.size(); ++i) {
     EXPECT_EQ(fa.invalid_reason[i], fb.invalid_reason[i]) << i;
     EXPECT_NEAR(fa.depth_m[i], fb.depth_m[i], 1e-7) << i;
-    EXPECT_NEAR(fa.amplitude_dn[i], fb.amplitude_dn[i], 1e-4 * (1 + static_cast<double>(fb.amplitude_dn[i]))) << i;
+    EXPECT_NEAR(fa.amplitude_dn[i], fb.amplitude_dn[i],
+                1e-4 * (1 + static_cast<double>(fb.amplitude_dn[i])))
+        << i;
     valid += fa.depth_m[i] > 0;
   }
   EXPECT_GT(valid, fa.depth_m.size() / 2);

@@ -15,7 +15,8 @@ struct SceneRenderer {
   std::unique_ptr<Renderer> renderer;
 };
 
-inline SceneRenderer MakeRenderer(const std::string& yaml, const std::vector<std::string>& overrides,
+inline SceneRenderer MakeRenderer(const std::string& yaml,
+                                  const std::vector<std::string>& overrides,
                                   const RenderSettings& settings) {
   SceneRenderer out;
   out.scene = ParseScene(yaml, "test-scene.yaml", ".", overrides);

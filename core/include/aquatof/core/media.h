@@ -39,9 +39,9 @@ double AirGroupIndex(double wavelength_m, double temperature_c);
 // physics.md gives about +0.015 m^-1 per K near 835 nm (the Kinect band) as the default.
 inline constexpr double kKouReferenceTemperature_c = 22.0;
 inline constexpr double kWaterAbsorptionTemperatureCoeffDefault_per_m_per_k = 0.015;
-double PureWaterAbsorption_per_m(double wavelength_m, double temperature_c,
-                                 double temperature_coeff_per_m_per_k =
-                                     kWaterAbsorptionTemperatureCoeffDefault_per_m_per_k);
+double PureWaterAbsorption_per_m(
+    double wavelength_m, double temperature_c,
+    double temperature_coeff_per_m_per_k = kWaterAbsorptionTemperatureCoeffDefault_per_m_per_k);
 inline constexpr double kKouTableMinWavelength_m = 700e-9;
 inline constexpr double kKouTableMaxWavelength_m = 1000e-9;
 

@@ -13,10 +13,10 @@ namespace aquatof {
 
 enum class RayStatus : std::uint8_t {
   kOk = 0,
-  kBlockedByFrame = 1,            // outside the port window: the ray hits the housing frame
-  kTotalInternalReflection = 2,   // guard; cannot happen for a camera in air behind the layers
-  kMissesPort = 3,                // travels away from (or parallel to) the port
-  kPointNotBeyondPort = 4,        // Connect(): the target is not in the outside medium
+  kBlockedByFrame = 1,           // outside the port window: the ray hits the housing frame
+  kTotalInternalReflection = 2,  // guard; cannot happen for a camera in air behind the layers
+  kMissesPort = 3,               // travels away from (or parallel to) the port
+  kPointNotBeyondPort = 4,       // Connect(): the target is not in the outside medium
 };
 const char* ToString(RayStatus status);
 
@@ -71,8 +71,8 @@ class FlatPort {
     Eigen::Vector3d direction_out = Eigen::Vector3d::Zero();  // unit, in the outside medium
     double group_path_to_exit_m = 0;  // one-way group optical path origin -> exit_point
     double cos_air = 1, cos_port = 1, cos_out = 1;  // direction cosines to the port normal
-    double transmittance = 1;  // one-way Fresnel transmittance of both faces
-    double axial_air_m = 0;    // air distance from the origin to the inner face, along normal
+    double transmittance = 1;                       // one-way Fresnel transmittance of both faces
+    double axial_air_m = 0;  // air distance from the origin to the inner face, along normal
   };
 
   // Trace from the centre of projection (origin of the camera frame); applies the window.

@@ -22,9 +22,10 @@ namespace aquatof {
 
 struct RadiometryOptions {
   // Signal, in electrons per correlation sample, of the return of an albedo-1 Lambertian wall
-  // 1 m in front of a bare camera in air, on the optical axis. Calibrated so that the defaults reproduce the
-  // thesis's under-water working range (valid to ~0.65 m actual, Table 3.2 / Fig. 4.1) and
-  // an in-air depth noise of ~2 mm at 1 m (see README, "Calibration of the sensor model").
+  // 1 m in front of a bare camera in air, on the optical axis. Calibrated so that the defaults
+  // reproduce the thesis's under-water working range (valid to ~0.65 m actual, Table 3.2 /
+  // Fig. 4.1) and an in-air depth noise of ~2 mm at 1 m (see README, "Calibration of the sensor
+  // model").
   double signal_e_at_1m = 15600.0;  // see the comment above
   // Emitter profile I(theta)/I(0) = exp(-ln 2 (theta / half_power)^exponent), theta the angle
   // of the emitted ray (in air) to the optical axis: a flat-topped illuminator shaped to the
@@ -46,8 +47,8 @@ double EmitterRelativeIntensity(const RadiometryOptions& o, double angle_to_axis
 // Light from the emitter arriving at a point in the outside medium.
 struct Illumination {
   bool lit = false;
-  double irradiance = 0;      // relative intensity * transmittance / spreading * attenuation
-  double path_m = 0;          // one-way group path emitter -> point
+  double irradiance = 0;  // relative intensity * transmittance / spreading * attenuation
+  double path_m = 0;      // one-way group path emitter -> point
   Eigen::Vector3d direction_to_emitter = Eigen::Vector3d::Zero();  // unit, at the point
 };
 
@@ -93,7 +94,7 @@ class Radiometry {
 class BackscatterTable {
  public:
   struct Options {
-    int pixel_step = 8;     // grid spacing in pixels
+    int pixel_step = 8;  // grid spacing in pixels
     int distance_knots = 64;
     double first_knot_m = 0.005;  // knot spacing grows geometrically from about this
     void Check() const;

@@ -26,13 +26,13 @@ using PhasorTriple = std::array<Phasor, kNumFrequencies>;
 // Why a pixel has no depth. Stored as a float code in the EXR's invalid_reason channel.
 enum class InvalidReason : std::uint8_t {
   kValid = 0,
-  kNoReturn = 1,         // nothing returned any signal (no hit, or the signal is exactly zero)
-  kLowAmplitude = 2,     // an amplitude threshold rejected it
-  kInconsistent = 3,     // the three frequencies disagree (unwrapping consistency test)
-  kTooNear = 4,          // reported Z below the device's minimum (0.5 m)
-  kTooFar = 5,           // reported Z above the device's maximum (4.5 m)
-  kSaturated = 6,        // a correlation sample reached full well
-  kHousing = 7,          // the pixel's ray hits the housing frame instead of the window
+  kNoReturn = 1,      // nothing returned any signal (no hit, or the signal is exactly zero)
+  kLowAmplitude = 2,  // an amplitude threshold rejected it
+  kInconsistent = 3,  // the three frequencies disagree (unwrapping consistency test)
+  kTooNear = 4,       // reported Z below the device's minimum (0.5 m)
+  kTooFar = 5,        // reported Z above the device's maximum (4.5 m)
+  kSaturated = 6,     // a correlation sample reached full well
+  kHousing = 7,       // the pixel's ray hits the housing frame instead of the window
   kTotalInternalReflection = 8,
 };
 const char* ToString(InvalidReason reason);
@@ -67,10 +67,10 @@ class PhasorGenerator {
 };
 
 struct SensorNoiseOptions {
-  double gain_e_per_dn = 16.0;     // electrons per digital number (DN) of amplitude and samples
-  double read_noise_e = 10.0;      // Gaussian read noise per correlation sample, electrons
-  double ambient_e = 100.0;        // ambient light + dark signal per correlation sample, electrons
-  double full_well_e = 100000.0;   // a correlation sample at or above this is saturated
+  double gain_e_per_dn = 16.0;    // electrons per digital number (DN) of amplitude and samples
+  double read_noise_e = 10.0;     // Gaussian read noise per correlation sample, electrons
+  double ambient_e = 100.0;       // ambient light + dark signal per correlation sample, electrons
+  double full_well_e = 100000.0;  // a correlation sample at or above this is saturated
   double modulation_contrast = 1.0;  // AC amplitude / DC of a return, in (0, 1]
   void Check() const;
 };

@@ -19,8 +19,8 @@ struct RenderJob {
   std::filesystem::path scene_file;
   std::vector<std::string> overrides;  // --set
   std::filesystem::path out;
-  std::optional<int> frames;           // --frames (else camera.frames)
-  std::optional<std::uint64_t> seed;   // --seed (else render.seed)
+  std::optional<int> frames;          // --frames (else camera.frames)
+  std::optional<std::uint64_t> seed;  // --seed (else render.seed)
   bool ideal = false;
   bool raw = false;
   bool force = false;

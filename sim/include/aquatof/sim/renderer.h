@@ -27,10 +27,10 @@ struct RenderSettings {
 
 struct RenderedFrame {
   int width = 0, height = 0;
-  std::vector<float> depth_m;         // reported Z, 0 = invalid (mm-quantised unless ideal)
-  std::vector<float> amplitude_dn;    // mean amplitude of the three frequencies
+  std::vector<float> depth_m;                 // reported Z, 0 = invalid (mm-quantised unless ideal)
+  std::vector<float> amplitude_dn;            // mean amplitude of the three frequencies
   std::vector<float> true_x, true_y, true_z;  // camera-frame hit of the pixel-centre ray, 0 = none
-  std::vector<float> invalid_reason;  // InvalidReason codes
+  std::vector<float> invalid_reason;          // InvalidReason codes
   std::array<std::vector<float>, kNumFrequencies * kNumPhaseSteps> raw;  // c80_0 .. c120_2, DN
   std::size_t index(int u, int v) const { return static_cast<std::size_t>(v) * width + u; }
 };

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "aquatof/core/camera.h"
+#include "aquatof/core/constants.h"
 #include "aquatof/core/port.h"
 #include "aquatof/core/radiometry.h"
 #include "aquatof/core/rigid.h"
@@ -56,15 +57,15 @@ struct MediumDescription {
   std::optional<double> absorption_per_m;  // nullopt = auto (Kou 1993 + temperature)
   double absorption_temperature_coeff_per_m_per_k =
       kWaterAbsorptionTemperatureCoeffDefault_per_m_per_k;
-  double scattering_per_m = 0;                     // b at the reference wavelength
-  std::optional<double> scattering_reference_m;    // nullopt = b is given at the sensor wavelength
-  std::optional<double> n_phase;  // overrides, relative to air
+  double scattering_per_m = 0;                   // b at the reference wavelength
+  std::optional<double> scattering_reference_m;  // nullopt = b is given at the sensor wavelength
+  std::optional<double> n_phase;                 // overrides, relative to air
   std::optional<double> n_group;
   ParticleDescription particles;
 };
 
 struct ObjectDescription {
-  std::string asset;                 // "builtin:NAME" or a glTF path relative to the scene file
+  std::string asset;  // "builtin:NAME" or a glTF path relative to the scene file
   Rigid3 world_from_object;
   std::optional<double> nir_albedo;  // overrides the asset's own albedo when given
   std::string where;                 // "FILE:LINE" of the entry, for error messages
@@ -77,7 +78,7 @@ struct CameraDescription {
   TrajectoryKind trajectory = TrajectoryKind::kStatic;
   int frames = 1;  // for file trajectories: every pose of the file unless given
   bool frames_given = false;
-  double fps = 30.0;  // timestamps are frame / fps (file: the file's timestamps)
+  double fps = 30.0;         // timestamps are frame / fps (file: the file's timestamps)
   Rigid3 world_from_camera;  // the start pose
   // linear: the pose at the last frame.
   Rigid3 linear_end;
@@ -86,10 +87,10 @@ struct CameraDescription {
   // the start pose's position fixes the radius and height.
   Eigen::Vector3d orbit_center = Eigen::Vector3d(0, 0, 0.5);
   Eigen::Vector3d orbit_axis = Eigen::Vector3d(0, -1, 0);
-  double orbit_sweep_rad = 0.5;
+  double orbit_sweep_rad = 30.0 * kDegToRad;
   // handheld: a smooth seeded random walk about the start pose (band-limited noise).
   double handheld_speed_m_per_s = 0.03;
-  double handheld_angular_speed_rad_per_s = 0.05;
+  double handheld_angular_speed_rad_per_s = 3.0 * kDegToRad;
   double handheld_smoothing_s = 0.5;
   std::uint64_t handheld_seed = 0;  // 0 = derive from render.seed
   // file: TUM poses.
@@ -127,9 +128,9 @@ Scene ParseScene(const std::string& text, const std::string& name,
 struct ResolvedOptics {
   double wavelength_m = 0;
   double air_n_phase_vacuum = 1, air_n_group_vacuum = 1;
-  MediumOptics port;                 // relative to air
+  MediumOptics port;  // relative to air
   double port_n_phase_vacuum = 1, port_n_group_vacuum = 1;
-  MediumOptics outside;              // relative to air
+  MediumOptics outside;  // relative to air
   double outside_n_phase_vacuum = 1, outside_n_group_vacuum = 1;
   double speed_of_light_air_m_per_s = 0;
 };
