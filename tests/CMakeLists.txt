@@ -8,6 +8,8 @@ function(aquatof_add_test_module module)
   endif()
   add_executable(${module}_tests ${sources})
   target_link_libraries(${module}_tests PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  # Shared helpers: #include "common/test_util.h".
+  target_include_directories(${module}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${module}_tests PRIVATE
     AQUATOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     AQUATOF_BINARY="$<TARGET_FILE:aquatof>")

@@ -44,6 +44,12 @@ fs::path HiddenSibling(const fs::path& path, const std::string& tag) {
   return clean.parent_path() / name;
 }
 
+InputError AlreadyExists(const fs::path& path) {
+  return InputError(path.string(), 0, "", "already exists; use --force to overwrite");
+}
+
+}  // namespace
+
 void CreateParentDirectories(const fs::path& path) {
   const fs::path parent = path.parent_path();
   if (parent.empty()) return;
@@ -53,12 +59,6 @@ void CreateParentDirectories(const fs::path& path) {
     throw RuntimeError("cannot create directory " + parent.string() + ": " + ec.message());
   }
 }
-
-InputError AlreadyExists(const fs::path& path) {
-  return InputError(path.string(), 0, "", "already exists; use --force to overwrite");
-}
-
-}  // namespace
 
 fs::path TemporarySibling(const fs::path& path) {
   // The extension is kept last (".depth.tmp-PID-N.png") because some writers (OpenCV) choose

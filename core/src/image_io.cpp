@@ -41,16 +41,6 @@ std::size_t PixelCount(int width, int height) {
   return static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
 }
 
-void CreateParentDirectories(const fs::path& path) {
-  const fs::path parent = path.parent_path();
-  if (parent.empty()) return;
-  std::error_code ec;
-  fs::create_directories(parent, ec);
-  if (ec) {
-    throw RuntimeError("cannot create directory " + parent.string() + ": " + ec.message());
-  }
-}
-
 // PNG (ISO/IEC 15948) chunk CRC: CRC-32 over the chunk type and data.
 std::uint32_t Crc32(const unsigned char* data, std::size_t size) {
   static const auto table = [] {

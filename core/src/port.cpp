@@ -169,16 +169,21 @@ FlatPort::Connection FlatPort::Connect(const Eigen::Vector3d& origin, const Eige
 }
 
 double FlatPort::Spreading(const Trace& tr, double s) const {
+  double sagittal = 0, meridional = 0;
+  SpreadingFactors(tr, s, &sagittal, &meridional);
+  return sagittal * meridional;
+}
+
+void FlatPort::SpreadingFactors(const Trace& tr, double s, double* sagittal,
+                                double* meridional) const {
   const double g = tr.axial_air_m;
   const double t = options_.thickness_m;
   const double n_p = options_.port.n_phase;
   const double n_w = options_.outside.n_phase;
-  const double h_over_sin = g / tr.cos_air + t / (n_p * tr.cos_port) + s / n_w;
-  const double perp =
-      tr.cos_out * (g / (tr.cos_air * tr.cos_air) +
-                    t / (tr.cos_port * tr.cos_port) * tr.cos_air / (n_p * tr.cos_port)) +
-      s * tr.cos_air / (n_w * tr.cos_out);
-  return h_over_sin * perp;
+  *sagittal = g / tr.cos_air + t / (n_p * tr.cos_port) + s / n_w;
+  *meridional = tr.cos_out * (g / (tr.cos_air * tr.cos_air) +
+                              t / (tr.cos_port * tr.cos_port) * tr.cos_air / (n_p * tr.cos_port)) +
+                s * tr.cos_air / (n_w * tr.cos_out);
 }
 
 }  // namespace aquatof

@@ -151,30 +151,67 @@ BackscatterTable::BackscatterTable(const RefractiveCamera& camera, const Radiome
   }
 }
 
-void BackscatterTable::Accumulate(double u, double v, double s_m, PhasorTriple* phasors,
-                                  double* dc_e) const {
+namespace {
+// log2(x) for x >= 1 to ~1e-7 relative (exponent bits + the atanh series of the mantissa): the
+// knot position needs no more, and std::log1p per sample is the table's largest cost.
+inline double FastLog2(double x) {
+  int e = 0;
+  const double m = std::frexp(x, &e);  // x = m 2^e, m in [0.5, 1)
+  const double t = (m - 1.0) / (m + 1.0), t2 = t * t;
+  const double ln_m = 2.0 * t * (1.0 + t2 * (1.0 / 3 + t2 * (1.0 / 5 + t2 * (1.0 / 7 + t2 * (1.0 / 9 + t2 / 11)))));
+  return e + ln_m * 1.4426950408889634;
+}
+}  // namespace
+
+BackscatterTable::PixelWeights BackscatterTable::Weights(double u, double v) const {
+  PixelWeights w;
   const double gx = std::clamp(u / options_.pixel_step, 0.0, static_cast<double>(grid_w_ - 1));
   const double gy = std::clamp(v / options_.pixel_step, 0.0, static_cast<double>(grid_h_ - 1));
   const int i = std::min(static_cast<int>(gx), grid_w_ - 2);
   const int j = std::min(static_cast<int>(gy), grid_h_ - 2);
   const double fx = gx - i, fy = gy - j;
+  w.weight[0] = (1 - fx) * (1 - fy);
+  w.weight[1] = fx * (1 - fy);
+  w.weight[2] = (1 - fx) * fy;
+  w.weight[3] = fx * fy;
+  w.nodes[0] = NodeKnots(i, j);
+  w.nodes[1] = NodeKnots(i + 1, j);
+  w.nodes[2] = NodeKnots(i, j + 1);
+  w.nodes[3] = NodeKnots(i + 1, j + 1);
+  return w;
+}
+
+int BackscatterTable::KnotOf(double s_m, double* fraction) const {
   const int n = options_.distance_knots;
-  const double kf =
-      std::clamp(std::log1p(std::max(s_m, 0.0) / options_.first_knot_m) / knot_log_scale_, 0.0,
-                 static_cast<double>(n - 1));
+  const double kf = std::clamp(FastLog2(1.0 + std::max(s_m, 0.0) / options_.first_knot_m) *
+                                   (0.6931471805599453 / knot_log_scale_),
+                               0.0, static_cast<double>(n - 1));
   const int k = std::min(static_cast<int>(kf), n - 2);
-  const double fk = kf - k;
-  const double weights[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
-  const Knot* nodes[4] = {NodeKnots(i, j), NodeKnots(i + 1, j), NodeKnots(i, j + 1),
-                          NodeKnots(i + 1, j + 1)};
-  for (int c = 0; c < 4; ++c) {
-    const Knot& lo = nodes[c][k];
-    const Knot& hi = nodes[c][k + 1];
-    const double w0 = weights[c] * (1 - fk), w1 = weights[c] * fk;
-    for (int f = 0; f < kNumFrequencies; ++f)
-      (*phasors)[f] += w0 * lo.phasor[f] + w1 * hi.phasor[f];
-    *dc_e += w0 * lo.dc + w1 * hi.dc;
+  *fraction = kf - k;
+  return k;
+}
+
+void BackscatterTable::Cursor::Accumulate(double s_m, PhasorTriple* phasors, double* dc_e) {
+  double fk = 0;
+  const int k = table_->KnotOf(s_m, &fk);
+  if (k != cached_k_) {
+    lo_ = hi_ = Knot{};
+    for (int c = 0; c < 4; ++c) {
+      const Knot& a = weights_.nodes[c][k];
+      const Knot& b = weights_.nodes[c][k + 1];
+      const double w = weights_.weight[c];
+      for (int f = 0; f < kNumFrequencies; ++f) {
+        lo_.phasor[f] += w * a.phasor[f];
+        hi_.phasor[f] += w * b.phasor[f];
+      }
+      lo_.dc += w * a.dc;
+      hi_.dc += w * b.dc;
+    }
+    cached_k_ = k;
   }
+  for (int f = 0; f < kNumFrequencies; ++f)
+    (*phasors)[f] += (1 - fk) * lo_.phasor[f] + fk * hi_.phasor[f];
+  *dc_e += (1 - fk) * lo_.dc + fk * hi_.dc;
 }
 
 }  // namespace aquatof

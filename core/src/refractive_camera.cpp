@@ -44,6 +44,57 @@ RefractiveCamera::RefractiveCamera(const Intrinsics& intrinsics, const FlatPort&
       p.trace = port_.TraceFromCamera(p.dir_air);
     }
   });
+
+  // Sub-pixel Jacobians: central differences between the exact traces of the lattice nodes half
+  // a pixel to either side; a pixel is linear when its four corners and four edge midpoints all
+  // pass the window.
+  jacobians_.resize(pixels_.size());
+  tbb::parallel_for(0, h, [&](int v) {
+    for (int u = 0; u < w; ++u) {
+      auto trace_node = [&](int i, int j) {
+        return port_.TraceFromCamera(
+            RayFromUndistorted(lattice_[static_cast<std::size_t>(j) * lattice_w_ + i]));
+      };
+      const int ci = 2 * u + 1, cj = 2 * v + 1;
+      const FlatPort::Trace l = trace_node(ci - 1, cj), r = trace_node(ci + 1, cj);
+      const FlatPort::Trace t = trace_node(ci, cj - 1), b = trace_node(ci, cj + 1);
+      bool ok = pixels_[static_cast<std::size_t>(v) * w + u].trace.status == RayStatus::kOk &&
+                l.status == RayStatus::kOk && r.status == RayStatus::kOk &&
+                t.status == RayStatus::kOk && b.status == RayStatus::kOk;
+      for (int dj = -1; dj <= 1 && ok; dj += 2)
+        for (int di = -1; di <= 1 && ok; di += 2) ok = trace_node(ci + di, cj + dj).status == RayStatus::kOk;
+      PixelJacobian& jac = jacobians_[static_cast<std::size_t>(v) * w + u];
+      jac.linear = ok;
+      if (!ok) continue;
+      jac.exit_du = (r.exit_point - l.exit_point).cast<float>();
+      jac.exit_dv = (b.exit_point - t.exit_point).cast<float>();
+      jac.dir_du = (r.direction_out - l.direction_out).cast<float>();
+      jac.dir_dv = (b.direction_out - t.direction_out).cast<float>();
+      jac.path_du = static_cast<float>(r.group_path_to_exit_m - l.group_path_to_exit_m);
+      jac.path_dv = static_cast<float>(b.group_path_to_exit_m - t.group_path_to_exit_m);
+    }
+  });
+}
+
+void RefractiveCamera::TraceSample(int u, int v, double du, double dv, SampleRay* out) const {
+  const std::size_t i = static_cast<std::size_t>(v) * intrinsics_.width_px + u;
+  const PixelJacobian& j = jacobians_[i];
+  if (!j.linear) {
+    const FlatPort::Trace tr = port_.TraceFrom(
+        Eigen::Vector3d::Zero(), RayFromUndistorted(UndistortedAt(u + du, v + dv)), true, false);
+    out->status = tr.status;
+    out->exit_point = tr.exit_point;
+    out->direction_out = tr.direction_out;
+    out->group_path_to_exit_m = tr.group_path_to_exit_m;
+    return;
+  }
+  const FlatPort::Trace& c = pixels_[i].trace;
+  out->status = RayStatus::kOk;
+  out->exit_point = c.exit_point + du * j.exit_du.cast<double>() + dv * j.exit_dv.cast<double>();
+  out->direction_out =
+      (c.direction_out + du * j.dir_du.cast<double>() + dv * j.dir_dv.cast<double>()).normalized();
+  out->group_path_to_exit_m = c.group_path_to_exit_m + du * static_cast<double>(j.path_du) +
+                              dv * static_cast<double>(j.path_dv);
 }
 
 Eigen::Vector2d RefractiveCamera::UndistortedAt(double u, double v) const {

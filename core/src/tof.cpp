@@ -117,11 +117,10 @@ Correlations MakeCorrelations(const PhasorTriple& phasors, double dc_signal_e,
                               const RandomStream& rng) {
   Correlations c;
   const double dc = dc_signal_e + noise.ambient_e;
-  // Nine standard normals from five Box-Muller pairs (indices 0..4 of the stream).
-  std::array<double, 10> normal{};
+  // Nine standard normals, by inversion of uniforms 0..8 of the stream.
+  std::array<double, kNumFrequencies * kNumPhaseSteps> normal{};
   if (noisy)
-    for (int i = 0; i < 5; ++i)
-      rng.NormalPair(static_cast<std::uint64_t>(i), &normal[2 * i], &normal[2 * i + 1]);
+    for (std::size_t i = 0; i < normal.size(); ++i) normal[i] = rng.NormalInverse(i);
   const double read2 = noise.read_noise_e * noise.read_noise_e;
   for (int f = 0; f < kNumFrequencies; ++f) {
     const Phasor p = noise.modulation_contrast * phasors[f];

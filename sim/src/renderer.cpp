@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <string>
 
 #include "aquatof/core/constants.h"
@@ -141,7 +142,8 @@ struct Renderer::Impl {
     if (device) rtcReleaseDevice(device);
   }
 
-  RTCScene BuildParticles(int frame_index, std::vector<float>* albedo_out) const;
+  // The frame's particles, and a mask of the pixels whose footprint a particle may touch.
+  RTCScene BuildParticles(int frame_index, std::vector<std::uint8_t>* pixel_mask) const;
   // The frame's pose, as matrices (computed once per frame, not per pixel).
   struct FramePose {
     Eigen::Matrix3d r_wc;
@@ -152,7 +154,7 @@ struct Renderer::Impl {
     Eigen::Vector3d ToCamera(const Eigen::Vector3d& p) const { return r_cw * p + t_cw; }
   };
   void RenderPixel(int u, int v, int frame_index, const FramePose& pose, RTCScene particle_scene,
-                   RenderedFrame* out) const;
+                   const std::vector<std::uint8_t>& particle_mask, RenderedFrame* out) const;
 };
 
 Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
@@ -271,7 +273,8 @@ double Renderer::particle_max_distance_m() const {
   return impl_->particle_max_m;
 }
 
-RTCScene Renderer::Impl::BuildParticles(int frame_index, std::vector<float>* albedo_out) const {
+RTCScene Renderer::Impl::BuildParticles(int frame_index,
+                                        std::vector<std::uint8_t>* pixel_mask) const {
   const Eigen::Vector3d size = particle_box.sizes();
   const double volume = size.prod();
   const RandomStream rng(seed, kStreamParticles, static_cast<std::uint64_t>(frame_index));
@@ -293,12 +296,44 @@ RTCScene Renderer::Impl::BuildParticles(int frame_index, std::vector<float>* alb
     rtcReleaseGeometry(g);
   }
   rtcCommitScene(s);
-  albedo_out->assign(1, static_cast<float>(particles.nir_albedo));
+  // Mark the pixels a particle can touch: project its centre (the refracted ray, ignoring the
+  // window) and mark a disc of 1.5x its angular radius, in pixels, plus 1 pixel (samples lie
+  // within half a pixel of the centre; the lens distortion stretches by < 1.5). The angular
+  // radius is r over the smaller of the two beam-spreading factors (lateral metres per radian).
+  const int w = camera->width(), h = camera->height();
+  pixel_mask->assign(static_cast<std::size_t>(w) * h, settings.exhaustive_particle_rays ? 1 : 0);
+  if (settings.exhaustive_particle_rays || count == 0) return s;
+  const Intrinsics& k = camera->intrinsics();
+  const double focal = std::max(k.fx_px, k.fy_px);
+  for (std::uint64_t i = 0; i < count; ++i) {
+    const std::uint64_t base = 1 + 3 * i;
+    const Eigen::Vector3d p(particle_box.min().x() + size.x() * rng.Uniform(base),
+                            particle_box.min().y() + size.y() * rng.Uniform(base + 1),
+                            particle_box.min().z() + size.z() * rng.Uniform(base + 2));
+    const FlatPort::Connection c = camera->port().Connect(Eigen::Vector3d::Zero(), p, false);
+    if (c.status != RayStatus::kOk || c.dir_air.z() <= 0) continue;
+    double sagittal = 0, meridional = 0;
+    camera->port().SpreadingFactors(c.trace, c.outside_length_m, &sagittal, &meridional);
+    const double radius_px =
+        1.5 * focal * particles.radius_m / std::max(1e-6, std::min(sagittal, meridional)) + 1.0;
+    const Eigen::Vector2d xu(c.dir_air.x() / c.dir_air.z(), c.dir_air.y() / c.dir_air.z());
+    const Eigen::Vector2d px = PixelFromDistorted(k, Distort(k, xu));
+    const int u0 = std::max(0, static_cast<int>(std::floor(px.x() - radius_px)));
+    const int u1 = std::min(w - 1, static_cast<int>(std::ceil(px.x() + radius_px)));
+    const int v0 = std::max(0, static_cast<int>(std::floor(px.y() - radius_px)));
+    const int v1 = std::min(h - 1, static_cast<int>(std::ceil(px.y() + radius_px)));
+    for (int v = v0; v <= v1; ++v)
+      for (int u = u0; u <= u1; ++u)
+        if ((u - px.x()) * (u - px.x()) + (v - px.y()) * (v - px.y()) <= radius_px * radius_px)
+          (*pixel_mask)[static_cast<std::size_t>(v) * w + u] = 1;
+  }
   return s;
 }
 
 void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose& pose,
-                                 RTCScene particle_scene, RenderedFrame* out) const {
+                                 RTCScene particle_scene,
+                                 const std::vector<std::uint8_t>& particle_mask,
+                                 RenderedFrame* out) const {
   const std::size_t idx = out->index(u, v);
   const RefractiveCamera::PixelRay& centre = camera->Pixel(u, v);
   const FlatPort& port = camera->port();
@@ -340,6 +375,10 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
   PhasorTriple sum{};
   double dc = 0;
   double single_path = 0;  // the one return of an ideal pixel
+  // The backscatter varies on the table's 8-pixel scale; its grid weights are the pixel centre's
+  // for all samples, the distance along each sample's ray is its own.
+  std::optional<BackscatterTable::Cursor> bs_cursor;
+  if (backscatter) bs_cursor.emplace(*backscatter, u, v);
   int blocked = 0;
   bool tir = false;
   for (int i = 0; i < spp; ++i) {
@@ -350,15 +389,17 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
       du -= std::floor(du) + 0.5;
       dv -= std::floor(dv) + 0.5;
     }
-    FlatPort::Trace tr;
+    RefractiveCamera::SampleRay tr;
     const bool at_centre = i == centre_sample;
     if (at_centre) {
-      tr = centre.trace;
+      tr.status = centre.trace.status;
+      tr.exit_point = centre.trace.exit_point;
+      tr.direction_out = centre.trace.direction_out;
+      tr.group_path_to_exit_m = centre.trace.group_path_to_exit_m;
       du = dv = 0;
     } else {
       // Fresnel transmittance is taken per pixel (camera_factor, emitter_factor).
-      tr = port.TraceFrom(Eigen::Vector3d::Zero(),
-                          RayFromUndistorted(camera->UndistortedAt(u + du, v + dv)), true, false);
+      camera->TraceSample(u, v, du, dv, &tr);
     }
     if (tr.status != RayStatus::kOk) {
       ++blocked;
@@ -373,7 +414,7 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
         surface.hit ? static_cast<double>(surface.t) : std::numeric_limits<double>::infinity();
 
     bool particle_hit = false;
-    if (particle_scene) {
+    if (particle_scene && particle_mask[idx]) {
       const float tfar = static_cast<float>(std::min(end_s, particle_max_m));
       const Hit p = Intersect(particle_scene, tr.exit_point, tr.direction_out, 0.0f, tfar);
       if (p.hit) {
@@ -386,7 +427,7 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
         if (cos_in > 0) {
           const double strength = cam_factor * particles.nir_albedo * cos_in / kPi * e.irradiance *
                                   std::exp(-c_att * end_s);
-          const double round_trip = e.path_m + port.PathAtOutsideLength(tr, end_s);
+          const double round_trip = e.path_m + tr.group_path_to_exit_m + n_group * end_s;
           const PhasorTriple ph = (*phasors)(0.5 * round_trip, strength);
           for (int f = 0; f < kNumFrequencies; ++f) sum[f] += ph[f];
           dc += strength;
@@ -398,10 +439,12 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
       const std::vector<float>& alb = albedo[surface.geom];
       const double rho = static_cast<double>(alb[surface.prim]);
       const double cos_in = std::abs(surface.normal.dot(dir_w));
-      const double spreading = port.Spreading(tr, s);
+      // The spreading's angular dependence is that of the pixel centre (it changes by < 0.5 %
+      // across a pixel); its dependence on the distance s is the sample's own.
+      const double spreading = port.Spreading(centre.trace, s);
       const double strength =
           radiometry->SurfaceStrength(cam_factor, emit_factor, rho, cos_in, s, spreading);
-      const double path = port.PathAtOutsideLength(tr, s);
+      const double path = tr.group_path_to_exit_m + n_group * s;
       single_path = path;
       const PhasorTriple ph = (*phasors)(path, strength);
       for (int f = 0; f < kNumFrequencies; ++f) sum[f] += ph[f];
@@ -451,8 +494,7 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
       }
     }
     if (backscatter) {
-      backscatter->Accumulate(u + du, v + dv, std::min(end_s, backscatter->max_distance_m()), &sum,
-                              &dc);
+      bs_cursor->Accumulate(std::min(end_s, backscatter->max_distance_m()), &sum, &dc);
     }
   }
 
@@ -532,9 +574,9 @@ void Renderer::Render(int frame_index, const Rigid3& world_from_camera, Rendered
   const int v1 =
       m.settings.roi_height < 0 ? out->height : std::min(out->height, v0 + m.settings.roi_height);
 
-  std::vector<float> particle_albedo;
+  std::vector<std::uint8_t> particle_mask;
   RTCScene particle_scene =
-      m.with_particles ? m.BuildParticles(frame_index, &particle_albedo) : nullptr;
+      m.with_particles ? m.BuildParticles(frame_index, &particle_mask) : nullptr;
   m.ThrowIfDeviceError();
   Impl::FramePose pose;
   pose.r_wc = world_from_camera.rotation.normalized().toRotationMatrix();
@@ -543,7 +585,8 @@ void Renderer::Render(int frame_index, const Rigid3& world_from_camera, Rendered
   pose.t_cw = -(pose.r_cw * pose.t_wc);
   tbb::parallel_for(tbb::blocked_range<int>(v0, v1, 4), [&](const tbb::blocked_range<int>& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v)
-      for (int u = u0; u < u1; ++u) m.RenderPixel(u, v, frame_index, pose, particle_scene, out);
+      for (int u = u0; u < u1; ++u)
+        m.RenderPixel(u, v, frame_index, pose, particle_scene, particle_mask, out);
   });
   if (particle_scene) rtcReleaseScene(particle_scene);
   m.ThrowIfDeviceError();

@@ -5,7 +5,6 @@
 // determinism, the bytes of another run.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -21,25 +20,20 @@
 #include "aquatof/core/config.h"
 #include "aquatof/core/image_io.h"
 #include "aquatof/core/mesh.h"
+#include "common/test_util.h"
 
 namespace aquatof {
 namespace {
 
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
+using testing::WriteText;
 
 std::string ReadText(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-void WriteText(const fs::path& path, const std::string& text) {
-  fs::create_directories(path.parent_path());
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  ASSERT_TRUE(out.good()) << path;
 }
 
 // Every file and directory below `root`, as paths relative to it.
@@ -80,30 +74,21 @@ constexpr const char* kWallScene =
 // Each test gets a fresh directory under the system temporary directory, removed at the end.
 class Cli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    dir_ = fs::temp_directory_path() / ("aquatof_cli_" + std::to_string(::getpid()) + "_" + test);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_ / "logs");
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(dir_, ignored);
-  }
+  void SetUp() override { fs::create_directories(dir() / "logs"); }
 
-  const fs::path& dir() const { return dir_; }
-  fs::path out() const { return dir_ / "out"; }
+  const fs::path& dir() const { return temp_dir_.path(); }
+  fs::path out() const { return dir() / "out"; }
 
   fs::path WriteScene(const std::string& text, const std::string& name = "scene.yaml") {
-    const fs::path path = dir_ / name;
+    const fs::path path = dir() / name;
     WriteText(path, text);
     return path;
   }
 
   // Runs the binary with `args` (already quoted where needed), capturing stdout and stderr.
   RunResult Aquatof(const std::string& args) {
-    const fs::path out_file = dir_ / "logs" / "stdout.txt";
-    const fs::path err_file = dir_ / "logs" / "stderr.txt";
+    const fs::path out_file = dir() / "logs" / "stdout.txt";
+    const fs::path err_file = dir() / "logs" / "stderr.txt";
     const std::string command = std::string("'") + AQUATOF_BINARY + "' " + args + " >'" +
                                 out_file.string() + "' 2>'" + err_file.string() + "'";
     const int status = std::system(command.c_str());
@@ -129,7 +114,7 @@ class Cli : public ::testing::Test {
     if (!out_may_exist) {
       EXPECT_FALSE(fs::exists(out())) << r.err;
     }
-    for (const auto& entry : fs::directory_iterator(dir_)) {
+    for (const auto& entry : fs::directory_iterator(dir())) {
       const std::string name = entry.path().filename().string();
       EXPECT_NE(name.rfind(".out.", 0), 0u) << "left behind: " << name;
     }
@@ -141,7 +126,7 @@ class Cli : public ::testing::Test {
   }
 
  private:
-  fs::path dir_;
+  testing::TempDir temp_dir_;
 };
 
 // --- Bad input ---------------------------------------------------------------------------------

@@ -4,18 +4,12 @@
 #include <gtest/gtest.h>
 
 #include "aquatof/core/error.h"
+#include "common/test_util.h"
 
 namespace aquatof {
 namespace {
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using testing::ErrorOf;
 
 TEST(Config, ReadsTypedValuesWithDefaults) {
   ConfigDocument doc =

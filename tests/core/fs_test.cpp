@@ -6,51 +6,26 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <algorithm>
-#include <fstream>
 #include <set>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "aquatof/core/error.h"
+#include "common/test_util.h"
 
 namespace aquatof {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::ListEntries;
+using testing::WriteText;
 
 // A fresh directory per test, removed afterwards.
 class FsTestBase : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    root_ = fs::temp_directory_path() / (std::string("aquatof_") + info->test_suite_name() + "_" +
-                                         info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(root_);
-    fs::create_directories(root_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(root_, ignored);
-  }
-
-  // Names in `dir`, sorted, hidden ones included: leftovers show up here.
-  static std::vector<std::string> Entries(const fs::path& dir) {
-    std::vector<std::string> names;
-    for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
-      names.push_back(entry.path().filename().string());
-    }
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
-  static void WriteText(const fs::path& path, const std::string& text) {
-    std::ofstream out(path, std::ios::binary);
-    out << text;
-  }
-
-  fs::path root_;
+  testing::TempDir temp_dir_;
+  const fs::path root_ = temp_dir_.path();
 };
 
 class StagedDirectoryTest : public FsTestBase {};
@@ -73,8 +48,8 @@ TEST_F(StagedDirectoryTest, RefusesExistingWithoutForceAndLeavesItUntouched) {
     ExpectOneLineNaming(e, final_dir);
     EXPECT_NE(std::string(e.what()).find("--force"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(Entries(root_), std::vector<std::string>{"out"});
-  EXPECT_EQ(Entries(final_dir), std::vector<std::string>{"old.txt"});
+  EXPECT_EQ(ListEntries(root_), std::vector<std::string>{"out"});
+  EXPECT_EQ(ListEntries(final_dir), std::vector<std::string>{"old.txt"});
   EXPECT_EQ(ReadFile(final_dir / "old.txt"), "old");
 }
 
@@ -91,7 +66,7 @@ TEST_F(StagedDirectoryTest, CommitMovesStagingIntoPlaceAndCreatesParents) {
     WriteText(staged.staging() / "data.txt", "new");
     staged.Commit();
   }
-  EXPECT_EQ(Entries(final_dir.parent_path()), std::vector<std::string>{"out"});
+  EXPECT_EQ(ListEntries(final_dir.parent_path()), std::vector<std::string>{"out"});
   EXPECT_EQ(ReadFile(final_dir / "data.txt"), "new");
 }
 
@@ -103,13 +78,13 @@ TEST_F(StagedDirectoryTest, ForceReplacesTheOldDirectoryOnlyAtCommit) {
     StagedDirectory staged(final_dir, /*force=*/true);
     WriteText(staged.staging() / "new.txt", "new");
     // Before Commit the old directory is still complete and the new content invisible.
-    EXPECT_EQ(Entries(final_dir), std::vector<std::string>{"old.txt"});
+    EXPECT_EQ(ListEntries(final_dir), std::vector<std::string>{"old.txt"});
     staged.Commit();
-    EXPECT_EQ(Entries(final_dir), std::vector<std::string>{"new.txt"});
+    EXPECT_EQ(ListEntries(final_dir), std::vector<std::string>{"new.txt"});
   }
   EXPECT_EQ(ReadFile(final_dir / "new.txt"), "new");
   // Neither staging nor trash siblings remain.
-  EXPECT_EQ(Entries(root_), std::vector<std::string>{"out"});
+  EXPECT_EQ(ListEntries(root_), std::vector<std::string>{"out"});
 }
 
 TEST_F(StagedDirectoryTest, DestructorWithoutCommitRemovesStagingAndKeepsOld) {
@@ -120,10 +95,10 @@ TEST_F(StagedDirectoryTest, DestructorWithoutCommitRemovesStagingAndKeepsOld) {
     StagedDirectory staged(final_dir, /*force=*/true);
     fs::create_directory(staged.staging() / "depth");
     WriteText(staged.staging() / "depth" / "000000.png", "partial");
-    EXPECT_EQ(Entries(root_).size(), 2u);  // out and the staging sibling
-  }                                        // e.g. a render that threw half-way
-  EXPECT_EQ(Entries(root_), std::vector<std::string>{"out"});
-  EXPECT_EQ(Entries(final_dir), std::vector<std::string>{"old.txt"});
+    EXPECT_EQ(ListEntries(root_).size(), 2u);  // out and the staging sibling
+  }                                            // e.g. a render that threw half-way
+  EXPECT_EQ(ListEntries(root_), std::vector<std::string>{"out"});
+  EXPECT_EQ(ListEntries(final_dir), std::vector<std::string>{"old.txt"});
   EXPECT_EQ(ReadFile(final_dir / "old.txt"), "old");
 }
 
@@ -132,7 +107,7 @@ TEST_F(StagedDirectoryTest, DestructorToleratesAStagingDirectoryRemovedByOthers)
     StagedDirectory staged(root_ / "out", /*force=*/false);
     fs::remove_all(staged.staging());
   }  // must not throw
-  EXPECT_TRUE(Entries(root_).empty());
+  EXPECT_TRUE(ListEntries(root_).empty());
 }
 
 TEST_F(StagedDirectoryTest, TwoStagingsOfTheSameTargetDoNotCollide) {
@@ -161,7 +136,7 @@ TEST_F(AtomicFileTest, WriteFileAtomicRefusesExistingWithoutForce) {
   EXPECT_EQ(ReadFile(path), "first");
   WriteFileAtomic(path, "third", /*force=*/true);
   EXPECT_EQ(ReadFile(path), "third");
-  EXPECT_EQ(Entries(root_), std::vector<std::string>{"score.json"});  // no temporaries left
+  EXPECT_EQ(ListEntries(root_), std::vector<std::string>{"score.json"});  // no temporaries left
 }
 
 TEST_F(AtomicFileTest, WriteThenReadIsByteExact) {
@@ -174,7 +149,7 @@ TEST_F(AtomicFileTest, WriteThenReadIsByteExact) {
   EXPECT_EQ(ReadFile(path), contents);
   WriteFileAtomic(path.parent_path() / "empty", "", /*force=*/false);
   EXPECT_EQ(ReadFile(path.parent_path() / "empty"), "");
-  EXPECT_EQ(Entries(path.parent_path()), (std::vector<std::string>{"blob.bin", "empty"}));
+  EXPECT_EQ(ListEntries(path.parent_path()), (std::vector<std::string>{"blob.bin", "empty"}));
 }
 
 TEST_F(AtomicFileTest, TemporarySiblingIsHiddenUniqueAndKeepsTheExtension) {

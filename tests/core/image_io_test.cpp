@@ -5,12 +5,10 @@
 #include "aquatof/core/image_io.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <bit>
 #include <cstdint>
-#include <fstream>
 #include <limits>
 #include <random>
 #include <string>
@@ -18,40 +16,18 @@
 
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
+#include "common/test_util.h"
 
 namespace aquatof {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::ListEntries;
+using testing::WriteText;
 
+// A fresh directory per test, removed afterwards.
 class ImageIoTestBase : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    root_ = fs::temp_directory_path() / (std::string("aquatof_") + info->test_suite_name() + "_" +
-                                         info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(root_);
-    fs::create_directories(root_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(root_, ignored);
-  }
-
-  static std::vector<std::string> Entries(const fs::path& dir) {
-    std::vector<std::string> names;
-    for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
-      names.push_back(entry.path().filename().string());
-    }
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
-  static void WriteBytes(const fs::path& path, const std::string& bytes) {
-    std::ofstream out(path, std::ios::binary);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  }
-
   static std::string RandomBytes(std::size_t n, unsigned seed) {
     std::mt19937 engine(seed);  // fixed seed: the same bytes on every run
     std::uniform_int_distribution<int> byte(0, 255);
@@ -60,7 +36,8 @@ class ImageIoTestBase : public ::testing::Test {
     return bytes;
   }
 
-  fs::path root_;
+  testing::TempDir temp_dir_;
+  const fs::path root_ = temp_dir_.path();
 };
 
 class Png16Test : public ImageIoTestBase {};
@@ -172,20 +149,20 @@ TEST_F(Png16Test, RoundTripIsExactIncludingZeroAndMax) {
   EXPECT_EQ(read.width, 7);
   EXPECT_EQ(read.height, 5);
   EXPECT_EQ(read.pixels, image.pixels);
-  EXPECT_EQ(Entries(path.parent_path()), std::vector<std::string>{"000000.png"});
+  EXPECT_EQ(ListEntries(path.parent_path()), std::vector<std::string>{"000000.png"});
 
   image.at(1, 1) = 42;  // overwriting is allowed (the dataset directory is staged as a whole)
   WritePng16(path, image);
   EXPECT_EQ(ReadPng16(path).pixels, image.pixels);
-  EXPECT_EQ(Entries(path.parent_path()), std::vector<std::string>{"000000.png"});
+  EXPECT_EQ(ListEntries(path.parent_path()), std::vector<std::string>{"000000.png"});
 }
 
 TEST_F(Png16Test, ReadsAnIndependentlyEncoded16BitPng) {
   // Oracle: the PNG spec stores 16-bit samples big-endian, row by row.
   const fs::path path = root_ / "hand.png";
-  WriteBytes(path, EncodePng(3, 2, 16, 0,
-                             {BigEndian16(0) + BigEndian16(1) + BigEndian16(258),
-                              BigEndian16(4096) + BigEndian16(65535) + BigEndian16(7)}));
+  WriteText(path, EncodePng(3, 2, 16, 0,
+                            {BigEndian16(0) + BigEndian16(1) + BigEndian16(258),
+                             BigEndian16(4096) + BigEndian16(65535) + BigEndian16(7)}));
   const ImageU16 image = ReadPng16(path);
   ASSERT_EQ(image.width, 3);
   ASSERT_EQ(image.height, 2);
@@ -194,14 +171,14 @@ TEST_F(Png16Test, ReadsAnIndependentlyEncoded16BitPng) {
 
 TEST_F(Png16Test, RejectsAn8BitPng) {
   const fs::path path = root_ / "eight.png";
-  WriteBytes(path, EncodePng(2, 2, 8, 0, {"\x01\x02", "\x03\x04"}));
+  WriteText(path, EncodePng(2, 2, 8, 0, {"\x01\x02", "\x03\x04"}));
   ExpectInputError([&] { ReadPng16(path); }, path, "8 bits");
 }
 
 TEST_F(Png16Test, RejectsAThreeChannelPng) {
   const fs::path path = root_ / "rgb.png";
   const std::string pixel = BigEndian16(1) + BigEndian16(2) + BigEndian16(3);
-  WriteBytes(path, EncodePng(2, 1, 16, 2, {pixel + pixel}));
+  WriteText(path, EncodePng(2, 1, 16, 2, {pixel + pixel}));
   ExpectInputError([&] { ReadPng16(path); }, path, "3 channel");
 }
 
@@ -210,25 +187,25 @@ TEST_F(Png16Test, RejectsMissingFileRandomBytesAndCorruptData) {
   ExpectInputError([&] { ReadPng16(missing); }, missing);
 
   const fs::path random = root_ / "random.png";
-  WriteBytes(random, RandomBytes(1000, 1));
+  WriteText(random, RandomBytes(1000, 1));
   ExpectInputError([&] { ReadPng16(random); }, random);
 
   // A valid signature followed by garbage, and a valid file cut short.
   const fs::path corrupt = root_ / "corrupt.png";
-  WriteBytes(corrupt, std::string("\x89PNG\r\n\x1a\n", 8) + RandomBytes(1000, 2));
+  WriteText(corrupt, std::string("\x89PNG\r\n\x1a\n", 8) + RandomBytes(1000, 2));
   ExpectInputError([&] { ReadPng16(corrupt); }, corrupt);
 
   const std::string good =
       EncodePng(64, 64, 16, 0, std::vector<std::string>(64, RandomBytes(128, 3)));
   const fs::path truncated = root_ / "truncated.png";
-  WriteBytes(truncated, good.substr(0, good.size() / 2));
+  WriteText(truncated, good.substr(0, good.size() / 2));
   ExpectInputError([&] { ReadPng16(truncated); }, truncated, "truncated");
 
   // One flipped bit inside the pixel data: the chunk CRC catches it.
   std::string flipped = good;
   flipped[good.size() / 2] = static_cast<char>(flipped[good.size() / 2] ^ 0x10);
   const fs::path damaged = root_ / "damaged.png";
-  WriteBytes(damaged, flipped);
+  WriteText(damaged, flipped);
   ExpectInputError([&] { ReadPng16(damaged); }, damaged, "CRC mismatch in chunk IDAT");
 
   // Sound chunks around pixel data that is not a zlib stream: only the decoder can tell.
@@ -238,8 +215,8 @@ TEST_F(Png16Test, RejectsMissingFileRandomBytesAndCorruptData) {
   PutBigEndian32(ihdr, 2);
   ihdr += std::string("\x10\x00\x00\x00\x00", 5);
   const fs::path undecodable = root_ / "undecodable.png";
-  WriteBytes(undecodable, std::string("\x89PNG\r\n\x1a\n", 8) + Chunk("IHDR", ihdr) +
-                              Chunk("IDAT", RandomBytes(64, 6)) + Chunk("IEND", ""));
+  WriteText(undecodable, std::string("\x89PNG\r\n\x1a\n", 8) + Chunk("IHDR", ihdr) +
+                             Chunk("IDAT", RandomBytes(64, 6)) + Chunk("IEND", ""));
   ExpectInputError([&] { ReadPng16(undecodable); }, undecodable, "cannot decode");
 }
 
@@ -249,7 +226,7 @@ TEST_F(Png16Test, WriteRejectsAnInconsistentImage) {
   image.height = 4;
   image.pixels.resize(15);
   EXPECT_THROW(WritePng16(root_ / "bad.png", image), RuntimeError);
-  EXPECT_TRUE(Entries(root_).empty());
+  EXPECT_TRUE(ListEntries(root_).empty());
 }
 
 // --- EXR ------------------------------------------------------------------------------------
@@ -291,7 +268,7 @@ TEST_F(ExrTest, RoundTripIsBitExactAndKeepsChannelOrder) {
   const ExrImage image = MakeFrame();
   const fs::path path = root_ / "exr" / "000000.exr";
   WriteExr(path, image);
-  EXPECT_EQ(Entries(path.parent_path()), std::vector<std::string>{"000000.exr"});
+  EXPECT_EQ(ListEntries(path.parent_path()), std::vector<std::string>{"000000.exr"});
 
   const ExrImage read = ReadExr(path);
   EXPECT_EQ(read.width, 4);
@@ -315,12 +292,12 @@ TEST_F(ExrTest, CorruptTruncatedOrMissingFilesThrowInputError) {
   ExpectInputError([&] { ReadExr(missing); }, missing);
 
   const fs::path random = root_ / "random.exr";
-  WriteBytes(random, RandomBytes(4096, 4));
+  WriteText(random, RandomBytes(4096, 4));
   ExpectInputError([&] { ReadExr(random); }, random);
 
   // EXR magic and version, then garbage.
   const fs::path corrupt = root_ / "corrupt.exr";
-  WriteBytes(corrupt, std::string("\x76\x2f\x31\x01\x02\x00\x00\x00", 8) + RandomBytes(4096, 5));
+  WriteText(corrupt, std::string("\x76\x2f\x31\x01\x02\x00\x00\x00", 8) + RandomBytes(4096, 5));
   ExpectInputError([&] { ReadExr(corrupt); }, corrupt);
 
   const fs::path good = root_ / "good.exr";
@@ -336,7 +313,7 @@ TEST_F(ExrTest, CorruptTruncatedOrMissingFilesThrowInputError) {
   WriteExr(good, image);
   const std::string bytes = ReadFile(good);
   const fs::path truncated = root_ / "truncated.exr";
-  WriteBytes(truncated, bytes.substr(0, bytes.size() / 2));
+  WriteText(truncated, bytes.substr(0, bytes.size() / 2));
   ExpectInputError([&] { ReadExr(truncated); }, truncated);
 }
 
@@ -347,7 +324,7 @@ TEST_F(ExrTest, WriteRejectsInconsistentChannels) {
   image = MakeFrame();
   image.channels[2].name = "depth";
   EXPECT_THROW(WriteExr(root_ / "repeated.exr", image), RuntimeError);
-  EXPECT_TRUE(Entries(root_).empty());
+  EXPECT_TRUE(ListEntries(root_).empty());
 }
 
 }  // namespace

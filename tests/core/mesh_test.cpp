@@ -5,13 +5,11 @@
 #include "aquatof/core/mesh.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <fstream>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -19,34 +17,25 @@
 
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
+#include "common/test_util.h"
 
 namespace aquatof {
 namespace {
 
 namespace fs = std::filesystem;
 
+// A fresh directory per test, removed afterwards.
 class MeshTestBase : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    root_ = fs::temp_directory_path() / (std::string("aquatof_") + info->test_suite_name() + "_" +
-                                         info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(root_);
-    fs::create_directories(root_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(root_, ignored);
-  }
-
+  // Writes `bytes` to the file `name` in the test's directory; returns its path.
   fs::path Write(const std::string& name, const std::string& bytes) const {
     const fs::path path = root_ / name;
-    std::ofstream out(path, std::ios::binary);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    testing::WriteText(path, bytes);
     return path;
   }
 
-  fs::path root_;
+  testing::TempDir temp_dir_;
+  const fs::path root_ = temp_dir_.path();
 };
 
 class MeshTest : public MeshTestBase {};

@@ -74,6 +74,38 @@ TEST(RefractiveCamera, UndistortedAtMatchesExactValuesBetweenLatticeNodes) {
   EXPECT_LT(worst, 2e-6);
 }
 
+TEST(RefractiveCamera, SampleRayMatchesTheExactTrace) {
+  // Oracle: the exact trace of the undistorted sub-pixel direction through the port. The
+  // first-order model must agree to 1e-6 rad in direction, 1e-7 m at the exit point and in path,
+  // over the whole image, including pixels the housing frame cuts (traced exactly).
+  FlatPort::Options o = UnderWater().options();
+  o.window_width_m = 0.0024;  // with the 2 mm gap this cuts the image edges
+  o.window_height_m = 0.0018;
+  const RefractiveCamera cam(Intrinsics::KinectV2(), FlatPort(o));
+  double worst_dir = 0, worst_exit = 0, worst_path = 0;
+  int cut = 0;
+  for (int v = 0; v < cam.height(); v += 3)
+    for (int u = 0; u < cam.width(); u += 3)
+      for (const auto& [du, dv] : {std::pair{0.49, -0.49}, std::pair{-0.3, 0.2}, std::pair{0.0, 0.45}}) {
+        RefractiveCamera::SampleRay s;
+        cam.TraceSample(u, v, du, dv, &s);
+        const FlatPort::Trace t =
+            cam.port().TraceFromCamera(RayFromUndistorted(cam.UndistortedAt(u + du, v + dv)));
+        ASSERT_EQ(s.status, t.status) << u << "," << v;
+        if (t.status != RayStatus::kOk) {
+          ++cut;
+          continue;
+        }
+        worst_dir = std::max(worst_dir, (s.direction_out - t.direction_out).norm());
+        worst_exit = std::max(worst_exit, (s.exit_point - t.exit_point).norm());
+        worst_path = std::max(worst_path, std::abs(s.group_path_to_exit_m - t.group_path_to_exit_m));
+      }
+  EXPECT_GT(cut, 0);
+  EXPECT_LT(worst_dir, 1e-6);
+  EXPECT_LT(worst_exit, 1e-7);
+  EXPECT_LT(worst_path, 1e-7);
+}
+
 TEST(RefractiveCamera, BareCameraInAirIsAPinhole) {
   // Oracle: without a housing in air, the inverse is the pinhole back-projection Z * (xu, yu, 1).
   const RefractiveCamera cam(Intrinsics::KinectV2(), FlatPort::Bare(MediumOptics{}));

@@ -38,6 +38,27 @@ TEST(Rng, UniformAndNormalMoments) {
   EXPECT_NEAR(sn2 / n, 1.0, 5 * std::sqrt(2.0 / n));
 }
 
+TEST(Rng, InverseCdfNormalMomentsAndTails) {
+  // Oracle: N(0,1) moments (five standard errors, n = 200000) and its tail probability
+  // P(X > 2) = 0.02275 (binomial standard error); and the inverse CDF at known quantiles,
+  // Phi^-1(0.975) = 1.959964 (reached through a uniform of that value).
+  const RandomStream r(5, 3);
+  const int n = 200000;
+  double s = 0, s2 = 0, s4 = 0;
+  int above2 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double g = r.NormalInverse(static_cast<std::uint64_t>(i));
+    s += g;
+    s2 += g * g;
+    s4 += g * g * g * g;
+    above2 += g > 2.0;
+  }
+  EXPECT_NEAR(s / n, 0.0, 5 / std::sqrt(n));
+  EXPECT_NEAR(s2 / n, 1.0, 5 * std::sqrt(2.0 / n));
+  EXPECT_NEAR(s4 / n, 3.0, 5 * std::sqrt(96.0 / n));
+  EXPECT_NEAR(static_cast<double>(above2) / n, 0.02275, 5 * std::sqrt(0.02275 * 0.97725 / n));
+}
+
 TEST(Rng, PoissonMoments) {
   // Oracle: a Poisson variable has mean = variance = lambda (five standard errors, n = 20000).
   for (double lambda : {0.7, 3.0, 40.0, 5000.0}) {

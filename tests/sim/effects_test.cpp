@@ -93,6 +93,27 @@ TEST(Effects, ParticlesGiveNearReturnsThatChangeEveryFrame) {
   EXPECT_LT(both, n0 / 4);  // re-drawn: mostly different pixels
 }
 
+TEST(Effects, ParticleCullingChangesNothing) {
+  // Oracle: the exhaustive render, in which every sample is traced against the particles; the
+  // per-frame mask of pixels that projected particle footprints touch must not lose any hit.
+  // Dense particles, large and close to the port or small (sub-pixel at most distances), stress
+  // the footprint bound; the top-left quadrant includes the most distorted corner.
+  for (const char* radius : {"0.002", "0.0003"}) {
+    const std::vector<std::string> overrides = {"medium.particles.density_per_m3=200000",
+                                                std::string("medium.particles.radius_m=") + radius,
+                                                "medium.particles.nir_albedo=0.6"};
+    RenderSettings culled = Roi(0, 0, 256, 212), exhaustive = Roi(0, 0, 256, 212);
+    exhaustive.exhaustive_particle_rays = true;
+    auto a = MakeRenderer(WallScene(0.6, 0.5), overrides, culled);
+    auto b = MakeRenderer(WallScene(0.6, 0.5), overrides, exhaustive);
+    for (int f = 0; f < 2; ++f) {
+      const RenderedFrame fa = a.renderer->Render(f, Rigid3{}), fb = b.renderer->Render(f, Rigid3{});
+      EXPECT_EQ(fa.depth_m, fb.depth_m) << radius;
+      EXPECT_EQ(fa.amplitude_dn, fb.amplitude_dn) << radius;
+    }
+  }
+}
+
 TEST(Effects, FlyingPixelsAtDepthEdgesWithSubPixelSamplingOnly) {
   // Oracle: a pixel that straddles a depth edge sums the phasors of both surfaces and reports a
   // depth between them (a flying pixel); --ideal traces only the pixel centre, so every pixel

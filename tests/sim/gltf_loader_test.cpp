@@ -3,56 +3,29 @@
 #include "aquatof/sim/gltf_loader.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "aquatof/core/error.h"
+#include "common/test_util.h"
 
 namespace aquatof {
 namespace {
 
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
+using testing::TempDir;
+using testing::WriteText;
 
 constexpr float kDefaultAlbedo = 0.7f;
-
-// A fresh directory under the system temporary directory, removed with its content.
-class TempDir {
- public:
-  TempDir() {
-    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    path_ = fs::temp_directory_path() / ("aquatof_gltf_" + std::to_string(::getpid()) + "_" + test);
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-void WriteFile(const fs::path& path, const std::string& bytes) {
-  fs::create_directories(path.parent_path());
-  std::ofstream stream(path, std::ios::binary);
-  stream.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  ASSERT_TRUE(stream.good()) << path;
-}
 
 template <typename T>
 void Append(std::string* bytes, T value) {
@@ -177,7 +150,7 @@ TEST(GltfLoader, EmbeddedBufferWithTranslationAndRotation) {
   Json doc = EmbeddedSquareDocument();
   doc["nodes"][0] = RotatedTranslatedNode();
   const fs::path file = dir.path() / "square.gltf";
-  WriteFile(file, doc.dump());
+  WriteText(file, doc.dump());
 
   const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
   ExpectVerticesNear(mesh, RotatedTranslatedSquare(), 1e-12);
@@ -197,7 +170,7 @@ TEST(GltfLoader, TwoLevelHierarchyComposesScaleAndMatrix) {
   doc["nodes"] = Json::array({{{"children", {1}}, {"translation", {1, 0, 0}}, {"scale", {2, 3, 4}}},
                               {{"mesh", 0}, {"matrix", child_matrix}}});
   const fs::path file = dir.path() / "hierarchy.gltf";
-  WriteFile(file, doc.dump());
+  WriteText(file, doc.dump());
 
   const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
   std::vector<Eigen::Vector3d> expected;
@@ -218,7 +191,7 @@ TEST(GltfLoader, MirroringNodeFlipsWinding) {
   Json doc = EmbeddedSquareDocument();
   doc["nodes"][0]["scale"] = {-1, 1, 1};
   const fs::path file = dir.path() / "mirror.gltf";
-  WriteFile(file, doc.dump());
+  WriteText(file, doc.dump());
 
   const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
   ASSERT_EQ(mesh.triangles.size(), 2u);
@@ -238,7 +211,7 @@ TEST(GltfLoader, SceneSelection) {
                               {{"mesh", 0}, {"translation", {0, 0, 2}}},
                               {{"mesh", 0}, {"translation", {0, 0, 5}}}});
   const fs::path no_scenes = dir.path() / "no_scenes.gltf";
-  WriteFile(no_scenes, doc.dump());
+  WriteText(no_scenes, doc.dump());
   const TriangleMesh all_roots = LoadGltf(no_scenes, dir.path(), kDefaultAlbedo);
   ASSERT_EQ(all_roots.vertices.size(), 12u);
   std::vector<double> heights;
@@ -249,7 +222,7 @@ TEST(GltfLoader, SceneSelection) {
   doc["scenes"] = Json::array({{{"nodes", {0}}}, {{"nodes", {2}}}});
   doc["scene"] = 1;
   const fs::path second_scene = dir.path() / "second_scene.gltf";
-  WriteFile(second_scene, doc.dump());
+  WriteText(second_scene, doc.dump());
   const TriangleMesh scene_one = LoadGltf(second_scene, dir.path(), kDefaultAlbedo);
   ASSERT_EQ(scene_one.vertices.size(), 4u);
   EXPECT_EQ(scene_one.vertices[0], Eigen::Vector3d(0, 0, 5));
@@ -259,14 +232,14 @@ TEST(GltfLoader, SceneSelection) {
 // second URI is percent-encoded ("%20" is a space).
 TEST(GltfLoader, ExternalBinBuffer) {
   TempDir dir;
-  WriteFile(dir.path() / "square.bin", SquareBytes());
-  WriteFile(dir.path() / "sub dir" / "square.bin", SquareBytes());
+  WriteText(dir.path() / "square.bin", SquareBytes());
+  WriteText(dir.path() / "sub dir" / "square.bin", SquareBytes());
   const fs::path file = dir.path() / "external.gltf";
-  WriteFile(file, SquareDocument({{"byteLength", 60}, {"uri", "square.bin"}}).dump());
+  WriteText(file, SquareDocument({{"byteLength", 60}, {"uri", "square.bin"}}).dump());
   ExpectVerticesNear(LoadGltf(file, dir.path(), kDefaultAlbedo), kSquare, 0.0);
 
   const fs::path encoded = dir.path() / "encoded.gltf";
-  WriteFile(encoded, SquareDocument({{"byteLength", 60}, {"uri", "sub%20dir/square.bin"}}).dump());
+  WriteText(encoded, SquareDocument({{"byteLength", 60}, {"uri", "sub%20dir/square.bin"}}).dump());
   ExpectVerticesNear(LoadGltf(encoded, dir.path(), kDefaultAlbedo), kSquare, 0.0);
 }
 
@@ -275,8 +248,8 @@ TEST(GltfLoader, UrisOutsideAllowedRootAreRejected) {
   TempDir dir;
   const fs::path root = dir.path() / "scene";
   const fs::path outside = dir.path() / "outside.bin";
-  WriteFile(outside, SquareBytes());
-  WriteFile(root / "square.bin", SquareBytes());
+  WriteText(outside, SquareBytes());
+  WriteText(root / "square.bin", SquareBytes());
   fs::create_symlink(outside, root / "link.bin");
 
   const std::vector<std::string> uris = {
@@ -284,7 +257,7 @@ TEST(GltfLoader, UrisOutsideAllowedRootAreRejected) {
       "sub/../../outside.bin", "%2E%2E/outside.bin", "file:///" + outside.string()};
   for (std::size_t i = 0; i < uris.size(); ++i) {
     const fs::path file = root / ("escape" + std::to_string(i) + ".gltf");
-    WriteFile(file, SquareDocument({{"byteLength", 60}, {"uri", uris[i]}}).dump());
+    WriteText(file, SquareDocument({{"byteLength", 60}, {"uri", uris[i]}}).dump());
     const Failure failure = LoadFailure(file, root);
     ExpectOneLineNaming(failure, file);
     EXPECT_EQ(failure.key, "buffers[0].uri") << uris[i];
@@ -294,7 +267,7 @@ TEST(GltfLoader, UrisOutsideAllowedRootAreRejected) {
   Json doc = EmbeddedSquareDocument();
   doc["images"] = Json::array({{{"uri", "../outside.png"}}});
   const fs::path image_file = root / "image.gltf";
-  WriteFile(image_file, doc.dump());
+  WriteText(image_file, doc.dump());
   const Failure failure = LoadFailure(image_file, root);
   ExpectOneLineNaming(failure, image_file);
   EXPECT_EQ(failure.key, "images[0].uri");
@@ -304,11 +277,11 @@ TEST(GltfLoader, UrisOutsideAllowedRootAreRejected) {
 // neither read nor decoded.
 TEST(GltfLoader, ImagesAreIgnored) {
   TempDir dir;
-  WriteFile(dir.path() / "texture.png", "not a png");
+  WriteText(dir.path() / "texture.png", "not a png");
   Json doc = EmbeddedSquareDocument();
   doc["images"] = Json::array({{{"uri", "texture.png"}}, {{"uri", "missing.png"}}});
   const fs::path file = dir.path() / "textured.gltf";
-  WriteFile(file, doc.dump());
+  WriteText(file, doc.dump());
   ExpectVerticesNear(LoadGltf(file, dir.path(), kDefaultAlbedo), kSquare, 0.0);
 }
 
@@ -316,14 +289,14 @@ TEST(GltfLoader, ImagesAreIgnored) {
 TEST(GltfLoader, BrokenInputsGiveOneLineInputErrors) {
   TempDir dir;
   const fs::path malformed = dir.path() / "malformed.gltf";
-  WriteFile(malformed, "{\n  \"asset\": {\"version\": \"2.0\"},\n  \"nodes\": [\n}\n");
+  WriteText(malformed, "{\n  \"asset\": {\"version\": \"2.0\"},\n  \"nodes\": [\n}\n");
   ExpectOneLineNaming(LoadFailure(malformed, dir.path()), malformed);
 
   const fs::path missing = dir.path() / "does_not_exist.gltf";
   ExpectOneLineNaming(LoadFailure(missing, dir.path()), missing);
 
   const fs::path missing_bin = dir.path() / "missing_bin.gltf";
-  WriteFile(missing_bin, SquareDocument({{"byteLength", 60}, {"uri", "missing.bin"}}).dump());
+  WriteText(missing_bin, SquareDocument({{"byteLength", 60}, {"uri", "missing.bin"}}).dump());
   const Failure failure = LoadFailure(missing_bin, dir.path());
   ExpectOneLineNaming(failure, missing_bin);
   EXPECT_EQ(failure.key, "buffers[0].uri");
@@ -333,18 +306,18 @@ TEST(GltfLoader, BrokenInputsGiveOneLineInputErrors) {
   Json doc = EmbeddedSquareDocument();
   doc["buffers"][0].erase("uri");
   const fs::path rejected = dir.path() / "rejected.gltf";
-  WriteFile(rejected, doc.dump());
+  WriteText(rejected, doc.dump());
   const Failure tinygltf_failure = LoadFailure(rejected, dir.path());
   ExpectOneLineNaming(tinygltf_failure, rejected);
   EXPECT_NE(tinygltf_failure.what.find("; "), std::string::npos) << tinygltf_failure.what;
 
   // A .bin shorter than the accessors need.
-  WriteFile(dir.path() / "short.bin", SquareBytes().substr(0, 40));
+  WriteText(dir.path() / "short.bin", SquareBytes().substr(0, 40));
   Json short_doc = SquareDocument({{"byteLength", 40}, {"uri", "short.bin"}});
   short_doc["bufferViews"][0]["byteLength"] = 40;
   short_doc["bufferViews"][1]["byteOffset"] = 28;
   const fs::path short_file = dir.path() / "short.gltf";
-  WriteFile(short_file, short_doc.dump());
+  WriteText(short_file, short_doc.dump());
   const Failure out_of_range = LoadFailure(short_file, dir.path());
   ExpectOneLineNaming(out_of_range, short_file);
   EXPECT_EQ(out_of_range.key, "accessors[0]");
@@ -356,7 +329,7 @@ TEST(GltfLoader, InvalidGeometryIsRejected) {
   const auto expect_rejected = [&](const std::string& name, const Json& doc,
                                    const std::string& key) {
     const fs::path file = dir.path() / (name + ".gltf");
-    WriteFile(file, doc.dump());
+    WriteText(file, doc.dump());
     const Failure failure = LoadFailure(file, dir.path());
     ExpectOneLineNaming(failure, file);
     EXPECT_EQ(failure.key, key) << name << ": " << failure.what;
@@ -398,7 +371,7 @@ TEST(GltfLoader, MaterialExtrasSetAlbedo) {
   doc["meshes"][0]["primitives"] = Json::array({with_albedo, without_albedo, primitive});
   doc["materials"] = Json::array({{{"extras", {{"nir_albedo", 0.2}}}}, {{"name", "plain"}}});
   const fs::path file = dir.path() / "albedo.gltf";
-  WriteFile(file, doc.dump());
+  WriteText(file, doc.dump());
 
   const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
   EXPECT_EQ(mesh.nir_albedo, (std::vector<float>{0.2f, 0.2f, kDefaultAlbedo, kDefaultAlbedo,
@@ -406,7 +379,7 @@ TEST(GltfLoader, MaterialExtrasSetAlbedo) {
 
   doc["materials"][0]["extras"]["nir_albedo"] = 1.5;
   const fs::path bad = dir.path() / "bad_albedo.gltf";
-  WriteFile(bad, doc.dump());
+  WriteText(bad, doc.dump());
   const Failure failure = LoadFailure(bad, dir.path());
   ExpectOneLineNaming(failure, bad);
   EXPECT_EQ(failure.key, "materials[0].extras.nir_albedo");
@@ -464,7 +437,7 @@ TEST(GltfLoader, IndexTypesAndStridedPositions) {
                     {"type", "VEC3"}}});
   doc["buffers"] = Json::array({{{"byteLength", bytes.size()}, {"uri", DataUri(bytes)}}});
   const fs::path file = dir.path() / "strided.gltf";
-  WriteFile(file, doc.dump());
+  WriteText(file, doc.dump());
 
   const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
   std::vector<Eigen::Vector3d> expected;
@@ -483,7 +456,7 @@ TEST(GltfLoader, IndexTypesAndStridedPositions) {
   // One element too many for the strided bufferView.
   doc["accessors"][0]["count"] = 5;
   const fs::path too_long = dir.path() / "too_long.gltf";
-  WriteFile(too_long, doc.dump());
+  WriteText(too_long, doc.dump());
   const Failure failure = LoadFailure(too_long, dir.path());
   ExpectOneLineNaming(failure, too_long);
   EXPECT_EQ(failure.key, "accessors[0]");
@@ -508,7 +481,7 @@ TEST(GltfLoader, StripsAndFansAreTriangulated) {
       Json::array({{{"attributes", {{"POSITION", 0}}}, {"indices", 1}, {"mode", 5}},
                    {{"attributes", {{"POSITION", 0}}}, {"indices", 2}, {"mode", 6}}});
   const fs::path file = dir.path() / "strip_fan.gltf";
-  WriteFile(file, doc.dump());
+  WriteText(file, doc.dump());
 
   const TriangleMesh mesh = LoadGltf(file, dir.path(), kDefaultAlbedo);
   ASSERT_EQ(mesh.triangles.size(), 4u);
@@ -549,7 +522,7 @@ TEST(GltfLoader, GlbWithEmbeddedBinChunk) {
   Json doc = SquareDocument({{"byteLength", 60}});
   doc["nodes"][0] = RotatedTranslatedNode();
   const fs::path file = root / "square.glb";
-  WriteFile(file, Glb(doc, SquareBytes()));
+  WriteText(file, Glb(doc, SquareBytes()));
 
   const TriangleMesh mesh = LoadGltf(file, root, kDefaultAlbedo);
   ExpectVerticesNear(mesh, RotatedTranslatedSquare(), 1e-12);
@@ -558,9 +531,9 @@ TEST(GltfLoader, GlbWithEmbeddedBinChunk) {
 
   // The URI policy holds for GLB files too.
   Json escaping = SquareDocument({{"byteLength", 60}, {"uri", "../outside.bin"}});
-  WriteFile(dir.path() / "outside.bin", SquareBytes());
+  WriteText(dir.path() / "outside.bin", SquareBytes());
   const fs::path escaping_file = root / "escaping.glb";
-  WriteFile(escaping_file, Glb(escaping, ""));
+  WriteText(escaping_file, Glb(escaping, ""));
   const Failure failure = LoadFailure(escaping_file, root);
   ExpectOneLineNaming(failure, escaping_file);
   EXPECT_EQ(failure.key, "buffers[0].uri");

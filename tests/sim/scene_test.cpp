@@ -5,21 +5,22 @@
 #include "aquatof/sim/scene.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "aquatof/core/error.h"
 #include "aquatof/core/media.h"
+#include "common/test_util.h"
 
 namespace aquatof {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::TempDir;
+using testing::WriteText;
 
 constexpr const char* kName = "s.yaml";
 
@@ -27,50 +28,17 @@ Scene Parse(const std::string& text, const std::vector<std::string>& overrides =
   return ParseScene(text, kName, ".", overrides);
 }
 
-// The what() of the InputError `f` throws; "no error" if it throws nothing. Any other exception
-// type escapes and fails the test. Also checks that the message is one line.
+// testing::ErrorOf (the what() of the InputError `f` throws, or "no error"), and also checks
+// that the message is one line.
 std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
-    EXPECT_EQ(what.find('\r'), std::string::npos) << what;
-    return what;
-  }
-  return "no error";
+  const std::string what = testing::ErrorOf(f);
+  EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  EXPECT_EQ(what.find('\r'), std::string::npos) << what;
+  return what;
 }
 
 std::string ParseError(const std::string& text, const std::vector<std::string>& overrides = {}) {
   return ErrorOf([&] { Parse(text, overrides); });
-}
-
-// A fresh directory under the system temporary directory, removed with its content.
-class TempDir {
- public:
-  TempDir() {
-    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    path_ =
-        fs::temp_directory_path() / ("aquatof_scene_" + std::to_string(::getpid()) + "_" + test);
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-void WriteText(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  ASSERT_TRUE(out.good()) << path;
 }
 
 constexpr const char* kMinimal =

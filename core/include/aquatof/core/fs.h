@@ -36,6 +36,9 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& conte
 // A unique temporary sibling name for `path` (same directory, hidden, with pid and a counter),
 // keeping the extension last: "dir/a.png" -> "dir/.a.tmp-PID-N.png". Nothing is created.
 std::filesystem::path TemporarySibling(const std::filesystem::path& path);
+// Creates the missing parent directories of `path` (nothing if it has no parent); throws
+// RuntimeError naming the directory that cannot be created.
+void CreateParentDirectories(const std::filesystem::path& path);
 // Reads a whole file; throws InputError naming it if it cannot be read.
 std::string ReadFile(const std::filesystem::path& path);
 

@@ -111,6 +111,10 @@ class FlatPort {
   // r^2 of the inverse-square law (s^2 for a bare sensor in air). Derived in the meridional and
   // sagittal planes of the axial system: J = (h / sin th_a) * (dP/dth_a . perp).
   double Spreading(const Trace& trace, double outside_length_m) const;
+  // Its two factors: lateral displacement at the point per radian of air angle in the sagittal
+  // (h / sin(th_a)) and the meridional (dP/dth_a . perp) direction; Spreading is their product.
+  void SpreadingFactors(const Trace& trace, double outside_length_m, double* sagittal_m,
+                        double* meridional_m) const;
 
  private:
   bool InsideWindow(const Eigen::Vector3d& point_on_inner_face) const;

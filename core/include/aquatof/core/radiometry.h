@@ -102,20 +102,44 @@ class BackscatterTable {
   BackscatterTable(const RefractiveCamera& camera, const Radiometry& radiometry,
                    const ModulationOptions& modulation, const Options& options);
 
-  // Adds the backscatter from the port to outside distance s_m along the ray of continuous pixel
-  // position (u, v) to `phasors` and `dc_e`.
-  void Accumulate(double u, double v, double s_m, PhasorTriple* phasors, double* dc_e) const;
-  double max_distance_m() const { return max_distance_m_; }
-
- private:
   struct Knot {
     PhasorTriple phasor{};
     double dc = 0;
   };
+  // The bilinear grid weights of a continuous pixel position, computed once per pixel.
+  struct PixelWeights {
+    const Knot* nodes[4] = {nullptr, nullptr, nullptr, nullptr};
+    double weight[4] = {0, 0, 0, 0};
+  };
+  PixelWeights Weights(double u, double v) const;
+  // The knots of one pixel position blended over the grid, cached per knot interval: the samples
+  // of a pixel mostly end in the same interval, so the blend is done about once per pixel.
+  class Cursor {
+   public:
+    Cursor(const BackscatterTable& table, double u, double v)
+        : table_(&table), weights_(table.Weights(u, v)) {}
+    // Adds the backscatter from the port to outside distance s_m to `phasors` and `dc_e`.
+    void Accumulate(double s_m, PhasorTriple* phasors, double* dc_e);
+
+   private:
+    const BackscatterTable* table_;
+    PixelWeights weights_;
+    int cached_k_ = -1;
+    Knot lo_, hi_;
+  };
+  // One-off lookup at a continuous pixel position (u, v).
+  void Accumulate(double u, double v, double s_m, PhasorTriple* phasors, double* dc_e) const {
+    Cursor(*this, u, v).Accumulate(s_m, phasors, dc_e);
+  }
+  double max_distance_m() const { return max_distance_m_; }
+
+ private:
   const Knot* NodeKnots(int i, int j) const {
     return &knots_[(static_cast<std::size_t>(j) * grid_w_ + i) * options_.distance_knots];
   }
   double KnotDistance(int k) const;
+  // Knot index and fraction of a distance.
+  int KnotOf(double s_m, double* fraction) const;
 
   Options options_;
   int grid_w_ = 0, grid_h_ = 0;

@@ -37,6 +37,20 @@ class RefractiveCamera {
   // (error ~1e-9 normalised, far below a pixel). Valid for u in [-0.5, W - 0.5] and likewise v.
   Eigen::Vector2d UndistortedAt(double u, double v) const;
 
+  // The outside ray of a sample at offset (du, dv) in [-0.5, 0.5]^2 from the centre of pixel
+  // (u, v): first order in the offset about the pixel-centre ray (Jacobians from the exact
+  // traces of the half-pixel lattice), so a sample costs a few multiply-adds instead of an
+  // undistortion and two refractions; the error is second order, below 1e-6 rad and 1e-8 m
+  // (RefractiveCamera.SampleRayMatchesTheExactTrace). Pixels whose footprint the housing frame
+  // cuts are traced exactly. `out->status` is kOk or why the ray does not leave the port.
+  struct SampleRay {
+    RayStatus status = RayStatus::kOk;
+    Eigen::Vector3d exit_point = Eigen::Vector3d::Zero();
+    Eigen::Vector3d direction_out = Eigen::Vector3d::UnitZ();
+    double group_path_to_exit_m = 0;
+  };
+  void TraceSample(int u, int v, double du, double dv, SampleRay* out) const;
+
   // The exact inverse: the camera-frame point seen by pixel (u, v) when the device reports Z.
   // The reported Z gives the one-way optical path L = Z sqrt(xu^2 + 1); the point lies on the
   // refracted ray where its group path equals L. Returns false if the pixel's ray does not
@@ -69,6 +83,14 @@ class RefractiveCamera {
   Intrinsics intrinsics_;
   FlatPort port_;
   std::vector<PixelRay> pixels_;
+  // Per pixel, d/du and d/dv of (exit point, direction, group path to exit); `linear` is false
+  // where the footprint is not entirely inside the port window (then samples are traced).
+  struct PixelJacobian {
+    Eigen::Vector3f exit_du, exit_dv, dir_du, dir_dv;
+    float path_du = 0, path_dv = 0;
+    bool linear = false;
+  };
+  std::vector<PixelJacobian> jacobians_;
   // Undistorted coordinates on the half-pixel lattice u = -0.5, 0, 0.5, ..., W - 0.5.
   int lattice_w_ = 0, lattice_h_ = 0;
   std::vector<Eigen::Vector2d> lattice_;

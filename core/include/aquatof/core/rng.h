@@ -50,6 +50,9 @@ class RandomStream {
     const double u2 = Uniform(2 * i + 1);
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
   }
+  // Standard normal by inversion of the normal CDF at uniform i (Acklam's rational
+  // approximation, relative error < 1.2e-9; a logarithm only in the outer 5 % of the tails).
+  double NormalInverse(std::uint64_t i) const;
   // Two independent standard normals from uniforms 2i and 2i+1 (both Box-Muller outputs).
   void NormalPair(std::uint64_t i, double* a, double* b) const {
     const double r = std::sqrt(-2.0 * std::log(1.0 - Uniform(2 * i)));

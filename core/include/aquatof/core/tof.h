@@ -83,7 +83,7 @@ struct Correlations {
 
 // Forms the correlation samples from the summed return phasors (electrons) and the summed return
 // strengths (the DC they add), then, if `noisy`, adds shot noise (Gaussian with variance equal
-// to the mean) and read noise, using normal pairs 0..4 of `rng`.
+// to the mean) and read noise, using uniforms 0..8 of `rng` (inverted to normals).
 Correlations MakeCorrelations(const PhasorTriple& phasors, double dc_signal_e,
                               const SensorNoiseOptions& noise, bool noisy, const RandomStream& rng);
 

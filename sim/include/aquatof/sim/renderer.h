@@ -23,6 +23,9 @@ struct RenderSettings {
   bool raw = false;  // keep the 9 correlation samples (DN)
   // Optional sub-window to render (tests, benchmarks); pixels outside it are left empty.
   int roi_u0 = 0, roi_v0 = 0, roi_width = -1, roi_height = -1;
+  // Trace every sample against the particles, not only the pixels the particles' projected
+  // footprints mark (a check of that conservative culling; the output is the same).
+  bool exhaustive_particle_rays = false;
 };
 
 struct RenderedFrame {

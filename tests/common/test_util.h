@@ -1,0 +1,85 @@
+#pragma once
+// Helpers shared by every test module: a per-test temporary directory, whole-file writes,
+// directory listings, and the message of an expected InputError.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "aquatof/core/error.h"
+
+namespace aquatof::testing {
+
+// A fresh, empty directory under the system temporary directory, removed with its content when
+// the object goes. Its name, "aquatof_SUITE_TEST_PID", is unique per process and test, so tests
+// run in parallel (ctest -j) never share one. Construct it inside a test (or a fixture), where
+// gtest knows the current test's name.
+class TempDir {
+ public:
+  TempDir() : path_(std::filesystem::temp_directory_path() / UniqueName()) {
+    std::filesystem::remove_all(path_);  // a leftover of a crashed run with the same pid
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  static std::string UniqueName() {
+    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string name = "aquatof_";
+    name += info != nullptr ? info->test_suite_name() : "no_suite";
+    name += '_';
+    name += info != nullptr ? info->name() : "no_test";
+    name += '_';
+    name += std::to_string(::getpid());
+    // Parameterised tests are named "Prefix/Suite.Test/0": keep the directory one level deep.
+    std::replace(name.begin(), name.end(), '/', '_');
+    return name;
+  }
+
+  std::filesystem::path path_;
+};
+
+// Writes `text` (any bytes, NULs included) to `path` exactly, creating missing parent
+// directories; a fatal test failure (of the calling helper) if the write fails.
+inline void WriteText(const std::filesystem::path& path, const std::string& text) {
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  ASSERT_TRUE(out.good()) << path;
+}
+
+// The names in `dir`, sorted, hidden ones included: leftover temporaries show up here.
+inline std::vector<std::string> ListEntries(const std::filesystem::path& dir) {
+  std::vector<std::string> names;
+  for (const std::filesystem::directory_entry& entry : std::filesystem::directory_iterator(dir)) {
+    names.push_back(entry.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// The what() of the InputError `f` throws; "no error" if it throws nothing. Any other exception
+// type escapes and fails the test.
+inline std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+}  // namespace aquatof::testing
