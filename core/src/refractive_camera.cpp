@@ -39,7 +39,7 @@ RefractiveCamera::RefractiveCamera(const Intrinsics& intrinsics, const FlatPort&
     for (int u = 0; u < w; ++u) {
       PixelRay& p = pixels_[static_cast<std::size_t>(v) * w + u];
       p.xu = lattice_[static_cast<std::size_t>(2 * v + 1) * lattice_w_ + (2 * u + 1)];
-      p.z_per_path = 1.0 / std::sqrt(p.xu.squaredNorm() + 1.0);
+      p.z_per_path = ReportedZFromPath(1.0, p.xu);  // reported Z per metre of path
       p.dir_air = RayFromUndistorted(p.xu);
       p.trace = port_.TraceFromCamera(p.dir_air);
     }

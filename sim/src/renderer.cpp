@@ -369,7 +369,6 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
   const double rot_v = 0.5 - RadicalInverse2(static_cast<std::uint32_t>(centre_sample));
   const double cam_factor = static_cast<double>(camera_factor[idx]);
   const double emit_factor = static_cast<double>(emitter_factor[idx]);
-  const double n_group = port.outside().n_group;
   const double c_att = port.outside().attenuation_per_m();
 
   PhasorTriple sum{};
@@ -427,7 +426,7 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
         if (cos_in > 0) {
           const double strength = cam_factor * particles.nir_albedo * cos_in / kPi * e.irradiance *
                                   std::exp(-c_att * end_s);
-          const double round_trip = e.path_m + tr.group_path_to_exit_m + n_group * end_s;
+          const double round_trip = e.path_m + tr.group_path_to_exit_m + port.OutsidePath(end_s);
           const PhasorTriple ph = (*phasors)(0.5 * round_trip, strength);
           for (int f = 0; f < kNumFrequencies; ++f) sum[f] += ph[f];
           dc += strength;
@@ -444,7 +443,7 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
       const double spreading = port.Spreading(centre.trace, s);
       const double strength =
           radiometry->SurfaceStrength(cam_factor, emit_factor, rho, cos_in, s, spreading);
-      const double path = tr.group_path_to_exit_m + n_group * s;
+      const double path = tr.group_path_to_exit_m + port.OutsidePath(s);
       single_path = path;
       const PhasorTriple ph = (*phasors)(path, strength);
       for (int f = 0; f < kNumFrequencies; ++f) sum[f] += ph[f];
@@ -484,7 +483,7 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
               const double radiance_y = rho_y * e.irradiance * cos_y / kPi;
               const double strength_mp = cam_factor * std::exp(-c_att * s) * rho * radiance_y *
                                          std::exp(-c_att * static_cast<double>(y.t));
-              const double round_trip = e.path_m + n_group * static_cast<double>(y.t) + path;
+              const double round_trip = e.path_m + port.OutsidePath(static_cast<double>(y.t)) + path;
               const PhasorTriple pm = (*phasors)(0.5 * round_trip, strength_mp);
               for (int f = 0; f < kNumFrequencies; ++f) sum[f] += pm[f];
               dc += strength_mp;

@@ -89,9 +89,13 @@ class FlatPort {
     return trace.exit_point +
            ((path_m - trace.group_path_to_exit_m) / options_.outside.n_group) * trace.direction_out;
   }
+  // One-way group path of a geometric length in the outside medium.
+  double OutsidePath(double outside_length_m) const {
+    return options_.outside.n_group * outside_length_m;
+  }
   // One-way group path to the point at geometric distance outside_length_m past the exit point.
   double PathAtOutsideLength(const Trace& trace, double outside_length_m) const {
-    return trace.group_path_to_exit_m + options_.outside.n_group * outside_length_m;
+    return trace.group_path_to_exit_m + OutsidePath(outside_length_m);
   }
 
   // Forward projection: the air ray from origin_air that reaches point (in the outside medium),
