@@ -32,6 +32,8 @@ enable_testing()
 
 add_subdirectory(core)
 add_subdirectory(sim)
+add_subdirectory(recon)
+add_subdirectory(calibration)
 add_subdirectory(cli)
 add_subdirectory(tests)
 add_subdirectory(bench)

@@ -9,6 +9,6 @@ configure_file(${CMAKE_BINARY_DIR}/generated/aquatof_demo_scene.h.in
 
 add_executable(aquatof main.cpp)
 target_include_directories(aquatof PRIVATE ${CMAKE_BINARY_DIR}/generated)
-target_link_libraries(aquatof PRIVATE aquatof_sim aquatof_core CLI11::CLI11 TBB::tbb)
+target_link_libraries(aquatof PRIVATE aquatof_recon aquatof_sim aquatof_core CLI11::CLI11 TBB::tbb)
 set_target_properties(aquatof PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 aquatof_target_warnings(aquatof)

@@ -1,6 +1,7 @@
 // aquatof: the command-line entry point. Subcommands dispatch to the libraries; this is the
 // only place that prints or exits. Exit codes: 0 success, 1 runtime failure, 2 bad input.
 #include <aquatof_demo_scene.h>
+#include <malloc.h>
 #include <tbb/global_control.h>
 #include <unistd.h>
 
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "aquatof/core/error.h"
+#include "aquatof/recon/pipeline.h"
 #include "aquatof/sim/dataset_writer.h"
 #include "aquatof/sim/scene.h"
 
@@ -63,6 +65,11 @@ void PrintRenderSummary(const aquatof::RenderSummary& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Frames allocate and free multi-megabyte buffers; glibc would return each to the kernel
+  // (mmap above 128 KiB), and on this kind of VM every page fault of the next allocation costs
+  // ~20 us (~25 ms per 5 MB frame buffer). Keep freed memory in the heap instead.
+  mallopt(M_MMAP_THRESHOLD, 512 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 1024 * 1024 * 1024);
   CLI::App app{
       "aquatof: a physical simulator and validation testbench for time-of-flight depth "
       "cameras under water"};
@@ -92,6 +99,22 @@ int main(int argc, char** argv) {
   render->add_flag("--raw", job.raw, "also write the 9 correlation samples per pixel (raw/)");
   render->add_flag("--force", job.force, "replace an existing output directory");
 
+  aquatof::ReconstructJob recon_job;
+  std::string recon_dataset, recon_out, recon_calib;
+  CLI::App* reconstruct = app.add_subcommand(
+      "reconstruct", "reconstruct a dataset or recording into a mesh with a pipeline");
+  reconstruct->add_option("dataset", recon_dataset, "dataset directory (or TUM-style sequence)")
+      ->required();
+  reconstruct->add_option("--pipeline", recon_job.pipeline, "raw | calib | median | thesis | exact")
+      ->required();
+  reconstruct->add_option("--out", recon_out, "output directory")->required();
+  reconstruct->add_option("--calib", recon_calib, "calibration JSON (aquatof calibrate)");
+  reconstruct->add_option("--set", recon_job.overrides,
+                          "override a stage parameter: key.path=value");
+  reconstruct->add_option("--threads", threads, "worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+  reconstruct->add_flag("--force", recon_job.force, "replace an existing output directory");
+
   std::string demo_out = "out/demo";
   bool demo_force = false;
   std::optional<int> demo_frames;
@@ -109,8 +132,9 @@ int main(int argc, char** argv) {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands({})) known |= sub->get_name() == name;
     if (!known) {
-      std::fprintf(stderr, "aquatof: error: unknown subcommand '%s' (expected: render, demo)\n",
-                   OneLine(name).c_str());
+      std::fprintf(
+          stderr, "aquatof: error: unknown subcommand '%s' (expected: render, reconstruct, demo)\n",
+          OneLine(name).c_str());
       return kExitBadInput;
     }
   }
@@ -140,6 +164,20 @@ int main(int argc, char** argv) {
       const aquatof::RenderSummary s = aquatof::RenderDataset(job, ProgressPrinter("render"));
       std::printf("aquatof render: %s\n", scene_file.c_str());
       PrintRenderSummary(s);
+    } else if (reconstruct->parsed()) {
+      recon_job.dataset = recon_dataset;
+      recon_job.out = recon_out;
+      recon_job.calib = recon_calib;
+      const aquatof::ReconstructSummary s =
+          aquatof::Reconstruct(recon_job, ProgressPrinter("reconstruct"));
+      std::printf("aquatof reconstruct: %s, pipeline %s\n", recon_dataset.c_str(),
+                  recon_job.pipeline.c_str());
+      std::printf("  frames:   %d (%.2f s, %.1f frames/s), tracked %d, resets %d\n", s.frames,
+                  s.seconds, s.frames_per_second, s.tracked, s.resets);
+      std::printf("  mesh:     %zu triangles\n", s.mesh_triangles);
+      std::printf(
+          "  files:    %s/ (mesh.ply, cloud.ply, trajectory.txt, stats.json, config.json)\n",
+          s.out.string().c_str());
     } else if (demo->parsed()) {
       job.scene_file = "scenes/pool_wall.yaml (built in)";
       job.out = demo_out;

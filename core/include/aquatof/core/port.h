@@ -109,6 +109,13 @@ class FlatPort {
   };
   Connection Connect(const Eigen::Vector3d& origin_air, const Eigen::Vector3d& point,
                      bool apply_window) const;
+  // The core of Connect: the sine of the air angle to the normal of the ray from a point at
+  // axial distance `axial_air_m` behind the inner face that reaches a point `axial_outside_m`
+  // beyond the outer face and `radial_m` off the axis through the origin. Newton on
+  // g tan(a) + t tan(p) + w tan(o) = rho, from `initial_sine` (< 0: a paraxial guess), at most
+  // `max_iterations` steps (converged to 1e-16 long before 100).
+  double SolveAirSine(double axial_air_m, double axial_outside_m, double radial_m,
+                      double initial_sine, int max_iterations) const;
 
   // Beam spreading dA_perp / dOmega_air (m^2 per steradian of air-side solid angle) at geometric
   // distance s past the exit point, for a point source at the trace's origin: the generalised

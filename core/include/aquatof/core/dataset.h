@@ -1,0 +1,63 @@
+#pragma once
+// Reading a dataset directory (design.md, "Dataset directory") or a TUM RGB-D style sequence of
+// real recordings, into what reconstruction and calibration need: the camera model, the frames,
+// and the ground truth when there is one.
+//
+// A TUM-style sequence is a directory with `depth.txt` (lines "timestamp depth/NNN.png",
+// '#' comments), the 16-bit depth PNGs it lists, optionally `groundtruth.txt` (TUM poses,
+// matched to depth frames by nearest timestamp within 20 ms) and `sequence.json`:
+//   {"format": "aquatof-sequence/1", "depth_scale": 1000,
+//    "intrinsics": {"fx":..,"fy":..,"cx":..,"cy":..,"k1":..,"k2":..,"p1":..,"p2":..,"k3":..},
+//    "width": 512, "height": 424,
+//    "housing": {"air_gap_m":.., "thickness_m":.., "normal_in_camera": [x,y,z],
+//                "n_phase":.., "n_group":..},          (optional: absent = bare sensor)
+//    "medium": {"n_phase":.., "n_group":..}}            (optional: absent = air)
+// Indices are relative to air, as in dataset.json.
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aquatof/core/camera.h"
+#include "aquatof/core/image_io.h"
+#include "aquatof/core/port.h"
+#include "aquatof/core/rigid.h"
+
+namespace aquatof {
+
+struct DatasetFrame {
+  int index = 0;
+  double timestamp_s = 0;
+  std::filesystem::path depth_png;          // absolute
+  std::filesystem::path exr;                // empty for sequences without EXR
+  std::optional<Rigid3> world_from_camera;  // ground truth when known
+};
+
+struct Dataset {
+  std::filesystem::path directory;
+  std::string kind;  // "aquatof-dataset/1" or "aquatof-sequence/1"
+  Intrinsics intrinsics;
+  FlatPort::Options housing;  // air gap 0 and thickness 0 with air optics when bare
+  bool has_housing = false;
+  double depth_scale = 1000.0;                   // PNG units per metre
+  double modulation_speed_of_light_m_per_s = 0;  // from dataset.json, 0 if unknown
+  std::vector<DatasetFrame> frames;
+  std::filesystem::path truth_ply;  // empty when absent
+  bool has_ground_truth_poses() const;
+  FlatPort MakePort() const;
+};
+
+// Reads a dataset directory (dataset.json) or a TUM-style sequence (sequence.json).
+// Throws InputError naming the file (and JSON key) for anything missing or malformed, including
+// a depth image listed but absent.
+Dataset ReadDataset(const std::filesystem::path& directory);
+
+// Reads a frame's depth PNG and checks it against the dataset (size, 16-bit). InputError names
+// the file on corruption or a wrong resolution.
+ImageU16 ReadDepthFrame(const Dataset& dataset, const DatasetFrame& frame);
+
+// The port normal -> tilt angles (about x, then y) of FlatPort::Options.
+Eigen::Vector2d TiltFromNormal(const Eigen::Vector3d& normal_in_camera);
+
+}  // namespace aquatof

@@ -1,0 +1,9 @@
+# aquatof_recon: the reconstruction core (corrections, filters, fusion). Nothing here prints.
+file(GLOB AQUATOF_RECON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(aquatof_recon ${AQUATOF_RECON_SOURCES})
+target_include_directories(aquatof_recon PUBLIC include)
+target_link_libraries(aquatof_recon
+  PUBLIC aquatof_core
+  PRIVATE TBB::tbb nlohmann_json::nlohmann_json opencv_core opencv_imgproc)
+add_dependencies(aquatof_recon aquatof_git_revision)
+aquatof_target_warnings(aquatof_recon)

@@ -1,0 +1,81 @@
+#pragma once
+// The correction stages of the reconstruction pipeline (issue 3, stages 3-5): the thesis's ToF
+// correction (Anwer 2017, eqs. 3.12-3.17) and refraction correction (its Algorithm 1), both
+// faithfully with their simplifications (physics.md section 6), and our exact refractive inverse
+// precomputed per pixel. Depth maps here are reported Z in metres, 0 = invalid.
+#include <Eigen/Core>
+#include <vector>
+
+#include "aquatof/core/image_io.h"
+#include "aquatof/core/refractive_camera.h"
+
+namespace aquatof {
+
+struct DepthMap {
+  int width = 0, height = 0;
+  std::vector<float> z_m;  // row-major, 0 = invalid
+  float at(int u, int v) const { return z_m[static_cast<std::size_t>(v) * width + u]; }
+};
+// uint16 PNG units -> metres.
+DepthMap DepthFromPng(const ImageU16& png, double depth_scale);
+
+// Thesis eqs. 3.12-3.17: the measured distance is split into air, Perspex and water parts;
+// the time spent in air and Perspex is removed, the rest rescaled by the speed of light in water,
+// and the air and Perspex distances added back:
+//   z' = (z - d_air - n_perspex d_perspex / n_air) n_air / n_water + d_air + d_perspex.
+// Applied, as the thesis did, to the depth value the device reports (Z, not range), with the
+// thesis's (phase) indices. The housing's distances default to the dataset's.
+struct ThesisTofOptions {
+  double n_air = 1.00;      // thesis Fig. 3.12
+  double n_perspex = 1.49;  // thesis section 3.2.1 (visible-light value)
+  double n_water = 1.33;    // thesis Fig. 3.12 (phase index)
+  double air_gap_m = 0.002;
+  double perspex_thickness_m = 0.003;
+  void Check() const;
+};
+double ThesisTofCorrect(double z_m, const ThesisTofOptions& options);
+DepthMap ThesisTofCorrect(const DepthMap& depth, const ThesisTofOptions& options);
+
+// Thesis Algorithm 1: per-pixel incident angles taken linearly from the field of view (+FOV/2
+// to -FOV/2 across the image, horizontally and vertically), Snell's law applied to the
+// horizontal and the vertical angle separately (air -> Perspex -> water), and a new z from the
+// ray length along the refracted angles: z' = z (cos th_w cos ph_w) / (cos th_a cos ph_a). It
+// changes z only; fusion then back-projects the pixel through the (calibrated) pinhole, so the
+// point stays on its pixel's pinhole ray (no lateral correction). Our reading of the algorithm
+// (the text's figures and equations are garbled; its pseudo-code's second refraction passes
+// eta_air where the text says water: we use water) is spelled out in recon/README.md.
+struct ThesisRefractionOptions {
+  double horizontal_fov_deg = 70.6;  // Kinect v2 depth camera (thesis Table 2.x)
+  double vertical_fov_deg = 60.0;
+  double n_air = 1.00;
+  double n_perspex = 1.49;
+  double n_water = 1.33;
+  void Check() const;
+};
+// The correction factor of pixel (u, v) of a width x height image (computed as the algorithm
+// does, with its trigonometry, every time it is called).
+double ThesisRefractionFactor(int u, int v, int width, int height,
+                              const ThesisRefractionOptions& o);
+DepthMap ThesisRefractionCorrect(const DepthMap& depth, const ThesisRefractionOptions& options);
+
+// The exact inverse of core/ (RefractiveCamera::InverseAffine), tabulated per pixel as floats:
+// a frame costs one fused multiply-add per output coordinate.
+class ExactCorrection {
+ public:
+  explicit ExactCorrection(const RefractiveCamera& camera);
+  int width() const { return width_; }
+  int height() const { return height_; }
+  // Camera-frame points (NaN where invalid: Z = 0, or a pixel whose ray hits the housing).
+  void Points(const DepthMap& depth, std::vector<Eigen::Vector3f>* points) const;
+  // Distances along each pixel's refracted ray from its exit point on the port (0 = invalid):
+  // the measurement fusion integrates with the refractive model.
+  void RayDistances(const DepthMap& depth, std::vector<float>* distance) const;
+
+ private:
+  int width_ = 0, height_ = 0;
+  std::vector<float> origin_x_, origin_y_, origin_z_, slope_x_, slope_y_, slope_z_;
+  std::vector<float> distance_offset_, distance_slope_;  // s = offset + slope * Z
+  std::vector<float> min_z_;                             // Z at the outer face
+};
+
+}  // namespace aquatof

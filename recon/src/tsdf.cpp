@@ -1,0 +1,680 @@
+#include "aquatof/recon/tsdf.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include "aquatof/core/error.h"
+
+namespace aquatof {
+namespace {
+
+constexpr int kSide = TsdfVolume::kBlockSide;
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+std::string Str(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+// Marks the blocks a segment crosses (Amanatides and Woo's grid traversal). a and b are in block
+// units (world position relative to the volume origin, divided by the block size); cells outside
+// [0, n)^3 are clipped away.
+// `last` carries the end blocks of the previous call along an image row: neighbouring pixels
+// mostly repeat them, and then there is nothing new to mark.
+void MarkSegmentBlocks(const Eigen::Vector3f& a, const Eigen::Vector3f& b, int n,
+                       std::vector<std::atomic<std::uint8_t>>* touched, std::uint64_t* last) {
+  const auto mark = [&](int x, int y, int z) {
+    std::atomic<std::uint8_t>& flag = (*touched)[(static_cast<std::size_t>(z) * n + y) * n + x];
+    if (flag.load(std::memory_order_relaxed) == 0) flag.store(1, std::memory_order_relaxed);
+  };
+  const float nf = static_cast<float>(n);
+  const auto inside = [&](const Eigen::Vector3f& p) {
+    return p.x() >= 0.0f && p.y() >= 0.0f && p.z() >= 0.0f && p.x() < nf && p.y() < nf &&
+           p.z() < nf;
+  };
+  // The common case: a segment (one truncation band, ~1 block long) inside the grid whose ends are
+  // in the same or adjacent blocks. Every block of the box the two ends span is marked: a
+  // superset of the traversal (at most 4 blocks more, where it passes near a block edge), and
+  // cheaper than it.
+  if (inside(a) && inside(b)) {
+    const int ax = static_cast<int>(a.x()), ay = static_cast<int>(a.y()),
+              az = static_cast<int>(a.z());
+    const int bx = static_cast<int>(b.x()), by = static_cast<int>(b.y()),
+              bz = static_cast<int>(b.z());
+    if (std::abs(ax - bx) <= 1 && std::abs(ay - by) <= 1 && std::abs(az - bz) <= 1) {
+      const std::uint64_t key =
+          (((((static_cast<std::uint64_t>(ax) << 10 | ay) << 10 | az) << 10 | bx) << 10 | by)
+           << 10) |
+          bz;  // n <= 128 blocks
+      if (key == *last) return;
+      *last = key;
+      for (int z = std::min(az, bz); z <= std::max(az, bz); ++z)
+        for (int y = std::min(ay, by); y <= std::max(ay, by); ++y)
+          for (int x = std::min(ax, bx); x <= std::max(ax, bx); ++x) mark(x, y, z);
+      return;
+    }
+  }
+  const Eigen::Vector3f dir = b - a;
+  float s0 = 0.0f, s1 = 1.0f;
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(dir[k]) < 1e-12f) {
+      if (!(a[k] >= 0.0f && a[k] < nf)) return;
+      continue;
+    }
+    float t0 = (0.0f - a[k]) / dir[k], t1 = (nf - a[k]) / dir[k];
+    if (t0 > t1) std::swap(t0, t1);
+    s0 = std::max(s0, t0);
+    s1 = std::min(s1, t1);
+  }
+  if (!(s0 <= s1)) return;
+  const Eigen::Vector3f start = a + s0 * dir;
+  int cell[3], step[3];
+  float t_max[3], t_delta[3];
+  for (int k = 0; k < 3; ++k) {
+    cell[k] = std::clamp(static_cast<int>(std::max(0.0f, start[k])), 0, n - 1);  // floor: >= 0
+    if (dir[k] > 0.0f) {
+      step[k] = 1;
+      t_delta[k] = 1.0f / dir[k];
+      t_max[k] = s0 + (static_cast<float>(cell[k] + 1) - start[k]) / dir[k];
+    } else if (dir[k] < 0.0f) {
+      step[k] = -1;
+      t_delta[k] = -1.0f / dir[k];
+      t_max[k] = s0 + (static_cast<float>(cell[k]) - start[k]) / dir[k];
+    } else {
+      step[k] = 0;
+      t_delta[k] = kInf;
+      t_max[k] = kInf;
+    }
+  }
+  for (int guard = 0; guard < 3 * n + 3; ++guard) {
+    mark(cell[0], cell[1], cell[2]);
+    int k = 0;
+    if (t_max[1] < t_max[k]) k = 1;
+    if (t_max[2] < t_max[k]) k = 2;
+    if (t_max[k] > s1) return;
+    cell[k] += step[k];
+    if (cell[k] < 0 || cell[k] >= n) return;
+    t_max[k] += t_delta[k];
+  }
+}
+
+// Integrate projects every voxel of the touched blocks, ~10^6 per frame, a row of 8 at a time.
+struct RowProjection {
+  float u[TsdfVolume::kBlockSide], v[TsdfVolume::kBlockSide];
+  float distance[TsdfVolume::kBlockSide];
+  bool ok[TsdfVolume::kBlockSide];
+};
+
+// Any model, through the interface (a virtual call per voxel).
+struct ModelProjector {
+  const ProjectiveModel* model;
+  void Row(const Eigen::Vector3f& first, const Eigen::Vector3f& dx, RowProjection* out) const {
+    for (int x = 0; x < TsdfVolume::kBlockSide; ++x)
+      out->ok[x] = model->Project(first + static_cast<float>(x) * dx, &out->u[x], &out->v[x],
+                                  &out->distance[x]);
+  }
+};
+
+// The pinhole's own Project (PinholeModel::Project: DistortNormalized, the same image bounds),
+// evaluated in float on the 8 voxels of a row at once so that it vectorises. Float moves the
+// projection by ~1e-4 pixels, which picks another nearest pixel only for voxels that project
+// within that of a pixel boundary; tsdf_test checks that the volume matches the generic path.
+struct PinholeProjector {
+  using Row8 = Eigen::Array<float, TsdfVolume::kBlockSide, 1>;
+  float fx, fy, cx, cy, u_end, v_end, k1, k2, k3, p1, p2;
+  explicit PinholeProjector(const Intrinsics& k)
+      : fx(static_cast<float>(k.fx_px)),
+        fy(static_cast<float>(k.fy_px)),
+        cx(static_cast<float>(k.cx_px)),
+        cy(static_cast<float>(k.cy_px)),
+        u_end(static_cast<float>(k.width_px) - 0.5f),
+        v_end(static_cast<float>(k.height_px) - 0.5f),
+        k1(static_cast<float>(k.k1)),
+        k2(static_cast<float>(k.k2)),
+        k3(static_cast<float>(k.k3)),
+        p1(static_cast<float>(k.p1)),
+        p2(static_cast<float>(k.p2)) {}
+  void Row(const Eigen::Vector3f& first, const Eigen::Vector3f& dx, RowProjection* out) const {
+    const Row8 i = Row8::LinSpaced(0.0f, static_cast<float>(TsdfVolume::kBlockSide - 1));
+    const Row8 px = first.x() + i * dx.x(), py = first.y() + i * dx.y(),
+               pz = first.z() + i * dx.z();
+    const Row8 inv_z = pz.inverse();
+    const Row8 x = px * inv_z, y = py * inv_z;
+    // DistortNormalized (core/camera.h), term by term.
+    const Row8 r2 = x * x + y * y;
+    const Row8 radial = 1.0f + r2 * (k1 + r2 * (k2 + r2 * k3));
+    const Row8 xd = x * radial + (2.0f * p1) * x * y + p2 * (r2 + 2.0f * x * x);
+    const Row8 yd = y * radial + p1 * (r2 + 2.0f * y * y) + (2.0f * p2) * x * y;
+    const Row8 pu = fx * xd + cx, pv = fy * yd + cy;
+    const Row8 distance = (px * px + py * py + pz * pz).sqrt();
+    for (int k = 0; k < TsdfVolume::kBlockSide; ++k) {
+      out->ok[k] =
+          pz[k] > 1e-6f && pu[k] >= -0.5f && pu[k] < u_end && pv[k] >= -0.5f && pv[k] < v_end;
+      out->u[k] = pu[k];
+      out->v[k] = pv[k];
+      out->distance[k] = distance[k];
+    }
+  }
+};
+
+}  // namespace
+
+void TsdfOptions::Check() const {
+  auto require = [](bool ok, const char* key, const std::string& what) {
+    if (!ok) throw InputError("", 0, key, what);
+  };
+  require(resolution >= 8 && resolution <= 1024 && resolution % 8 == 0, "tsdf.resolution",
+          "is " + std::to_string(resolution) + "; must be a multiple of 8 in [8, 1024]");
+  require(std::isfinite(voxels_per_m) && voxels_per_m > 0, "tsdf.voxels_per_m",
+          "is " + Str(voxels_per_m) + "; must be > 0");
+  require(origin_m.allFinite(), "tsdf.origin_m", "must be finite");
+  require(std::isfinite(truncation_m) && (truncation_m == 0 || truncation_m * voxels_per_m >= 1),
+          "tsdf.truncation_m",
+          "is " + Str(truncation_m) + "; must be 0 (auto) or at least one voxel (" +
+              Str(1.0 / voxels_per_m) + " m)");
+  require(std::isfinite(max_weight) && max_weight >= 1.0f, "tsdf.max_weight",
+          "is " + Str(static_cast<double>(max_weight)) + "; must be >= 1");
+}
+
+TsdfVolume::TsdfVolume(const TsdfOptions& options) : options_(options) {
+  options_.Check();
+  voxel_size_m_ = 1.0 / options_.voxels_per_m;
+  truncation_m_ = options_.truncation_m > 0 ? options_.truncation_m : 4.0 * voxel_size_m_;
+  blocks_per_side_ = options_.resolution / kSide;
+  const std::size_t num_blocks = static_cast<std::size_t>(blocks_per_side_) * blocks_per_side_ *
+                                 static_cast<std::size_t>(blocks_per_side_);
+  blocks_.assign(num_blocks, nullptr);
+  empty_distance_.assign(num_blocks, 255);
+}
+
+void TsdfVolume::Reset() {
+  storage_.clear();
+  std::fill(blocks_.begin(), blocks_.end(), nullptr);
+  std::fill(empty_distance_.begin(), empty_distance_.end(), std::uint8_t{255});
+  allocated_min_.setConstant(1 << 20);
+  allocated_max_.setConstant(-1);
+}
+
+TsdfVolume::Block* TsdfVolume::AllocateBlock(std::size_t block_index) {
+  if (blocks_[block_index] == nullptr) {
+    auto block = std::make_unique<Block>();
+    std::fill(std::begin(block->tsdf), std::end(block->tsdf), kNaN);
+    std::fill(std::begin(block->weight), std::end(block->weight), 0.0f);
+    block->observed_octants = 0;
+    blocks_[block_index] = block.get();
+    storage_.push_back(std::move(block));
+    const std::size_t n = static_cast<std::size_t>(blocks_per_side_);
+    const Eigen::Vector3i b(static_cast<int>(block_index % n),
+                            static_cast<int>(block_index / n % n),
+                            static_cast<int>(block_index / (n * n)));
+    allocated_min_ = allocated_min_.cwiseMin(b);
+    allocated_max_ = allocated_max_.cwiseMax(b);
+  }
+  return blocks_[block_index];
+}
+
+// Breadth-first search from the new blocks over the 26-neighbourhood: one step per block is one
+// unit of Chebyshev distance, so the search, relaxing only what it improves, leaves the exact
+// distance to the nearest allocated block. Its cost is that of the cells that got closer to an
+// allocated block, small once a scene is under way.
+void TsdfVolume::UpdateEmptySpaceDistance(const std::vector<std::size_t>& new_blocks) {
+  const int n = blocks_per_side_;
+  const std::size_t un = static_cast<std::size_t>(n);
+  std::vector<std::size_t> queue(new_blocks);
+  for (std::size_t index : queue) empty_distance_[index] = 0;
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const std::size_t index = queue[head];
+    const int next = empty_distance_[index] + 1;
+    const int x = static_cast<int>(index % un), y = static_cast<int>(index / un % un),
+              z = static_cast<int>(index / (un * un));
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int nx = x + dx, ny = y + dy, nz = z + dz;
+          if (nx < 0 || ny < 0 || nz < 0 || nx >= n || ny >= n || nz >= n) continue;
+          const std::size_t neighbour = BlockIndex(nx, ny, nz);
+          if (empty_distance_[neighbour] <= next) continue;
+          empty_distance_[neighbour] = static_cast<std::uint8_t>(next);  // n <= 128: no overflow
+          queue.push_back(neighbour);
+        }
+  }
+}
+
+TsdfVoxel TsdfVolume::voxel(int x, int y, int z) const {
+  const int r = options_.resolution;
+  if (x < 0 || y < 0 || z < 0 || x >= r || y >= r || z >= r)
+    throw InputError("", 0, "tsdf", "voxel index outside the volume");
+  const Block* block = FindBlock(x, y, z);
+  const int i = LocalIndex(x, y, z);
+  if (block == nullptr || !(block->weight[i] > 0.0f)) return TsdfVoxel{};
+  return {block->tsdf[i], block->weight[i]};
+}
+
+void TsdfVolume::SetVoxel(int x, int y, int z, const TsdfVoxel& voxel) {
+  const int r = options_.resolution;
+  if (x < 0 || y < 0 || z < 0 || x >= r || y >= r || z >= r)
+    throw InputError("", 0, "tsdf", "voxel index outside the volume");
+  if (!(voxel.tsdf >= -1.0f && voxel.tsdf <= 1.0f))
+    throw InputError("", 0, "tsdf", "voxel tsdf outside [-1, 1]");
+  if (!(voxel.weight >= 0.0f && voxel.weight <= options_.max_weight))
+    throw InputError("", 0, "tsdf", "voxel weight outside [0, max_weight]");
+  const std::size_t index = BlockIndex(x >> 3, y >> 3, z >> 3);
+  const bool is_new = blocks_[index] == nullptr;
+  Block* block = AllocateBlock(index);
+  const int i = LocalIndex(x, y, z);
+  block->tsdf[i] = voxel.weight > 0.0f ? voxel.tsdf : kNaN;
+  block->weight[i] = voxel.weight;
+  // Observed octants stay observed (a weight never returns to 0 in integration); a weight set
+  // back to 0 here only makes the raycaster sample that octant instead of crossing it.
+  if (voxel.weight > 0.0f)
+    block->observed_octants |= static_cast<std::uint8_t>(1 << Octant(x, y, z));
+  if (is_new) UpdateEmptySpaceDistance({index});
+}
+
+void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float>& ray_distance,
+                           const Rigid3& world_from_camera) {
+  const int width = model.width(), height = model.height();
+  if (ray_distance.size() != static_cast<std::size_t>(width) * height)
+    throw InputError("", 0, "tsdf",
+                     "ray_distance has " + std::to_string(ray_distance.size()) +
+                         " values; the camera has " + std::to_string(width) + " x " +
+                         std::to_string(height) + " pixels");
+  const int n = blocks_per_side_;
+  const std::size_t un = static_cast<std::size_t>(n);
+  const float truncation = static_cast<float>(truncation_m_);
+  const Eigen::Vector3d origin = options_.origin_m;
+
+  // 1. The blocks the frame's truncation bands cross, in grid order. Flags are set by relaxed
+  // atomic stores of the same value, so the set does not depend on the schedule.
+  std::vector<std::size_t> touched;
+  {
+    const Eigen::Matrix3f r_wc = world_from_camera.rotation.toRotationMatrix().cast<float>();
+    const Eigen::Vector3f t_wc = world_from_camera.translation.cast<float>();
+    const float inv_block = static_cast<float>(1.0 / (kSide * voxel_size_m_));
+    const Eigen::Vector3f origin_f = origin.cast<float>();
+    std::vector<std::atomic<std::uint8_t>> flags(blocks_.size());
+    tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& rows) {
+      for (int v = rows.begin(); v < rows.end(); ++v) {
+        std::uint64_t last = ~std::uint64_t{0};
+        for (int u = 0; u < width; ++u) {
+          const float d = ray_distance[static_cast<std::size_t>(v) * width + u];
+          if (!(d > 0.0f && d < kInf)) continue;
+          const MeasurementRay& ray = model.Ray(u, v);
+          if (!ray.valid) continue;
+          const Eigen::Vector3f o = (r_wc * ray.origin + t_wc - origin_f) * inv_block;
+          const Eigen::Vector3f dir = r_wc * ray.direction * inv_block;
+          MarkSegmentBlocks(o + std::max(0.0f, d - truncation) * dir, o + (d + truncation) * dir, n,
+                            &flags, &last);
+        }
+      }
+    });
+    std::vector<std::size_t> allocated;
+    for (std::size_t i = 0; i < flags.size(); ++i) {
+      if (flags[i].load(std::memory_order_relaxed) == 0) continue;
+      touched.push_back(i);
+      if (blocks_[i] == nullptr) {
+        AllocateBlock(i);
+        allocated.push_back(i);
+      }
+    }
+    if (!allocated.empty()) UpdateEmptySpaceDistance(allocated);
+  }
+
+  // 2. Projective update of every voxel of those blocks; blocks are independent.
+  const Rigid3 camera_from_world = world_from_camera.Inverse();
+  // Columns: the camera-frame step of +1 voxel in world x, y, z.
+  const Eigen::Matrix3f step =
+      (camera_from_world.rotation.toRotationMatrix() * voxel_size_m_).cast<float>();
+  const float inv_truncation = 1.0f / truncation;
+  const float max_weight = options_.max_weight;
+  const auto integrate = [&](const auto& project) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, touched.size()), [&](const auto& range) {
+      for (std::size_t k = range.begin(); k < range.end(); ++k) {
+        const std::size_t index = touched[k];
+        const Eigen::Vector3d first_centre_w =
+            origin +
+            voxel_size_m_ * (kSide * Eigen::Vector3d(static_cast<double>(index % un),
+                                                     static_cast<double>(index / un % un),
+                                                     static_cast<double>(index / (un * un))) +
+                             Eigen::Vector3d::Constant(0.5));
+        const Eigen::Vector3f first_centre_c = (camera_from_world * first_centre_w).cast<float>();
+        Block& block = *blocks_[index];
+        unsigned observed = block.observed_octants;
+        for (int z = 0; z < kSide; ++z)
+          for (int y = 0; y < kSide; ++y) {
+            const Eigen::Vector3f row = first_centre_c + static_cast<float>(y) * step.col(1) +
+                                        static_cast<float>(z) * step.col(2);
+            const int first = (z * kSide + y) * kSide;
+            RowProjection projection;
+            project.Row(row, step.col(0), &projection);
+            for (int x = 0; x < kSide; ++x) {
+              if (!projection.ok[x]) continue;
+              const float pu = projection.u[x], pv = projection.v[x];
+              const float voxel_distance = projection.distance[x];
+              const int iu = std::min(static_cast<int>(pu + 0.5f), width - 1);  // nearest pixel
+              const int iv = std::min(static_cast<int>(pv + 0.5f), height - 1);
+              const float measured = ray_distance[static_cast<std::size_t>(iv) * width + iu];
+              if (!(measured > 0.0f && measured < kInf)) continue;
+              const float sdf = measured - voxel_distance;
+              if (sdf < -truncation) continue;
+              const float tsdf = std::min(1.0f, sdf * inv_truncation);
+              float& mean = block.tsdf[first + x];
+              float& weight = block.weight[first + x];
+              mean = weight > 0.0f ? mean + (tsdf - mean) / (weight + 1.0f) : tsdf;
+              weight = std::min(weight + 1.0f, max_weight);
+              observed |= 1u << Octant(x, y, z);
+            }
+          }
+        block.observed_octants = static_cast<std::uint8_t>(observed);
+      }
+    });
+  };
+  if (const auto* pinhole = dynamic_cast<const PinholeModel*>(&model))
+    integrate(PinholeProjector(pinhole->intrinsics()));
+  else
+    integrate(ModelProjector{&model});
+}
+
+// Trilinear TSDF at g, in voxel-centre coordinates (g = (p - origin) / voxel - 0.5, so integer g
+// is a voxel centre). False unless all 8 voxels are observed (NaN propagates from any that is not).
+bool TsdfVolume::Sample(const Eigen::Vector3f& g, float* tsdf) const {
+  const float last = static_cast<float>(options_.resolution - 1);
+  if (!(g.x() >= 0.0f && g.y() >= 0.0f && g.z() >= 0.0f && g.x() < last && g.y() < last &&
+        g.z() < last))
+    return false;
+  // Non-negative, so truncation is floor (and much cheaper than std::floor without SSE4.1).
+  const int x = static_cast<int>(g.x()), y = static_cast<int>(g.y()), z = static_cast<int>(g.z());
+  return SampleCell(g, x, y, z, FindBlock(x, y, z), tsdf);
+}
+
+// Sample with the cell's first voxel (x, y, z) = floor(g), in [0, resolution - 2], and its block
+// (nullptr: unallocated) already known.
+bool TsdfVolume::SampleCell(const Eigen::Vector3f& g, int x, int y, int z, const Block* block,
+                            float* tsdf) const {
+  if (block == nullptr) return false;
+  float c[8];
+  if ((x & 7) != 7 && (y & 7) != 7 && (z & 7) != 7) {
+    const float* t = block->tsdf + LocalIndex(x, y, z);
+    c[0] = t[0], c[1] = t[1], c[2] = t[8], c[3] = t[9];
+    c[4] = t[64], c[5] = t[65], c[6] = t[72], c[7] = t[73];
+  } else {
+    for (int i = 0; i < 8; ++i) {
+      const int xi = x + (i & 1), yi = y + ((i >> 1) & 1), zi = z + (i >> 2);
+      const Block* corner = FindBlock(xi, yi, zi);
+      if (corner == nullptr) return false;
+      c[i] = corner->tsdf[LocalIndex(xi, yi, zi)];
+    }
+  }
+  const float ax = g.x() - static_cast<float>(x), ay = g.y() - static_cast<float>(y),
+              az = g.z() - static_cast<float>(z);
+  const float x00 = c[0] + ax * (c[1] - c[0]);
+  const float x10 = c[2] + ax * (c[3] - c[2]);
+  const float x01 = c[4] + ax * (c[5] - c[4]);
+  const float x11 = c[6] + ax * (c[7] - c[6]);
+  const float y0 = x00 + ay * (x10 - x00);
+  const float y1 = x01 + ay * (x11 - x01);
+  const float value = y0 + az * (y1 - y0);
+  if (std::isnan(value)) return false;
+  *tsdf = value;
+  return true;
+}
+
+// TSDF gradient at g (voxel-centre coordinates, per voxel): central differences one voxel apart
+// of the trilinear TSDF, (S(g + e_k) - S(g - e_k)) / 2, one-sided against S = 0 (g is a zero
+// crossing) where one of the two is unobserved; false if both are along some axis. The six
+// samples share their fractional weights and draw on the 4^3 voxels around g, gathered once.
+bool TsdfVolume::Gradient(const Eigen::Vector3f& g, Eigen::Vector3f* gradient) const {
+  const auto one_sided = [gradient](int k, float plus, bool has_plus, float minus, bool has_minus) {
+    if (has_plus && has_minus)
+      (*gradient)[k] = 0.5f * (plus - minus);
+    else if (has_plus)
+      (*gradient)[k] = plus;
+    else if (has_minus)
+      (*gradient)[k] = -minus;
+    else
+      return false;
+    return true;
+  };
+  const float hi = static_cast<float>(options_.resolution - 2);
+  if (!(g.x() >= 1.0f && g.y() >= 1.0f && g.z() >= 1.0f && g.x() < hi && g.y() < hi &&
+        g.z() < hi)) {
+    // Next to the volume's faces: sample by sample (Sample knows the bounds).
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3f dg = Eigen::Vector3f::Zero();
+      dg[k] = 1.0f;
+      float plus = 0.0f, minus = 0.0f;
+      const bool has_plus = Sample(g + dg, &plus), has_minus = Sample(g - dg, &minus);
+      if (!one_sided(k, plus, has_plus, minus, has_minus)) return false;
+    }
+    return true;
+  }
+  const int x = static_cast<int>(g.x()), y = static_cast<int>(g.y()), z = static_cast<int>(g.z());
+  float c[4][4][4];  // c[k][j][i]: voxel (x - 1 + i, y - 1 + j, z - 1 + k); NaN if unobserved
+  const int lx = x & 7, ly = y & 7, lz = z & 7;
+  if (lx >= 1 && lx <= 5 && ly >= 1 && ly <= 5 && lz >= 1 && lz <= 5) {
+    const Block* block = FindBlock(x, y, z);
+    if (block == nullptr) return false;
+    const float* t = block->tsdf + LocalIndex(x - 1, y - 1, z - 1);
+    for (int k = 0; k < 4; ++k)
+      for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 4; ++i) c[k][j][i] = t[(k * kSide + j) * kSide + i];
+  } else {
+    for (int k = 0; k < 4; ++k)
+      for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 4; ++i) {
+          const int xi = x - 1 + i, yj = y - 1 + j, zk = z - 1 + k;
+          const Block* block = FindBlock(xi, yj, zk);
+          c[k][j][i] = block == nullptr ? kNaN : block->tsdf[LocalIndex(xi, yj, zk)];
+        }
+  }
+  const float ax = g.x() - static_cast<float>(x), ay = g.y() - static_cast<float>(y),
+              az = g.z() - static_cast<float>(z);
+  // Trilinear interpolation on the cell whose first voxel is c[k][j][i].
+  const auto cell = [&](int i, int j, int k) {
+    const float x00 = c[k][j][i] + ax * (c[k][j][i + 1] - c[k][j][i]);
+    const float x10 = c[k][j + 1][i] + ax * (c[k][j + 1][i + 1] - c[k][j + 1][i]);
+    const float x01 = c[k + 1][j][i] + ax * (c[k + 1][j][i + 1] - c[k + 1][j][i]);
+    const float x11 = c[k + 1][j + 1][i] + ax * (c[k + 1][j + 1][i + 1] - c[k + 1][j + 1][i]);
+    const float y0 = x00 + ay * (x10 - x00);
+    return y0 + az * (x01 + ay * (x11 - x01) - y0);
+  };
+  const float plus[3] = {cell(2, 1, 1), cell(1, 2, 1), cell(1, 1, 2)};
+  const float minus[3] = {cell(0, 1, 1), cell(1, 0, 1), cell(1, 1, 0)};
+  for (int k = 0; k < 3; ++k)
+    if (!one_sided(k, plus[k], !std::isnan(plus[k]), minus[k], !std::isnan(minus[k]))) return false;
+  return true;
+}
+
+TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
+                                              const Rigid3& world_from_camera,
+                                              double max_distance_m) const {
+  if (!(max_distance_m > 0))
+    throw InputError("", 0, "tsdf",
+                     "raycast max_distance_m is " + Str(max_distance_m) + "; must be > 0");
+  RaycastResult result;
+  result.width = model.width();
+  result.height = model.height();
+  const std::size_t num_pixels = static_cast<std::size_t>(result.width) * result.height;
+  const Eigen::Vector3f nan3(kNaN, kNaN, kNaN);
+  result.points.assign(num_pixels, nan3);
+  result.normals.assign(num_pixels, nan3);
+  result.distance.assign(num_pixels, 0.0f);
+  if (storage_.empty()) return result;
+
+  const Eigen::Matrix3f r_wc = world_from_camera.rotation.toRotationMatrix().cast<float>();
+  const Eigen::Vector3f t_wc = world_from_camera.translation.cast<float>();
+  const Eigen::Vector3f origin = options_.origin_m.cast<float>();
+  const float voxel = static_cast<float>(voxel_size_m_);
+  const float inv_voxel = static_cast<float>(options_.voxels_per_m);
+  // Step in observed space: tsdf * truncation approximates the distance to the surface; 3/4 of it
+  // keeps clear of stepping over the negative band behind a surface seen at a slant.
+  const float step_per_tsdf = static_cast<float>(0.75 * truncation_m_);
+  const float last = static_cast<float>(options_.resolution - 1);
+  const float max_distance = static_cast<float>(max_distance_m);
+  const float eps = 1e-3f * voxel;
+  // Where a sample's first voxel lies in an allocated block, within the volume (voxel-centre
+  // coordinates).
+  const Eigen::Vector3f box_min = (kSide * allocated_min_).cast<float>();
+  const Eigen::Vector3f box_max =
+      (kSide * (allocated_max_ + Eigen::Vector3i::Ones())).cast<float>().cwiseMin(last);
+
+  // One marching ray, in voxel-centre coordinates: g(t) = g0 + t * gd, t in metres along it.
+  struct March {
+    Eigen::Vector3f g0, gd, inv_gd;
+    float t, t_far;
+    float t_previous = 0.0f, f_previous = 0.0f;  // the last valid sample, if have_previous
+    bool have_previous = false;
+    bool hit = false;
+    int u;
+  };
+  // Advances a ray by one jump or one sample; false once it has hit (bracket in t_previous,
+  // f_previous .. t, f_hit_side) or left its range.
+  const int last_cell = options_.resolution - 2;
+  const auto step = [&](March& m, float* f_after) {
+    const Eigen::Vector3f g = m.g0 + m.t * m.gd;
+    // The sample's first voxel (g >= 0 up to rounding: clamped, then truncation is floor).
+    const int x = static_cast<int>(std::clamp(g.x(), 0.0f, last));
+    const int y = static_cast<int>(std::clamp(g.y(), 0.0f, last));
+    const int z = static_cast<int>(std::clamp(g.z(), 0.0f, last));
+    const std::size_t index = BlockIndex(x >> 3, y >> 3, z >> 3);
+    const Block* block = blocks_[index];
+    // Leaves the cube [lo, hi) (voxel-centre coordinates, per axis) the ray is in.
+    const auto leave = [&](const int lo[3], const int hi[3]) {
+      float t_exit = kInf;
+      for (int k = 0; k < 3; ++k)
+        if (m.gd[k] != 0.0f)
+          t_exit = std::min(
+              t_exit, (static_cast<float>(m.gd[k] > 0.0f ? hi[k] : lo[k]) - m.g0[k]) * m.inv_gd[k]);
+      m.t = std::max(t_exit, m.t) + eps;
+      m.have_previous = false;
+      return m.t <= m.t_far;
+    };
+    if (block == nullptr) {
+      // Every block within Chebyshev distance e - 1 of this one is unallocated: leave that cube
+      // of blocks, [8 (b - e + 1), 8 (b + e)).
+      const int e = empty_distance_[index];
+      const int lo[3] = {kSide * ((x >> 3) - e + 1), kSide * ((y >> 3) - e + 1),
+                         kSide * ((z >> 3) - e + 1)};
+      const int hi[3] = {kSide * ((x >> 3) + e), kSide * ((y >> 3) + e), kSide * ((z >> 3) + e)};
+      return leave(lo, hi);
+    }
+    if (!(block->observed_octants & (1u << Octant(x, y, z)))) {
+      // The sample's first voxel is in an octant without a single observed voxel: so is every
+      // sample whose first voxel is there. Leave the octant, [4 o, 4 o + 4).
+      const int lo[3] = {x & ~3, y & ~3, z & ~3};
+      const int hi[3] = {lo[0] + 4, lo[1] + 4, lo[2] + 4};
+      return leave(lo, hi);
+    }
+    float f;
+    if (x > last_cell || y > last_cell || z > last_cell || !SampleCell(g, x, y, z, block, &f)) {
+      m.have_previous = false;
+      m.t += voxel;
+      return m.t <= m.t_far;
+    }
+    if (m.have_previous && m.f_previous > 0.0f && f < 0.0f) {
+      m.hit = true;
+      *f_after = f;
+      return false;
+    }
+    m.have_previous = true;
+    m.t_previous = m.t;
+    m.f_previous = f;
+    m.t += std::max(voxel, step_per_tsdf * std::abs(f));
+    return m.t <= m.t_far;
+  };
+
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, result.height), [&](const tbb::blocked_range<int>& rows) {
+        // The rays of a row march in lockstep, one step each per pass: consecutive steps belong to
+        // different rays, so their dependency chains (sample -> step -> next sample) overlap.
+        std::vector<March> marches;
+        std::vector<float> f_hit_side;
+        std::vector<int> active, next;
+        marches.reserve(static_cast<std::size_t>(result.width));
+        for (int v = rows.begin(); v < rows.end(); ++v) {
+          marches.clear();
+          for (int u = 0; u < result.width; ++u) {
+            const MeasurementRay& ray = model.Ray(u, v);
+            if (!ray.valid) continue;
+            March m;
+            m.g0 =
+                (r_wc * ray.origin + t_wc - origin) * inv_voxel - Eigen::Vector3f::Constant(0.5f);
+            m.gd = r_wc * ray.direction * inv_voxel;
+            m.inv_gd = m.gd.cwiseInverse();  // inf for a zero component: never used
+            float t_near = 0.0f, t_far = max_distance;
+            for (int k = 0; k < 3; ++k) {
+              if (m.gd[k] == 0.0f) {
+                if (!(m.g0[k] >= box_min[k] && m.g0[k] <= box_max[k])) t_near = kInf;
+                continue;
+              }
+              float t0 = (box_min[k] - m.g0[k]) * m.inv_gd[k],
+                    t1 = (box_max[k] - m.g0[k]) * m.inv_gd[k];
+              if (t0 > t1) std::swap(t0, t1);
+              t_near = std::max(t_near, t0);
+              t_far = std::min(t_far, t1);
+            }
+            if (!(t_near <= t_far)) continue;
+            m.t = t_near;
+            m.t_far = t_far;
+            m.u = u;
+            marches.push_back(m);
+          }
+          f_hit_side.assign(marches.size(), 0.0f);
+          active.resize(marches.size());
+          for (std::size_t r = 0; r < marches.size(); ++r) active[r] = static_cast<int>(r);
+          while (!active.empty()) {
+            next.clear();
+            for (int r : active)
+              if (step(marches[static_cast<std::size_t>(r)],
+                       &f_hit_side[static_cast<std::size_t>(r)]))
+                next.push_back(r);
+            active.swap(next);
+          }
+          for (std::size_t r = 0; r < marches.size(); ++r) {
+            const March& m = marches[r];
+            if (!m.hit) continue;
+            float t_a = m.t_previous, f_a = m.f_previous, t_b = m.t, f_b = f_hit_side[r];
+            // False position on the bracket while it is long or an end is clamped (where the TSDF
+            // is not linear along the ray), then a final linear interpolation.
+            for (int iteration = 0;
+                 iteration < 2 && (t_b - t_a > 1.5f * voxel || f_a >= 1.0f || f_b <= -1.0f);
+                 ++iteration) {
+              const float t_m = t_a + (t_b - t_a) * f_a / (f_a - f_b);
+              float f_m;
+              if (!Sample(m.g0 + t_m * m.gd, &f_m)) break;
+              if (f_m > 0.0f) {
+                t_a = t_m, f_a = f_m;
+              } else if (f_m < 0.0f) {
+                t_b = t_m, f_b = f_m;
+              } else {
+                t_a = t_b = t_m, f_a = 1.0f, f_b = -1.0f;
+                break;
+              }
+            }
+            const float t_hit = t_a == t_b ? t_a : t_a + (t_b - t_a) * f_a / (f_a - f_b);
+            const Eigen::Vector3f g_hit = m.g0 + t_hit * m.gd;
+            Eigen::Vector3f gradient;
+            if (!Gradient(g_hit, &gradient)) continue;
+            const float norm = gradient.norm();
+            if (!(norm > 0.0f)) continue;
+            const std::size_t i = static_cast<std::size_t>(v) * result.width + m.u;
+            const Eigen::Vector3f g_origin = m.g0 + Eigen::Vector3f::Constant(0.5f);
+            result.points[i] = (g_origin + t_hit * m.gd) * voxel + origin;
+            result.normals[i] = gradient / norm;
+            result.distance[i] = t_hit;
+          }
+        }
+      });
+  return result;
+}
+
+}  // namespace aquatof
