@@ -3,7 +3,9 @@ file(GLOB AQUATOF_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_
 foreach(src ${AQUATOF_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
+  target_compile_definitions(${name} PRIVATE AQUATOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   target_link_libraries(${name} PRIVATE aquatof_recon aquatof_sim aquatof_core embree TBB::tbb
+                                        nlohmann_json::nlohmann_json
                                         opencv_core opencv_imgproc benchmark::benchmark)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
   aquatof_target_warnings(${name})

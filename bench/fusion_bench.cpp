@@ -1,0 +1,235 @@
+// Fusion and corrections of the reconstruction core (issue 3), with Open3D as the peer, in one run.
+//
+//   build/bench/fusion_bench [--benchmark_repetitions=3]
+//
+// Renders two 30-frame hand-held scans once at start-up (into a temporary directory): a house
+// and a Rubik's cube in front of the tiled pool wall, 0.5 m away, under water behind the default
+// housing (the `exact` pipeline: refractive model), and the same in air without a housing (a
+// pinhole model: the classic KinectFusion case). Then, per 512 x 424 frame:
+//  - ThesisCorrection (ToF + refraction, computed as Algorithm 1 does) vs ExactCorrection (the
+//    per-pixel affine table): ms and the ratio thesis / exact (target >= 20);
+//  - Fusion: the whole KinectFusion loop (bilateral, pyramid, ICP, integrate, raycast) over the
+//    scan, ms per frame, frames/s (target >= 30 for track + integrate + raycast) and counters
+//    for each stage;
+//  - Open3D 0.16 (Debian's python3-open3d, bench/open3d_peer.py) on the same frames and poses:
+//    its TSDF integration (VoxelBlockGrid) and point-to-plane ICP, ms per frame, and the
+//    ratios of Open3D's to ours, printed at the end (skipped with a message when python3-open3d
+//    is not installed).
+#include <benchmark/benchmark.h>
+#include <malloc.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "aquatof/core/dataset.h"
+#include "aquatof/recon/corrections.h"
+#include "aquatof/recon/fusion.h"
+#include "aquatof/recon/median_filter.h"
+#include "aquatof/recon/refractive_model.h"
+#include "aquatof/sim/dataset_writer.h"
+
+namespace aquatof {
+namespace {
+
+struct Scan {
+  std::filesystem::path dir;
+  Dataset dataset;
+  std::unique_ptr<RefractiveCamera> camera;
+  std::unique_ptr<ProjectiveModel> model;
+  std::unique_ptr<ExactCorrection> exact;
+  std::vector<DepthMap> depth;             // median-filtered reported Z
+  std::vector<RayDistanceImage> distance;  // along the model's rays
+};
+
+std::filesystem::path g_root;
+std::unique_ptr<Scan> g_water, g_air;
+double g_ours_integrate_ms = 0, g_ours_track_ms = 0;
+
+std::unique_ptr<Scan> MakeScan(const std::string& name, bool water) {
+  auto s = std::make_unique<Scan>();
+  s->dir = g_root / name;
+  const std::filesystem::path scene = g_root / (name + ".yaml");
+  {
+    std::FILE* f = std::fopen(scene.c_str(), "w");
+    std::fprintf(
+        f, "%s",
+        (std::string("format: aquatof-scene/1\n") +
+         (water ? "housing: {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}}\n"
+                  "medium: {kind: water}\n"
+                : "medium: {kind: air}\n") +
+         "objects:\n"
+         "  - asset: builtin:pool_wall\n    pose: {translation_m: [0, 0, 0.62]}\n"
+         "  - asset: builtin:house\n    pose: {translation_m: [-0.05, 0.0, 0.5], rotation_deg: [0, "
+         "25, 0]}\n"
+         "  - asset: builtin:rubiks_cube\n    pose: {translation_m: [0.11, 0.05, 0.47]}\n"
+         "camera:\n  trajectory: handheld\n  frames: 30\n"
+         "render: {seed: 11}\n")
+            .c_str());
+    std::fclose(f);
+  }
+  RenderJob job;
+  job.scene_file = scene;
+  job.out = s->dir;
+  job.force = true;
+  RenderDataset(job);
+  s->dataset = ReadDataset(s->dir);
+  s->camera = std::make_unique<RefractiveCamera>(s->dataset.intrinsics, s->dataset.MakePort());
+  if (water) {
+    s->model = std::make_unique<RefractiveModel>(*s->camera);
+  } else {
+    s->model = std::make_unique<PinholeModel>(s->dataset.intrinsics);
+  }
+  s->exact = std::make_unique<ExactCorrection>(*s->camera);
+  for (const DatasetFrame& f : s->dataset.frames) {
+    const ImageU16 png = MedianFilter(ReadDepthFrame(s->dataset, f), MedianFilterOptions{});
+    s->depth.push_back(DepthFromPng(png, s->dataset.depth_scale));
+    RayDistanceImage d;
+    d.width = png.width;
+    d.height = png.height;
+    s->exact->RayDistances(s->depth.back(), &d.distance);
+    s->distance.push_back(std::move(d));
+  }
+  return s;
+}
+
+void BM_ThesisCorrection(benchmark::State& state) {
+  const Scan& s = *g_water;
+  ThesisTofOptions tof;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const DepthMap out = ThesisRefractionCorrect(
+        ThesisTofCorrect(s.depth[i++ % s.depth.size()], tof), ThesisRefractionOptions{});
+    benchmark::DoNotOptimize(out.z_m.data());
+  }
+}
+
+void BM_ExactCorrection(benchmark::State& state) {
+  const Scan& s = *g_water;
+  std::vector<float> distance;
+  std::vector<Eigen::Vector3f> points;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const DepthMap& d = s.depth[i++ % s.depth.size()];
+    s.exact->RayDistances(d, &distance);
+    s.exact->Points(d, &points);
+    benchmark::DoNotOptimize(distance.data());
+    benchmark::DoNotOptimize(points.data());
+  }
+}
+
+void BM_Fusion(benchmark::State& state, Scan* scan) {
+  const Scan& s = *scan;
+  std::array<double, 6> ms{};  // bilateral, pyramid, track, integrate, raycast, total
+  std::size_t frames = 0, tracked = 0;
+  for (auto _ : state) {
+    KinectFusion fusion(*s.model, FusionOptions{},
+                        s.dataset.frames[0].world_from_camera.value_or(Rigid3{}));
+    for (std::size_t i = 0; i < s.distance.size(); ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const FrameStats f = fusion.ProcessFrame(s.distance[i], static_cast<int>(i));
+      ms[5] +=
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      ms[0] += f.ms_bilateral;
+      ms[1] += f.ms_pyramid;
+      ms[2] += f.ms_track;
+      ms[3] += f.ms_integrate;
+      ms[4] += f.ms_raycast;
+      tracked += f.tracked;
+      ++frames;
+    }
+  }
+  const double n = static_cast<double>(frames);
+  state.counters["ms_bilateral"] = ms[0] / n;
+  state.counters["ms_pyramid"] = ms[1] / n;
+  state.counters["ms_track"] = ms[2] / n;
+  state.counters["ms_integrate"] = ms[3] / n;
+  state.counters["ms_raycast"] = ms[4] / n;
+  state.counters["ms_per_frame"] = ms[5] / n;
+  state.counters["frames_per_s"] = 1e3 * n / ms[5];
+  state.counters["track_integrate_raycast_fps"] = 1e3 * n / (ms[2] + ms[3] + ms[4]);
+  state.counters["tracked_fraction"] =
+      static_cast<double>(tracked) / (n - static_cast<double>(state.iterations()));
+  if (scan == g_air.get()) {
+    g_ours_integrate_ms = ms[3] / n;
+    g_ours_track_ms = ms[2] / n;
+  }
+}
+
+void RunOpen3dPeer() {
+  const std::filesystem::path script =
+      std::filesystem::path(AQUATOF_SOURCE_DIR) / "bench" / "open3d_peer.py";
+  if (std::system("/usr/bin/python3 -c 'import open3d' > /dev/null 2>&1") != 0) {
+    std::printf(
+        "\nOpen3D peer: skipped (python3-open3d is not installed: apt-get install "
+        "python3-open3d)\n");
+    return;
+  }
+  const std::string cmd =
+      "/usr/bin/python3 " + script.string() + " " + g_air->dir.string() + " --frames 30";
+  std::FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (p && std::fgets(buf, sizeof buf, p)) out += buf;
+  if (p) pclose(p);
+  try {
+    const auto j = nlohmann::json::parse(out);
+    const double o3d_int = j.at("integrate_ms_per_frame").get<double>();
+    const double o3d_icp = j.at("icp_point_to_plane_ms_per_frame").get<double>();
+    std::printf("\nOpen3D %s peer, the same 30 in-air frames and ground-truth poses (pinhole):\n",
+                j.at("open3d_version").get<std::string>().c_str());
+    std::printf(
+        "  TSDF integration: Open3D %.1f ms/frame, aquatof %.1f ms/frame: Open3D / aquatof = "
+        "%.1f\n",
+        o3d_int, g_ours_integrate_ms, o3d_int / g_ours_integrate_ms);
+    std::printf(
+        "  ICP (point-to-plane): Open3D %.1f ms/frame (+ %.1f ms normals), aquatof %.1f ms/frame "
+        "(projective, 3 levels): Open3D / aquatof = %.1f\n",
+        o3d_icp, j.at("icp_normals_ms_per_frame").get<double>(), g_ours_track_ms,
+        o3d_icp / g_ours_track_ms);
+  } catch (const std::exception& e) {
+    std::printf("\nOpen3D peer: failed (%s): %s\n", e.what(), out.c_str());
+  }
+}
+
+}  // namespace
+}  // namespace aquatof
+
+int main(int argc, char** argv) {
+  using namespace aquatof;
+  mallopt(M_MMAP_THRESHOLD, 512 * 1024 * 1024);  // see cli/main.cpp
+  mallopt(M_TRIM_THRESHOLD, 1024 * 1024 * 1024);
+  benchmark::Initialize(&argc, argv);
+  g_root =
+      std::filesystem::temp_directory_path() / ("aquatof_fusion_bench_" + std::to_string(getpid()));
+  std::filesystem::create_directories(g_root);
+  std::printf("rendering the benchmark scans into %s ...\n", g_root.c_str());
+  g_water = MakeScan("water", true);
+  g_air = MakeScan("air", false);
+  benchmark::RegisterBenchmark("ThesisCorrection", BM_ThesisCorrection)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("ExactCorrection", BM_ExactCorrection)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("Fusion/underwater_refractive",
+                               [](benchmark::State& s) { BM_Fusion(s, g_water.get()); })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime()
+      ->Iterations(2);
+  benchmark::RegisterBenchmark("Fusion/in_air_pinhole",
+                               [](benchmark::State& s) { BM_Fusion(s, g_air.get()); })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime()
+      ->Iterations(2);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  RunOpen3dPeer();
+  std::filesystem::remove_all(g_root);
+  return 0;
+}

@@ -1,0 +1,73 @@
+// ICP tracking in the `exact` pipeline against the simulator's ground-truth trajectory.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "aquatof/recon/pipeline.h"
+#include "aquatof/sim/dataset_writer.h"
+#include "common/test_util.h"
+
+namespace aquatof {
+namespace {
+
+using testing::TempDir;
+using testing::WriteText;
+
+std::vector<Eigen::Vector3d> ReadPositions(const std::filesystem::path& tum) {
+  std::vector<Eigen::Vector3d> out;
+  std::ifstream in(tum);
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream s(line);
+    double t = 0, x = 0, y = 0, z = 0;
+    s >> t >> x >> y >> z;
+    out.emplace_back(x, y, z);
+  }
+  return out;
+}
+
+TEST(Tracking, ExactPipelineRecoversAHandHeldHouseScan) {
+  // Oracle: the ground-truth trajectory of the rendered scan (groundtruth.txt). The first pose
+  // anchors the fusion frame, so the estimate is compared without alignment. A 3D-printed house
+  // 0.5 m away under water, noise on, 100 frames at hand-held speed (3 cm/s, 3 deg/s):
+  // ATE RMSE < 5 mm (issue 3).
+  TempDir tmp;
+  WriteText(tmp.path() / "house.yaml",
+            "format: aquatof-scene/1\n"
+            "housing: {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}}\n"
+            "medium: {kind: water}\n"
+            "objects:\n  - asset: builtin:house\n"
+            "    pose: {translation_m: [0.0, 0.0, 0.5], rotation_deg: [0, 25, 0]}\n"
+            "camera:\n  trajectory: handheld\n  frames: 100\n"
+            "  handheld: {speed_m_per_s: 0.03, angular_speed_deg_per_s: 3, smoothing_s: 0.5}\n"
+            "render: {samples_per_pixel: 4, noise: true, seed: 7}\n");
+  RenderJob render;
+  render.scene_file = tmp.path() / "house.yaml";
+  render.out = tmp.path() / "data";
+  RenderDataset(render);
+  ReconstructJob job;
+  job.dataset = render.out;
+  job.pipeline = "exact";
+  job.out = tmp.path() / "recon";
+  const ReconstructSummary s = Reconstruct(job);
+  EXPECT_EQ(s.resets, 0);
+  const auto truth = ReadPositions(render.out / "groundtruth.txt");
+  const auto estimate = ReadPositions(job.out / "trajectory.txt");
+  ASSERT_EQ(truth.size(), 100u);
+  ASSERT_EQ(estimate.size(), truth.size());
+  double ss = 0, path = 0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    ss += (truth[i] - estimate[i]).squaredNorm();
+    if (i > 0) path += (truth[i] - truth[i - 1]).norm();
+  }
+  const double ate = std::sqrt(ss / static_cast<double>(truth.size()));
+  RecordProperty("ate_rmse_mm", std::to_string(1e3 * ate));
+  RecordProperty("path_length_mm", std::to_string(1e3 * path));
+  EXPECT_GT(path, 0.03);  // the camera did move
+  EXPECT_LT(ate, 5e-3);
+}
+
+}  // namespace
+}  // namespace aquatof
