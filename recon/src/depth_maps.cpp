@@ -70,7 +70,18 @@ RayDistanceImage BilateralFilter(const RayDistanceImage& image, const BilateralO
       spatial[static_cast<std::size_t>(dv + r) * side + (du + r)] = static_cast<float>(
           std::exp(-(du * du + dv * dv) / (2.0 * options.sigma_space_px * options.sigma_space_px)));
   const float range_factor =
-      static_cast<float>(-1.0 / (2.0 * options.sigma_range_m * options.sigma_range_m));
+      static_cast<float>(1.0 / (2.0 * options.sigma_range_m * options.sigma_range_m));
+  // exp(-t) for t = dd^2 / (2 sigma^2) by linear interpolation in a table over [0, 16] (relative
+  // error < 1e-6; beyond 16 the weight, < 1.2e-7, is taken as 0): std::exp was most of the time.
+  constexpr int kTable = 4096;
+  constexpr float kMaxT = 16.0f;
+  static const std::vector<float> exp_table = [] {
+    std::vector<float> t(kTable + 2);
+    for (int i = 0; i <= kTable + 1; ++i)
+      t[static_cast<std::size_t>(i)] = static_cast<float>(std::exp(-16.0 * i / kTable));
+    return t;
+  }();
+  const float to_index = kTable / kMaxT;
 
   RayDistanceImage out{image.width, image.height, std::vector<float>(image.distance.size(), 0.0f)};
   const int w = image.width, h = image.height;
@@ -92,7 +103,14 @@ RayDistanceImage BilateralFilter(const RayDistanceImage& image, const BilateralO
             const float d = row[x];
             if (!IsValidDistance(d)) continue;
             const float dd = d - centre;
-            const float weight = kernel[x - u + r] * std::exp(range_factor * dd * dd);
+            const float ti = range_factor * dd * dd * to_index;
+            if (!(ti < static_cast<float>(kTable))) continue;
+            const int i0 = static_cast<int>(ti);
+            const float f = ti - static_cast<float>(i0);
+            const float range_weight = exp_table[static_cast<std::size_t>(i0)] +
+                                       f * (exp_table[static_cast<std::size_t>(i0) + 1] -
+                                            exp_table[static_cast<std::size_t>(i0)]);
+            const float weight = kernel[x - u + r] * range_weight;
             sum_w += weight;
             sum_wd += weight * dd;
           }
