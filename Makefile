@@ -7,9 +7,11 @@ CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
 DEB_PACKAGES := build-essential cmake ninja-build pkg-config git clang-format \
   libembree-dev libeigen3-dev libopencv-dev libopenexr-dev libcgal-dev libceres-dev \
   libgtest-dev libgmock-dev libbenchmark-dev libtinygltf-dev libtbb-dev libyaml-cpp-dev \
-  libcli11-dev nlohmann-json3-dev python3-numpy python3-matplotlib
+  libcli11-dev nlohmann-json3-dev python3-numpy python3-matplotlib python3-pil
+# The benchmarks' peer (Open3D 0.16), installed by `make bench` only.
+BENCH_PACKAGES := python3-open3d
 
-.PHONY: all deps configure build test demo bench format clean
+.PHONY: all deps bench-deps configure build test demo bench format clean
 
 all: build
 
@@ -24,6 +26,9 @@ deps:
 	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
 
+bench-deps:
+	@$(MAKE) --no-print-directory deps DEB_PACKAGES="$(DEB_PACKAGES) $(BENCH_PACKAGES)"
+
 configure: deps
 	@if [ ! -f $(BUILD)/build.ninja ]; then cmake -S . -B $(BUILD) -G Ninja $(CMAKE_FLAGS); fi
 
@@ -36,8 +41,11 @@ test: build
 demo: build
 	$(BUILD)/aquatof demo --out out/demo --force
 
-bench: build
+bench: bench-deps build
 	$(BUILD)/bench/sim_bench
+	$(BUILD)/bench/recon_bench
+	$(BUILD)/bench/tsdf_bench
+	$(BUILD)/bench/fusion_bench
 
 format:
 	git ls-files '*.cpp' '*.h' | xargs clang-format -i
