@@ -23,6 +23,11 @@ aquatof_add_test_module(sim aquatof_sim aquatof_core embree TBB::tbb nlohmann_js
                         opencv_core opencv_calib3d)
 aquatof_add_test_module(recon aquatof_recon aquatof_calibration aquatof_sim aquatof_core TBB::tbb opencv_core opencv_imgproc
                         nlohmann_json::nlohmann_json)
+if(TARGET aquatof_score)
+  aquatof_add_test_module(score aquatof_score aquatof_core TBB::tbb nlohmann_json::nlohmann_json)
+endif()
+aquatof_add_test_module(calibration aquatof_calibration aquatof_sim aquatof_core TBB::tbb
+                        opencv_core opencv_calib3d opencv_imgproc nlohmann_json::nlohmann_json)
 aquatof_add_test_module(cli aquatof_core nlohmann_json::nlohmann_json)
 if(TARGET cli_tests)
   add_dependencies(cli_tests aquatof)
