@@ -7,7 +7,8 @@ file(WRITE ${CMAKE_BINARY_DIR}/generated/aquatof_demo_scene.h.in
 configure_file(${CMAKE_BINARY_DIR}/generated/aquatof_demo_scene.h.in
                ${CMAKE_BINARY_DIR}/generated/aquatof_demo_scene.h @ONLY)
 
-add_executable(aquatof main.cpp)
+file(GLOB AQUATOF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(aquatof ${AQUATOF_CLI_SOURCES})
 target_include_directories(aquatof PRIVATE ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(aquatof PRIVATE aquatof_recon aquatof_sim aquatof_core CLI11::CLI11 TBB::tbb)
 set_target_properties(aquatof PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -362,6 +362,13 @@ long long ConfigNode::GetIntIn(const std::string& key, long long fallback, long 
   return v;
 }
 
+std::string ConfigNode::AsYamlFlow() const {
+  MarkSubtreeRead();
+  YAML::Emitter out;
+  out << YAML::Flow << *node_;
+  return OneLine(out.c_str());
+}
+
 void ConfigNode::MarkSubtreeRead() const {
   struct Marker {
     ConfigDocument::State& s;

@@ -94,6 +94,9 @@ class ConfigNode {
   [[noreturn]] void Fail(const std::string& message) const;
   // Marks every key below this node as read (for subtrees handed to another parser verbatim).
   void MarkSubtreeRead() const;
+  // This node as one line of flow-style YAML (e.g. "[0, 0, 0.5]"), for --set values. Marks the
+  // subtree as read.
+  std::string AsYamlFlow() const;
 
  private:
   friend class ConfigDocument;

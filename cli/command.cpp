@@ -1,0 +1,42 @@
+#include "command.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+
+namespace aquatof::cli {
+
+std::vector<CommandEntry>& CommandRegistry() {
+  static std::vector<CommandEntry> registry;
+  return registry;
+}
+
+bool RegisterCommand(int order, std::function<std::unique_ptr<Command>()> make) {
+  CommandRegistry().push_back({order, std::move(make)});
+  return true;
+}
+
+void AddThreadsOption(CLI::App* sub, int* threads) {
+  sub->add_option("--threads", *threads, "worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
+}
+
+std::function<void(int, int)> ProgressPrinter(const char* what) {
+  const bool tty = isatty(fileno(stderr));
+  return [tty, what](int done, int total) {
+    if (tty) {
+      std::fprintf(stderr, "\r%s: frame %d/%d", what, done, total);
+      if (done == total) std::fprintf(stderr, "\n");
+    } else if (done == total || done % 10 == 0) {
+      std::fprintf(stderr, "%s: frame %d/%d\n", what, done, total);
+    }
+  };
+}
+
+std::string OneLine(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return s;
+}
+
+}  // namespace aquatof::cli

@@ -1,0 +1,52 @@
+// The CLI's subcommands. Each lives in its own cli/*_command.cpp and registers itself with
+// AQUATOF_REGISTER_COMMAND, so adding one never touches main.cpp. main.cpp owns printing of
+// errors and the exit codes: 0 success, 1 runtime failure, 2 bad input (aquatof::InputError).
+#pragma once
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace aquatof::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitRuntime = 1;
+inline constexpr int kExitBadInput = 2;
+
+class Command {
+ public:
+  virtual ~Command() = default;
+  // Adds the subcommand (and its options) to `app`; `threads` is the shared --threads value.
+  virtual CLI::App* Add(CLI::App& app, int* threads) = 0;
+  // Runs the parsed subcommand; returns the exit code. Throws InputError on bad input.
+  virtual int Run() = 0;
+};
+
+struct CommandEntry {
+  int order;  // position in `aquatof --help`
+  std::function<std::unique_ptr<Command>()> make;
+};
+
+std::vector<CommandEntry>& CommandRegistry();
+bool RegisterCommand(int order, std::function<std::unique_ptr<Command>()> make);
+
+// --threads on a subcommand, bound to the shared value.
+void AddThreadsOption(CLI::App* sub, int* threads);
+
+// A per-frame progress line on stderr ("\r" updates on a terminal, every 10th line otherwise).
+std::function<void(int, int)> ProgressPrinter(const char* what);
+
+// Newlines replaced by spaces: every error is one line.
+std::string OneLine(std::string s);
+
+}  // namespace aquatof::cli
+
+#define AQUATOF_CONCAT_INNER(a, b) a##b
+#define AQUATOF_CONCAT(a, b) AQUATOF_CONCAT_INNER(a, b)
+// AQUATOF_REGISTER_COMMAND(20, RenderCommand): registers a default-constructible Command.
+#define AQUATOF_REGISTER_COMMAND(order, Type)                                          \
+  namespace {                                                                          \
+  [[maybe_unused]] const bool AQUATOF_CONCAT(kRegistered, __LINE__) =                  \
+      ::aquatof::cli::RegisterCommand(order, [] { return std::make_unique<Type>(); }); \
+  }

@@ -1,0 +1,106 @@
+// aquatof render SCENE --out DIR, and aquatof demo (the built-in pool-wall scene).
+#include <aquatof_demo_scene.h>
+
+#include <cstdio>
+#include <optional>
+
+#include "aquatof/sim/dataset_writer.h"
+#include "aquatof/sim/scene.h"
+#include "command.h"
+
+namespace aquatof::cli {
+namespace {
+
+void PrintRenderSummary(const RenderSummary& s) {
+  double valid = 0;
+  for (const auto& f : s.per_frame) valid += f.valid_fraction;
+  valid /= static_cast<double>(std::max<std::size_t>(1, s.per_frame.size()));
+  const auto& f0 = s.per_frame.front();
+  std::printf("  frames:            %d (%.2f s rendering, %.1f frames/s)\n", s.frames,
+              s.seconds_rendering, s.frames / std::max(1e-9, s.seconds_rendering));
+  std::printf("  valid pixels:      %.1f %% (mean over frames)\n", 100.0 * valid);
+  if (f0.centre_true_z_m > 0) {
+    std::printf("  centre pixel, frame 0: reported Z %.3f m, true z %.3f m, true range %.3f m",
+                f0.centre_reported_z_m, f0.centre_true_z_m, f0.centre_true_range_m);
+    if (f0.centre_reported_z_m > 0)
+      std::printf(" (reported / true z = %.3f)", f0.centre_reported_z_m / f0.centre_true_z_m);
+    std::printf("\n");
+  }
+  std::printf(
+      "  files:             %s/ (depth/, ir/, exr/, groundtruth.txt, depth.txt, "
+      "truth.ply, dataset.json, scene.yaml)\n",
+      s.out.string().c_str());
+}
+
+class RenderCommand : public Command {
+ public:
+  CLI::App* Add(CLI::App& app, int* threads) override {
+    CLI::App* sub = app.add_subcommand("render", "render a scene into a dataset directory");
+    sub->add_option("scene", scene_file_, "scene file (YAML)")->required();
+    sub->add_option("--out", out_, "output dataset directory")->required();
+    sub->add_option("--set", job_.overrides, "override a scene key: key.path=value")
+        ->allow_extra_args(false);
+    sub->add_option("--frames", frames_, "number of frames (default: camera.frames)")
+        ->check(CLI::Range(1, 1000000));
+    sub->add_option("--seed", seed_, "random seed (default: render.seed)");
+    AddThreadsOption(sub, threads);
+    sub->add_flag("--ideal", job_.ideal,
+                  "pixel-centre ray only; no noise, turbidity, particles, multipath, amplitude "
+                  "threshold or EXR quantisation");
+    sub->add_flag("--raw", job_.raw, "also write the 9 correlation samples per pixel (raw/)");
+    sub->add_flag("--force", job_.force, "replace an existing output directory");
+    return sub;
+  }
+  int Run() override {
+    job_.scene_file = scene_file_;
+    job_.out = out_;
+    job_.frames = frames_;
+    job_.seed = seed_;
+    const RenderSummary s = RenderDataset(job_, ProgressPrinter("render"));
+    std::printf("aquatof render: %s\n", scene_file_.c_str());
+    PrintRenderSummary(s);
+    return kExitOk;
+  }
+
+ private:
+  RenderJob job_;
+  std::string scene_file_, out_;
+  std::optional<int> frames_;
+  std::optional<std::uint64_t> seed_;
+};
+
+class DemoCommand : public Command {
+ public:
+  CLI::App* Add(CLI::App& app, int* threads) override {
+    CLI::App* sub =
+        app.add_subcommand("demo", "render the built-in pool-wall scan and summarise it");
+    sub->add_option("--out", out_, "output directory (default out/demo)");
+    sub->add_option("--frames", frames_, "number of frames")->check(CLI::Range(1, 1000000));
+    AddThreadsOption(sub, threads);
+    sub->add_flag("--force", job_.force, "replace an existing output directory");
+    return sub;
+  }
+  int Run() override {
+    job_.scene_file = "scenes/pool_wall.yaml (built in)";
+    job_.out = out_;
+    job_.frames = frames_;
+    const Scene scene = ParseScene(kDemoSceneYaml, "scenes/pool_wall.yaml (built in)", ".", {});
+    const RenderSummary s = RenderDataset(scene, job_, ProgressPrinter("demo"));
+    std::printf(
+        "aquatof demo: a hand-held scan of a tiled pool wall 0.5 m away, under water "
+        "(Kinect v2, 2 mm air gap, 3 mm Perspex, fresh water at 20 C)\n");
+    PrintRenderSummary(s);
+    return kExitOk;
+  }
+
+ private:
+  RenderJob job_;
+  std::string out_ = "out/demo";
+  std::optional<int> frames_;
+};
+
+}  // namespace
+}  // namespace aquatof::cli
+
+AQUATOF_REGISTER_COMMAND(10, aquatof::cli::RenderCommand)
+AQUATOF_REGISTER_COMMAND(90, aquatof::cli::DemoCommand)
