@@ -1,7 +1,10 @@
-# aquatof_calibration: calibration of the camera in its housing (issue 5). So far: the thesis's
-# pinhole + Brown-Conrady calibration (OpenCV) from board corners.
+# aquatof_calibration: calibration of the camera in its housing (issue 5): the thesis's pinhole +
+# Brown-Conrady calibration (OpenCV), checkerboard detection in IR amplitude images, and the
+# refractive flat-port calibration (Ceres), image-only or with ToF range residuals.
 file(GLOB AQUATOF_CALIBRATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(aquatof_calibration ${AQUATOF_CALIBRATION_SOURCES})
 target_include_directories(aquatof_calibration PUBLIC include)
-target_link_libraries(aquatof_calibration PUBLIC aquatof_core PRIVATE opencv_core opencv_calib3d)
+# Ceres is PUBLIC: refractive_cost.h (the cost functors, used by tests and benchmarks) includes it.
+target_link_libraries(aquatof_calibration PUBLIC aquatof_core Ceres::ceres
+                      PRIVATE opencv_core opencv_imgproc opencv_calib3d)
 aquatof_target_warnings(aquatof_calibration)

@@ -1,0 +1,437 @@
+#include "aquatof/calibration/refractive.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <opencv2/calib3d.hpp>
+#include <sstream>
+
+#include "aquatof/calibration/refractive_cost.h"
+#include "aquatof/core/constants.h"
+#include "aquatof/core/error.h"
+
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wconversion"
+#pragma GCC diagnostic ignored "-Wshadow"
+#pragma GCC diagnostic ignored "-Wold-style-cast"
+#pragma GCC diagnostic ignored "-Wdouble-promotion"
+#include <ceres/ceres.h>
+#include <ceres/covariance.h>
+#pragma GCC diagnostic pop
+
+namespace aquatof {
+
+namespace {
+
+const char* const kIntrinsicKeys[kIntrinsicsBlockSize] = {"fx", "fy", "cx", "cy", "k1",
+                                                          "k2", "p1", "p2", "k3"};
+
+[[noreturn]] void FailOption(const std::string& key, double value, const std::string& range) {
+  std::ostringstream msg;
+  msg << "is " << value << ", allowed " << range;
+  throw InputError("", 0, "refractive." + key, msg.str());
+}
+
+std::array<double, kIntrinsicsBlockSize> ToBlock(const Intrinsics& k) {
+  return {k.fx_px, k.fy_px, k.cx_px, k.cy_px, k.k1, k.k2, k.p1, k.p2, k.k3};
+}
+
+Intrinsics FromBlock(const double* b, const Intrinsics& like) {
+  Intrinsics k = like;
+  k.fx_px = b[0];
+  k.fy_px = b[1];
+  k.cx_px = b[2];
+  k.cy_px = b[3];
+  k.k1 = b[4];
+  k.k2 = b[5];
+  k.p1 = b[6];
+  k.p2 = b[7];
+  k.k3 = b[8];
+  return k;
+}
+
+std::array<double, kPoseBlockSize> PoseBlock(const Rigid3& p) {
+  const Eigen::AngleAxisd aa(p.rotation.normalized());
+  const Eigen::Vector3d r = aa.angle() * aa.axis();
+  return {r.x(), r.y(), r.z(), p.translation.x(), p.translation.y(), p.translation.z()};
+}
+
+Rigid3 PoseFromBlock(const double* b) {
+  Rigid3 p;
+  const Eigen::Vector3d r(b[0], b[1], b[2]);
+  const double angle = r.norm();
+  p.rotation = angle > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, r / angle))
+                         : Eigen::Quaterniond::Identity();
+  p.translation = Eigen::Vector3d(b[3], b[4], b[5]);
+  return p;
+}
+
+// 1.4826 x the median absolute value: the standard deviation of Gaussian residuals, robust to
+// outliers.
+double RobustSigma(std::vector<double> values) {
+  if (values.empty()) return 0;
+  for (double& v : values) v = std::abs(v);
+  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), mid, values.end());
+  return 1.4826 * *mid;
+}
+
+ceres::LossFunction* MakeLoss(const std::string& kind, double scale) {
+  if (kind == "huber") return new ceres::HuberLoss(scale);
+  if (kind == "cauchy") return new ceres::CauchyLoss(scale);
+  return nullptr;
+}
+
+// Every estimated quantity in one place, as Ceres parameter blocks.
+struct State {
+  std::array<double, kIntrinsicsBlockSize> intrinsics{};
+  std::array<double, 2> tilt{};
+  double air_gap = 0, thickness = 0, n_water = 1;
+  std::vector<std::array<double, kPoseBlockSize>> poses;
+};
+
+}  // namespace
+
+void RefractiveCalibrationOptions::Check() const {
+  for (const auto& [key, sigma] : intrinsics_prior_sigma) {
+    if (std::find_if(std::begin(kIntrinsicKeys), std::end(kIntrinsicKeys),
+                     [&](const char* k) { return key == k; }) == std::end(kIntrinsicKeys))
+      throw InputError("", 0, "refractive.intrinsics_prior_sigma." + key, "unknown intrinsic");
+    if (!std::isfinite(sigma)) FailOption("intrinsics_prior_sigma." + key, sigma, "finite");
+  }
+  if (!(thickness_prior_sigma_m >= 0))
+    FailOption("thickness_prior_sigma_m", thickness_prior_sigma_m, ">= 0");
+  if (!(water_index_prior_sigma >= 0))
+    FailOption("water_index_prior_sigma", water_index_prior_sigma, ">= 0");
+  if (!(initial_air_gap_m >= 0 && initial_air_gap_m < 0.5))
+    FailOption("initial_air_gap_m", initial_air_gap_m, "[0, 0.5) m");
+  if (!(std::abs(initial_tilt_rad.x()) < 0.9 && std::abs(initial_tilt_rad.y()) < 0.9))
+    FailOption("initial_tilt_rad", initial_tilt_rad.norm(), "each below 0.9 rad");
+  if (!(corner_sigma_px >= 0))
+    FailOption("corner_sigma_px", corner_sigma_px, ">= 0 (0 = estimate)");
+  if (!(depth_sigma_m >= 0)) FailOption("depth_sigma_m", depth_sigma_m, ">= 0 (0 = estimate)");
+  if (loss != "huber" && loss != "cauchy" && loss != "none")
+    throw InputError("", 0, "refractive.loss",
+                     "expected huber, cauchy or none, got '" + loss + "'");
+  if (!(loss_scale > 0)) FailOption("loss_scale", loss_scale, "> 0 (sigmas)");
+  if (max_iterations < 1) FailOption("max_iterations", max_iterations, ">= 1");
+  if (!(function_tolerance > 0 && parameter_tolerance > 0 && gradient_tolerance > 0))
+    FailOption("tolerances",
+               std::min({function_tolerance, parameter_tolerance, gradient_tolerance}), "> 0");
+  if (num_threads < 1) FailOption("num_threads", num_threads, ">= 1");
+  if (min_views < 1) FailOption("min_views", min_views, ">= 1");
+  if (!(min_normal_spread_deg >= 0))
+    FailOption("min_normal_spread_deg", min_normal_spread_deg, ">= 0");
+  if (!(min_distance_spread >= 0)) FailOption("min_distance_spread", min_distance_spread, ">= 0");
+}
+
+std::vector<Rigid3> InitialBoardPoses(const std::vector<BoardView>& views, const Intrinsics& k,
+                                      double n_out) {
+  std::vector<Rigid3> poses;
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  for (const BoardView& view : views) {
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> image;
+    for (std::size_t i = 0; i < view.image_points.size(); ++i) {
+      const UndistortResult u =
+          Undistort(k, DistortedFromPixel(k, view.image_points[i].x(), view.image_points[i].y()));
+      Eigen::Vector3d d_out;
+      if (!u.converged || !Refract(RayFromUndistorted(u.xu), z, 1.0 / n_out, &d_out)) continue;
+      object.emplace_back(view.object_points[i].x(), view.object_points[i].y(),
+                          view.object_points[i].z());
+      image.emplace_back(d_out.x() / d_out.z(), d_out.y() / d_out.z());
+    }
+    Rigid3 pose;
+    if (object.size() >= 4) {
+      cv::Mat rvec, tvec;
+      const cv::Mat eye = cv::Mat::eye(3, 3, CV_64F);
+      cv::solvePnP(object, image, eye, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
+      cv::solvePnPRefineLM(object, image, eye, cv::noArray(), rvec, tvec);
+      const Eigen::Vector3d r(rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2));
+      const double angle = r.norm();
+      if (angle > 0) pose.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(angle, r / angle));
+      pose.translation =
+          Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+    }
+    poses.push_back(pose);
+  }
+  return poses;
+}
+
+std::string DegeneratePoses(const std::vector<Rigid3>& poses, double min_normal_spread_deg,
+                            double min_distance_spread, bool require_tilt) {
+  if (poses.size() < 2) return "";
+  double max_angle = 0, min_d = 1e300, max_d = 0, mean_d = 0;
+  for (std::size_t a = 0; a < poses.size(); ++a) {
+    const Eigen::Vector3d na = poses[a].rotation * Eigen::Vector3d::UnitZ();
+    const double d = poses[a].translation.norm();
+    min_d = std::min(min_d, d);
+    max_d = std::max(max_d, d);
+    mean_d += d / static_cast<double>(poses.size());
+    for (std::size_t b = a + 1; b < poses.size(); ++b) {
+      const Eigen::Vector3d nb = poses[b].rotation * Eigen::Vector3d::UnitZ();
+      max_angle = std::max(max_angle, std::atan2(na.cross(nb).norm(), na.dot(nb)));
+    }
+  }
+  const double spread_deg = max_angle / kDegToRad;
+  const double distance_spread = mean_d > 0 ? (max_d - min_d) / mean_d : 0;
+  if (spread_deg >= min_normal_spread_deg) return "";
+  if (!require_tilt && distance_spread >= min_distance_spread) return "";
+  std::ostringstream msg;
+  msg.precision(3);
+  msg << "degenerate board poses: all " << poses.size() << " boards are parallel (normals within "
+      << spread_deg << " deg)";
+  if (distance_spread < min_distance_spread)
+    msg << " at one distance (" << min_d << "-" << max_d << " m)";
+  msg << "; tilt the board by more than " << min_normal_spread_deg
+      << " deg between views and vary its distance";
+  return msg.str();
+}
+
+RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput& input,
+                                                const RefractiveCalibrationOptions& options) {
+  options.Check();
+  input.air_intrinsics.Check();
+  const std::vector<BoardView>& views = input.views;
+  for (const BoardView& v : views)
+    if (v.image_points.size() != v.object_points.size() || v.image_points.size() < 6)
+      throw InputError(
+          "", 0, "",
+          "board view '" + v.name + "' has fewer than 6 corners or mismatched object points");
+  if (static_cast<int>(views.size()) < options.min_views)
+    throw InputError(
+        "", 0, "",
+        "too few boards for a refractive calibration: " + std::to_string(views.size()) +
+            " usable views, need at least " + std::to_string(options.min_views));
+  const bool with_depth = !input.depth.empty();
+  if (with_depth && input.depth.size() != views.size())
+    throw InputError("", 0, "", "depth samples must be given for every view or none");
+  const CalibrationHousing& nominal = input.nominal;
+  RefractiveInverseConstants inverse;
+  inverse.n_port_phase = nominal.n_port;
+  inverse.n_port_group = nominal.n_port_group;
+  inverse.water_group_per_phase = nominal.n_water_group / nominal.n_water;
+
+  // Start.
+  State s;
+  s.intrinsics = ToBlock(input.air_intrinsics);
+  s.tilt = {options.initial_tilt_rad.x(), options.initial_tilt_rad.y()};
+  s.air_gap = options.initial_air_gap_m;
+  s.thickness = nominal.thickness_m;
+  s.n_water = nominal.n_water;
+  const std::vector<Rigid3> initial =
+      InitialBoardPoses(views, input.air_intrinsics, nominal.n_water);
+  const std::string degenerate =
+      DegeneratePoses(initial, options.min_normal_spread_deg, options.min_distance_spread,
+                      options.refine_intrinsics);
+  if (!degenerate.empty()) throw InputError("", 0, "", degenerate);
+  for (const Rigid3& p : initial) s.poses.push_back(PoseBlock(p));
+
+  RefractiveCalibrationResult result;
+  double corner_sigma = options.corner_sigma_px > 0 ? options.corner_sigma_px : 0.5;
+  double depth_sigma = options.depth_sigma_m > 0 ? options.depth_sigma_m : 0.003;
+  const int depth_stride = 1;
+
+  // Builds and solves the problem; `all` = false refines the poses only.
+  auto solve = [&](bool all, ceres::Solver::Summary* summary) {
+    ceres::Problem problem;
+    ceres::LossFunction* corner_loss = MakeLoss(options.loss, options.loss_scale);
+    ceres::LossFunction* depth_loss = MakeLoss(options.loss, options.loss_scale);
+    double* shared[5] = {s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water};
+    for (std::size_t v = 0; v < views.size(); ++v) {
+      for (std::size_t i = 0; i < views[v].image_points.size(); ++i)
+        problem.AddResidualBlock(
+            RefractiveCornerCost::Create(views[v].object_points[i], views[v].image_points[i],
+                                         corner_sigma, nominal.n_port),
+            corner_loss, shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data());
+      if (with_depth)
+        for (std::size_t i = 0; i < input.depth[v].size(); i += depth_stride) {
+          const DepthSample& d = input.depth[v][i];
+          problem.AddResidualBlock(
+              RefractiveDepthCost::Create(d.u_px, d.v_px, d.reported_z_m, depth_sigma, inverse),
+              depth_loss, shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data());
+        }
+    }
+    if (!all || !options.refine_intrinsics) problem.SetParameterBlockConstant(shared[0]);
+    if (!all) {
+      problem.SetParameterBlockConstant(shared[1]);
+      problem.SetParameterBlockConstant(shared[2]);
+    }
+    if (!all || !options.refine_thickness) problem.SetParameterBlockConstant(shared[3]);
+    if (!all || !options.refine_water_index) problem.SetParameterBlockConstant(shared[4]);
+    problem.SetParameterLowerBound(&s.air_gap, 0, 0.0);
+    problem.SetParameterUpperBound(&s.air_gap, 0, 0.5);
+    problem.SetParameterLowerBound(&s.thickness, 0, 0.0);
+    problem.SetParameterUpperBound(&s.thickness, 0, 0.2);
+    problem.SetParameterLowerBound(&s.n_water, 0, 1.0);
+    problem.SetParameterUpperBound(&s.n_water, 0, 5.0);
+    for (int i = 0; i < 2; ++i) {
+      problem.SetParameterLowerBound(s.tilt.data(), i, -0.9);
+      problem.SetParameterUpperBound(s.tilt.data(), i, 0.9);
+    }
+    if (all && options.refine_intrinsics) {
+      std::array<double, kIntrinsicsBlockSize> mean = ToBlock(input.air_intrinsics), sigma{};
+      bool any = false;
+      for (int i = 0; i < kIntrinsicsBlockSize; ++i) {
+        const auto it = options.intrinsics_prior_sigma.find(kIntrinsicKeys[i]);
+        sigma[static_cast<std::size_t>(i)] =
+            it != options.intrinsics_prior_sigma.end() ? it->second : 0.0;
+        any |= sigma[static_cast<std::size_t>(i)] > 0;
+      }
+      if (any)
+        problem.AddResidualBlock(
+            GaussianPriorCost<kIntrinsicsBlockSize>::Create(mean.data(), sigma.data()), nullptr,
+            shared[0]);
+    }
+    if (all && options.refine_thickness && options.thickness_prior_sigma_m > 0)
+      problem.AddResidualBlock(
+          GaussianPriorCost<1>::Create(&nominal.thickness_m, &options.thickness_prior_sigma_m),
+          nullptr, shared[3]);
+    if (all && options.refine_water_index && options.water_index_prior_sigma > 0)
+      problem.AddResidualBlock(
+          GaussianPriorCost<1>::Create(&nominal.n_water, &options.water_index_prior_sigma), nullptr,
+          shared[4]);
+
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_SCHUR;
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    for (auto& p : s.poses) ordering->AddElementToGroup(p.data(), 0);
+    for (double* b : shared) ordering->AddElementToGroup(b, 1);
+    so.linear_solver_ordering = ordering;
+    so.max_num_iterations = options.max_iterations;
+    so.function_tolerance = options.function_tolerance;
+    so.parameter_tolerance = options.parameter_tolerance;
+    so.gradient_tolerance = options.gradient_tolerance;
+    so.num_threads = options.num_threads;
+    so.logging_type = ceres::SILENT;
+    ceres::Solve(so, &problem, summary);
+    result.iterations += static_cast<int>(summary->iterations.size());
+    if (!all) return;
+
+    result.covariance_ok = false;
+    if (!options.compute_covariance) return;
+    std::vector<const double*> blocks;
+    std::vector<std::pair<const double*, const double*>> pairs;
+    for (double* b : shared)
+      if (!problem.IsParameterBlockConstant(b)) {
+        blocks.push_back(b);
+        pairs.emplace_back(b, b);
+      }
+    // Sparse QR: it fails (covariance_ok = false, no std written) on a rank-deficient Jacobian
+    // instead of returning huge numbers, which is the honest answer for an unobservable set.
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::SPARSE_QR;
+    co.num_threads = options.num_threads;
+    ceres::Covariance covariance(co);
+    if (pairs.empty() || !covariance.Compute(pairs, &problem)) return;
+    result.covariance_ok = true;
+    std::map<std::string, double>& sd = result.calibration.std;
+    auto variance = [&](const double* block, int size, int index) {
+      std::vector<double> c(static_cast<std::size_t>(size * size));
+      covariance.GetCovarianceBlock(block, block, c.data());
+      return c[static_cast<std::size_t>(index * size + index)];
+    };
+    sd.clear();
+    if (!problem.IsParameterBlockConstant(shared[0]))
+      for (int i = 0; i < kIntrinsicsBlockSize; ++i)
+        sd[kIntrinsicKeys[i]] = std::sqrt(variance(shared[0], kIntrinsicsBlockSize, i));
+    const double var_tx = variance(shared[1], 2, 0), var_ty = variance(shared[1], 2, 1);
+    sd["tilt_x_deg"] = std::sqrt(var_tx) / kDegToRad;
+    sd["tilt_y_deg"] = std::sqrt(var_ty) / kDegToRad;
+    sd["normal_deg"] = std::sqrt(var_tx + var_ty) / kDegToRad;
+    sd["air_gap_m"] = std::sqrt(variance(shared[2], 1, 0));
+    if (!problem.IsParameterBlockConstant(shared[3]))
+      sd["thickness_m"] = std::sqrt(variance(shared[3], 1, 0));
+    if (!problem.IsParameterBlockConstant(shared[4]))
+      sd["n_water"] = std::sqrt(variance(shared[4], 1, 0));
+  };
+
+  // Plain (unwhitened) residuals at the current state.
+  auto corner_errors = [&](std::vector<double>* components, std::vector<double>* per_view_ss) {
+    components->clear();
+    per_view_ss->assign(views.size(), 0.0);
+    for (std::size_t v = 0; v < views.size(); ++v)
+      for (std::size_t i = 0; i < views[v].image_points.size(); ++i) {
+        const RefractiveCornerCost cost(views[v].object_points[i], views[v].image_points[i], 1.0,
+                                        nominal.n_port);
+        double r[2] = {0, 0};
+        if (!cost(s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water,
+                  s.poses[v].data(), r))
+          r[0] = r[1] = 1e3;  // the corner's point fell inside the housing: a gross error
+        components->push_back(r[0]);
+        components->push_back(r[1]);
+        (*per_view_ss)[v] += r[0] * r[0] + r[1] * r[1];
+      }
+  };
+  auto depth_errors = [&](std::vector<double>* out) {
+    out->clear();
+    if (!with_depth) return;
+    for (std::size_t v = 0; v < views.size(); ++v)
+      for (std::size_t i = 0; i < input.depth[v].size(); i += depth_stride) {
+        const DepthSample& d = input.depth[v][i];
+        const RefractiveDepthCost cost(d.u_px, d.v_px, d.reported_z_m, 1.0, inverse);
+        double r = 0;
+        if (cost(s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water,
+                 s.poses[v].data(), &r))
+          out->push_back(r);
+      }
+  };
+
+  ceres::Solver::Summary summary;
+  solve(false, &summary);  // poses only, housing at its start
+  solve(true, &summary);   // everything
+  const bool estimate_sigmas =
+      options.corner_sigma_px <= 0 || (with_depth && options.depth_sigma_m <= 0);
+  if (estimate_sigmas) {
+    std::vector<double> components, per_view, depth;
+    corner_errors(&components, &per_view);
+    depth_errors(&depth);
+    // Floors keep the whitening finite on exact synthetic data.
+    if (options.corner_sigma_px <= 0) corner_sigma = std::max(RobustSigma(components), 1e-9);
+    if (with_depth && options.depth_sigma_m <= 0) depth_sigma = std::max(RobustSigma(depth), 1e-12);
+    solve(true, &summary);
+  }
+  result.corner_sigma_px = corner_sigma;
+  result.depth_sigma_m = with_depth ? depth_sigma : 0.0;
+  result.converged = summary.termination_type == ceres::CONVERGENCE && summary.IsSolutionUsable();
+  result.solver_brief = summary.BriefReport();
+  result.solver_report = summary.FullReport();
+
+  // Output.
+  Calibration& c = result.calibration;
+  c.model = "refractive";
+  c.intrinsics = FromBlock(s.intrinsics.data(), input.air_intrinsics);
+  CalibrationHousing h = nominal;
+  h.air_gap_m = s.air_gap;
+  h.thickness_m = s.thickness;
+  h.normal_in_camera = PortNormalFromTilt(s.tilt[0], s.tilt[1]);
+  h.n_water = s.n_water;
+  h.n_water_group = s.n_water * inverse.water_group_per_phase;
+  c.housing = h;
+  result.tilt_rad = Eigen::Vector2d(s.tilt[0], s.tilt[1]);
+  std::vector<double> components, per_view, depth;
+  corner_errors(&components, &per_view);
+  double total = 0;
+  std::size_t points = 0;
+  c.images.clear();
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    const std::size_t n = views[v].image_points.size();
+    total += per_view[v];
+    points += n;
+    c.images.push_back(
+        {views[v].name, std::sqrt(per_view[v] / static_cast<double>(n)), static_cast<int>(n)});
+  }
+  c.rms_px = std::sqrt(total / static_cast<double>(points));
+  depth_errors(&depth);
+  if (!depth.empty()) {
+    double ss = 0;
+    for (double d : depth) ss += d * d;
+    result.depth_rms_m = std::sqrt(ss / static_cast<double>(depth.size()));
+    result.depth_samples = static_cast<int>(depth.size());
+  }
+  for (const auto& p : s.poses) result.camera_from_board.push_back(PoseFromBlock(p.data()));
+  return result;
+}
+
+}  // namespace aquatof
