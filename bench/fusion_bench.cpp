@@ -1,6 +1,7 @@
 // Fusion and corrections of the reconstruction core (issue 3), with Open3D as the peer, in one run.
 //
 //   build/bench/fusion_bench [--benchmark_repetitions=3]
+//   AQUATOF_BENCH_SCANS=/tmp/scans build/bench/fusion_bench   # render once, reuse next time
 //
 // Renders two 30-frame hand-held scans once at start-up (into a temporary directory): a house
 // and a Rubik's cube in front of the tiled pool wall, 0.5 m away, under water behind the default
@@ -17,11 +18,14 @@
 //    is not installed).
 #include <benchmark/benchmark.h>
 #include <malloc.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <unistd.h>
 
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -48,8 +52,26 @@ struct Scan {
 };
 
 std::filesystem::path g_root;
+bool g_keep_scans = false;  // AQUATOF_BENCH_SCANS=DIR: render once into DIR, reuse, keep
 std::unique_ptr<Scan> g_water, g_air;
 double g_ours_integrate_ms = 0, g_ours_track_ms = 0;
+// ms per frame of the correction benchmarks (0 = not run), for the summary at the end.
+double g_thesis_ms = 0, g_thesis_tabulated_ms = 0, g_exact_ms = 0;
+
+// Wall-clock ms per iteration of a benchmark loop.
+class LoopTimer {
+ public:
+  explicit LoopTimer(double* ms) : ms_(ms), t0_(std::chrono::steady_clock::now()) {}
+  void Stop(const benchmark::State& state) {
+    *ms_ =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count() /
+        static_cast<double>(state.iterations());
+  }
+
+ private:
+  double* ms_;
+  std::chrono::steady_clock::time_point t0_;
+};
 
 std::unique_ptr<Scan> MakeScan(const std::string& name, bool water) {
   auto s = std::make_unique<Scan>();
@@ -73,11 +95,13 @@ std::unique_ptr<Scan> MakeScan(const std::string& name, bool water) {
             .c_str());
     std::fclose(f);
   }
-  RenderJob job;
-  job.scene_file = scene;
-  job.out = s->dir;
-  job.force = true;
-  RenderDataset(job);
+  if (!g_keep_scans || !std::filesystem::exists(s->dir / "dataset.json")) {
+    RenderJob job;
+    job.scene_file = scene;
+    job.out = s->dir;
+    job.force = true;
+    RenderDataset(job);
+  }
   s->dataset = ReadDataset(s->dir);
   s->camera = std::make_unique<RefractiveCamera>(s->dataset.intrinsics, s->dataset.MakePort());
   if (water) {
@@ -98,15 +122,64 @@ std::unique_ptr<Scan> MakeScan(const std::string& name, bool water) {
   return s;
 }
 
+// The per-frame correction of the `thesis` and the `exact` pipelines, as reconstruct runs them
+// (recon/src/pipeline.cpp): from the same median-filtered reported Z to the same outputs, the
+// distances along the model's rays (fusion's input) and the camera-frame points (cloud.ply), on
+// all threads, into buffers reused from frame to frame.
+//  - thesis: ToF correction (eqs. 3.12-3.17), Algorithm 1 (its trigonometry per pixel, as the
+//    algorithm computes it), then the pinhole back-projection the thesis's fusion does;
+//  - exact: the per-pixel affine table, one fused multiply-add per output coordinate.
+// ThesisCorrectionTabulated is not a pipeline: Algorithm 1's factor tabulated per pixel once
+// (it depends on the pixel only), to show what of the ratio is the algorithm's trigonometry.
 void BM_ThesisCorrection(benchmark::State& state) {
   const Scan& s = *g_water;
-  ThesisTofOptions tof;
+  const PinholeModel pinhole(s.dataset.intrinsics);
+  const ThesisTofOptions tof;
+  const ThesisRefractionOptions refraction;
+  std::vector<float> distance;
+  std::vector<Eigen::Vector3f> points;
   std::size_t i = 0;
+  LoopTimer timer(&g_thesis_ms);
   for (auto _ : state) {
-    const DepthMap out = ThesisRefractionCorrect(
-        ThesisTofCorrect(s.depth[i++ % s.depth.size()], tof), ThesisRefractionOptions{});
-    benchmark::DoNotOptimize(out.z_m.data());
+    const DepthMap z =
+        ThesisRefractionCorrect(ThesisTofCorrect(s.depth[i++ % s.depth.size()], tof), refraction);
+    BackProjectPinhole(pinhole, z, &distance, &points);
+    benchmark::DoNotOptimize(distance.data());
+    benchmark::DoNotOptimize(points.data());
   }
+  timer.Stop(state);
+}
+
+void BM_ThesisCorrectionTabulated(benchmark::State& state) {
+  const Scan& s = *g_water;
+  const PinholeModel pinhole(s.dataset.intrinsics);
+  const ThesisTofOptions tof;
+  const ThesisRefractionOptions refraction;
+  const int w = s.depth[0].width, h = s.depth[0].height;
+  std::vector<float> factor(static_cast<std::size_t>(w) * h);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u)
+      factor[static_cast<std::size_t>(v) * w + u] =
+          static_cast<float>(ThesisRefractionFactor(u, v, w, h, refraction));
+  DepthMap z{w, h, std::vector<float>(factor.size())};
+  std::vector<float> distance;
+  std::vector<Eigen::Vector3f> points;
+  std::size_t i = 0;
+  LoopTimer timer(&g_thesis_tabulated_ms);
+  for (auto _ : state) {
+    const DepthMap& in = s.depth[i++ % s.depth.size()];
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, factor.size(), 8192),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          for (std::size_t k = r.begin(); k < r.end(); ++k)
+            z.z_m[k] = static_cast<float>(ThesisTofCorrect(static_cast<double>(in.z_m[k]), tof)) *
+                       factor[k];
+        });
+    BackProjectPinhole(pinhole, z, &distance, &points);
+    benchmark::DoNotOptimize(distance.data());
+    benchmark::DoNotOptimize(points.data());
+  }
+  timer.Stop(state);
 }
 
 void BM_ExactCorrection(benchmark::State& state) {
@@ -114,13 +187,13 @@ void BM_ExactCorrection(benchmark::State& state) {
   std::vector<float> distance;
   std::vector<Eigen::Vector3f> points;
   std::size_t i = 0;
+  LoopTimer timer(&g_exact_ms);
   for (auto _ : state) {
-    const DepthMap& d = s.depth[i++ % s.depth.size()];
-    s.exact->RayDistances(d, &distance);
-    s.exact->Points(d, &points);
+    s.exact->Correct(s.depth[i++ % s.depth.size()], &distance, &points);
     benchmark::DoNotOptimize(distance.data());
     benchmark::DoNotOptimize(points.data());
   }
+  timer.Stop(state);
 }
 
 void BM_Fusion(benchmark::State& state, Scan* scan) {
@@ -205,13 +278,21 @@ int main(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 512 * 1024 * 1024);  // see cli/main.cpp
   mallopt(M_TRIM_THRESHOLD, 1024 * 1024 * 1024);
   benchmark::Initialize(&argc, argv);
-  g_root =
-      std::filesystem::temp_directory_path() / ("aquatof_fusion_bench_" + std::to_string(getpid()));
+  if (const char* keep = std::getenv("AQUATOF_BENCH_SCANS"); keep != nullptr && *keep != 0) {
+    g_root = keep;
+    g_keep_scans = true;
+  } else {
+    g_root = std::filesystem::temp_directory_path() /
+             ("aquatof_fusion_bench_" + std::to_string(getpid()));
+  }
   std::filesystem::create_directories(g_root);
   std::printf("rendering the benchmark scans into %s ...\n", g_root.c_str());
   g_water = MakeScan("water", true);
   g_air = MakeScan("air", false);
   benchmark::RegisterBenchmark("ThesisCorrection", BM_ThesisCorrection)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("ThesisCorrectionTabulated", BM_ThesisCorrectionTabulated)
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
   benchmark::RegisterBenchmark("ExactCorrection", BM_ExactCorrection)
@@ -229,7 +310,17 @@ int main(int argc, char** argv) {
       ->Iterations(2);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
+  if (g_thesis_ms > 0 && g_exact_ms > 0) {
+    std::printf(
+        "\nCorrection per frame (median-filtered Z -> ray distances + points, all threads): "
+        "thesis %.3f ms, exact %.3f ms: thesis / exact = %.1f (target >= 20)",
+        g_thesis_ms, g_exact_ms, g_thesis_ms / g_exact_ms);
+    if (g_thesis_tabulated_ms > 0)
+      std::printf("; with Algorithm 1's factor tabulated %.3f ms (%.1f x exact)",
+                  g_thesis_tabulated_ms, g_thesis_tabulated_ms / g_exact_ms);
+    std::printf("\n");
+  }
   RunOpen3dPeer();
-  std::filesystem::remove_all(g_root);
+  if (!g_keep_scans) std::filesystem::remove_all(g_root);
   return 0;
 }

@@ -1,9 +1,17 @@
 #include "aquatof/recon/corrections.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "aquatof/core/constants.h"
 #include "aquatof/core/error.h"
@@ -52,7 +60,12 @@ double ThesisTofCorrect(double z, const ThesisTofOptions& o) {
 
 DepthMap ThesisTofCorrect(const DepthMap& depth, const ThesisTofOptions& o) {
   DepthMap out = depth;
-  for (float& z : out.z_m) z = static_cast<float>(ThesisTofCorrect(static_cast<double>(z), o));
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, out.z_m.size(), 8192),
+      [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i)
+          out.z_m[i] = static_cast<float>(ThesisTofCorrect(static_cast<double>(out.z_m[i]), o));
+      });
   return out;
 }
 
@@ -128,29 +141,174 @@ ExactCorrection::ExactCorrection(const RefractiveCamera& camera)
     }
 }
 
-void ExactCorrection::Points(const DepthMap& depth, std::vector<Eigen::Vector3f>* points) const {
-  const std::size_t n = depth.z_m.size();
-  points->resize(n);
+namespace {
+
+// The per-pixel affine pass over pixels [begin, end): distance = fma(Z, slope, offset) and
+// point = fma(Z, slope_xyz, origin_xyz) where Z > min_z (0 and NaN elsewhere); either output may
+// be null. The baseline build calls std::fma (a libm call without FMA instructions); where the
+// CPU has AVX2 and FMA, a second copy runs 8 pixels per step with the same operations. fma is
+// exactly rounded and nothing else is arithmetic, so both give the same bits.
+struct AffineTables {
+  const float *ox, *oy, *oz, *sx, *sy, *sz, *d_offset, *d_slope, *min_z;
+};
+
+// Always inlined, so that in AffinePassAvx2 it is compiled with FMA (the tail pixels).
+[[gnu::always_inline]] inline void AffinePassScalar(const AffineTables& t,
+                                                    const float* __restrict z,
+                                                    float* __restrict distance,
+                                                    float* __restrict points, std::size_t begin,
+                                                    std::size_t end) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (std::size_t i = 0; i < n; ++i) {
-    const float z = depth.z_m[i];
-    if (z > min_z_[i]) {
-      (*points)[i] = Eigen::Vector3f(std::fma(z, slope_x_[i], origin_x_[i]),
-                                     std::fma(z, slope_y_[i], origin_y_[i]),
-                                     std::fma(z, slope_z_[i], origin_z_[i]));
-    } else {
-      (*points)[i] = Eigen::Vector3f(nan, nan, nan);
+  for (std::size_t i = begin; i < end; ++i) {
+    const float zi = z[i];
+    const bool ok = zi > t.min_z[i];
+    if (distance != nullptr) distance[i] = ok ? std::fma(zi, t.d_slope[i], t.d_offset[i]) : 0.0f;
+    if (points != nullptr) {
+      points[3 * i] = ok ? std::fma(zi, t.sx[i], t.ox[i]) : nan;
+      points[3 * i + 1] = ok ? std::fma(zi, t.sy[i], t.oy[i]) : nan;
+      points[3 * i + 2] = ok ? std::fma(zi, t.sz[i], t.oz[i]) : nan;
     }
   }
 }
 
-void ExactCorrection::RayDistances(const DepthMap& depth, std::vector<float>* distance) const {
-  const std::size_t n = depth.z_m.size();
-  distance->resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const float z = depth.z_m[i];
-    (*distance)[i] = z > min_z_[i] ? std::fma(z, distance_slope_[i], distance_offset_[i]) : 0.0f;
+void AffinePassBaseline(const AffineTables& t, const float* z, float* distance, float* points,
+                        std::size_t begin, std::size_t end) {
+  AffinePassScalar(t, z, distance, points, begin, end);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define AQUATOF_HAVE_AVX2_PASS 1
+__attribute__((target("avx2,fma"))) void AffinePassAvx2(const AffineTables& t, const float* z,
+                                                        float* distance, float* points,
+                                                        std::size_t begin, std::size_t end) {
+  const __m256 nan = _mm256_set1_ps(std::numeric_limits<float>::quiet_NaN());
+  // Interleaving 8 x, y, z into x0 y0 z0 x1 ... z7: each output vector takes lanes from x, y
+  // and z permuted into place, then two blends.
+  const __m256i ix0 = _mm256_setr_epi32(0, 0, 0, 1, 0, 0, 2, 0);
+  const __m256i iy0 = _mm256_setr_epi32(0, 0, 0, 0, 1, 0, 0, 2);
+  const __m256i iz0 = _mm256_setr_epi32(0, 0, 0, 0, 0, 1, 0, 0);
+  const __m256i ix1 = _mm256_setr_epi32(0, 3, 0, 0, 4, 0, 0, 5);
+  const __m256i iy1 = _mm256_setr_epi32(0, 0, 3, 0, 0, 4, 0, 0);
+  const __m256i iz1 = _mm256_setr_epi32(2, 0, 0, 3, 0, 0, 4, 0);
+  const __m256i ix2 = _mm256_setr_epi32(0, 0, 6, 0, 0, 7, 0, 0);
+  const __m256i iy2 = _mm256_setr_epi32(5, 0, 0, 6, 0, 0, 7, 0);
+  const __m256i iz2 = _mm256_setr_epi32(0, 5, 0, 0, 6, 0, 0, 7);
+  std::size_t i = begin;
+  for (; i + 8 <= end; i += 8) {
+    const __m256 zi = _mm256_loadu_ps(z + i);
+    const __m256 ok = _mm256_cmp_ps(zi, _mm256_loadu_ps(t.min_z + i), _CMP_GT_OQ);
+    if (distance != nullptr)
+      _mm256_storeu_ps(distance + i,
+                       _mm256_and_ps(ok, _mm256_fmadd_ps(zi, _mm256_loadu_ps(t.d_slope + i),
+                                                         _mm256_loadu_ps(t.d_offset + i))));
+    if (points != nullptr) {
+      const __m256 x = _mm256_blendv_ps(
+          nan, _mm256_fmadd_ps(zi, _mm256_loadu_ps(t.sx + i), _mm256_loadu_ps(t.ox + i)), ok);
+      const __m256 y = _mm256_blendv_ps(
+          nan, _mm256_fmadd_ps(zi, _mm256_loadu_ps(t.sy + i), _mm256_loadu_ps(t.oy + i)), ok);
+      const __m256 w = _mm256_blendv_ps(
+          nan, _mm256_fmadd_ps(zi, _mm256_loadu_ps(t.sz + i), _mm256_loadu_ps(t.oz + i)), ok);
+      float* out = points + 3 * i;
+      _mm256_storeu_ps(
+          out, _mm256_blend_ps(_mm256_blend_ps(_mm256_permutevar8x32_ps(x, ix0),
+                                               _mm256_permutevar8x32_ps(y, iy0), 0b10010010),
+                               _mm256_permutevar8x32_ps(w, iz0), 0b00100100));
+      _mm256_storeu_ps(
+          out + 8, _mm256_blend_ps(_mm256_blend_ps(_mm256_permutevar8x32_ps(x, ix1),
+                                                   _mm256_permutevar8x32_ps(y, iy1), 0b00100100),
+                                   _mm256_permutevar8x32_ps(w, iz1), 0b01001001));
+      _mm256_storeu_ps(
+          out + 16, _mm256_blend_ps(_mm256_blend_ps(_mm256_permutevar8x32_ps(x, ix2),
+                                                    _mm256_permutevar8x32_ps(y, iy2), 0b01001001),
+                                    _mm256_permutevar8x32_ps(w, iz2), 0b10010010));
+    }
   }
+  AffinePassScalar(t, z, distance, points, i, end);
+}
+
+bool CpuHasAvx2Fma() {
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has;
+}
+#endif
+
+void CheckDepthSize(const DepthMap& depth, int width, int height) {
+  if (depth.width != width || depth.height != height ||
+      depth.z_m.size() != static_cast<std::size_t>(width) * height)
+    throw InputError("", 0, "depth",
+                     "is " + std::to_string(depth.width) + " x " + std::to_string(depth.height) +
+                         " pixels, the camera " + std::to_string(width) + " x " +
+                         std::to_string(height));
+}
+
+}  // namespace
+
+void ExactCorrection::Run(const DepthMap& depth, float* distance, float* points) const {
+  CheckDepthSize(depth, width_, height_);
+  const AffineTables t{origin_x_.data(),        origin_y_.data(),       origin_z_.data(),
+                       slope_x_.data(),         slope_y_.data(),        slope_z_.data(),
+                       distance_offset_.data(), distance_slope_.data(), min_z_.data()};
+  const float* z = depth.z_m.data();
+  const std::size_t n = depth.z_m.size();
+  // Fixed chunks of 16 rows: each pixel is computed alone, so any split gives the same output.
+  const std::size_t chunk = 16 * static_cast<std::size_t>(width_);
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, (n + chunk - 1) / chunk),
+      [&](const tbb::blocked_range<std::size_t>& r) {
+        const std::size_t begin = r.begin() * chunk, end = std::min(n, r.end() * chunk);
+#ifdef AQUATOF_HAVE_AVX2_PASS
+        if (CpuHasAvx2Fma()) {
+          AffinePassAvx2(t, z, distance, points, begin, end);
+          return;
+        }
+#endif
+        AffinePassBaseline(t, z, distance, points, begin, end);
+      },
+      tbb::static_partitioner());
+}
+
+void ExactCorrection::Points(const DepthMap& depth, std::vector<Eigen::Vector3f>* points) const {
+  points->resize(depth.z_m.size());
+  Run(depth, nullptr, points->data()->data());
+}
+
+void ExactCorrection::RayDistances(const DepthMap& depth, std::vector<float>* distance) const {
+  distance->resize(depth.z_m.size());
+  Run(depth, distance->data(), nullptr);
+}
+
+void ExactCorrection::Correct(const DepthMap& depth, std::vector<float>* distance,
+                              std::vector<Eigen::Vector3f>* points) const {
+  distance->resize(depth.z_m.size());
+  points->resize(depth.z_m.size());
+  Run(depth, distance->data(), points->data()->data());
+}
+
+void BackProjectPinhole(const ProjectiveModel& model, const DepthMap& depth,
+                        std::vector<float>* distance, std::vector<Eigen::Vector3f>* points) {
+  const int w = model.width(), h = model.height();
+  CheckDepthSize(depth, w, h);
+  distance->resize(depth.z_m.size());
+  points->resize(depth.z_m.size());
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, h, 16),
+      [&](const tbb::blocked_range<int>& rows) {
+        for (int v = rows.begin(); v < rows.end(); ++v)
+          for (int u = 0; u < w; ++u) {
+            const std::size_t i = static_cast<std::size_t>(v) * w + u;
+            const MeasurementRay& r = model.Ray(u, v);
+            const float z = depth.z_m[i];
+            if (z > 0 && r.valid) {
+              (*distance)[i] = z / r.direction.z();
+              (*points)[i] = r.origin + (*distance)[i] * r.direction;
+            } else {
+              (*distance)[i] = 0.0f;
+              (*points)[i] = Eigen::Vector3f(nan, nan, nan);
+            }
+          }
+      },
+      tbb::static_partitioner());
 }
 
 }  // namespace aquatof

@@ -288,27 +288,11 @@ ReconstructSummary Reconstruct(const ReconstructJob& job,
     RayDistanceImage distances;
     distances.width = w;
     distances.height = h;
-    std::vector<Eigen::Vector3f> points(static_cast<std::size_t>(w) * h);
-    if (refractive) {
-      exact->RayDistances(depth, &distances.distance);
-      exact->Points(depth, &points);
-    } else {
-      // Pinhole back-projection: the point is Z along the pixel's ray, its distance Z / dir.z.
-      distances.distance.assign(points.size(), 0.0f);
-      const float nan = std::numeric_limits<float>::quiet_NaN();
-      for (int v = 0; v < h; ++v)
-        for (int u = 0; u < w; ++u) {
-          const std::size_t i = static_cast<std::size_t>(v) * w + u;
-          const MeasurementRay& r = model->Ray(u, v);
-          const float z = depth.z_m[i];
-          if (z > 0 && r.valid) {
-            distances.distance[i] = z / r.direction.z();
-            points[i] = r.origin + distances.distance[i] * r.direction;
-          } else {
-            points[i] = Eigen::Vector3f(nan, nan, nan);
-          }
-        }
-    }
+    std::vector<Eigen::Vector3f> points;
+    if (refractive)
+      exact->Correct(depth, &distances.distance, &points);
+    else
+      BackProjectPinhole(*model, depth, &distances.distance, &points);
     ms_correct += Ms(t0);
     t0 = std::chrono::steady_clock::now();
     const FrameStats s = fusion.ProcessFrame(distances, f.index, f.world_from_camera);

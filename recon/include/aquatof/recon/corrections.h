@@ -8,6 +8,7 @@
 
 #include "aquatof/core/image_io.h"
 #include "aquatof/core/refractive_camera.h"
+#include "aquatof/recon/projective_model.h"
 
 namespace aquatof {
 
@@ -58,8 +59,18 @@ double ThesisRefractionFactor(int u, int v, int width, int height,
                               const ThesisRefractionOptions& o);
 DepthMap ThesisRefractionCorrect(const DepthMap& depth, const ThesisRefractionOptions& options);
 
+// The pinhole back-projection the thesis's pipelines feed to fusion: per pixel the distance
+// Z / direction.z along the model's ray (0 where Z <= 0 or the ray is invalid) and the
+// camera-frame point origin + distance * direction (NaN there). On all TBB threads; the output
+// does not depend on the thread count. Throws InputError unless depth has the model's size.
+void BackProjectPinhole(const ProjectiveModel& model, const DepthMap& depth,
+                        std::vector<float>* distance, std::vector<Eigen::Vector3f>* points);
+
 // The exact inverse of core/ (RefractiveCamera::InverseAffine), tabulated per pixel as floats:
-// a frame costs one fused multiply-add per output coordinate.
+// a frame costs one fused multiply-add per output coordinate. The passes run on all TBB threads,
+// with FMA/AVX2 instructions where the CPU has them (std::fma otherwise: the same bits, fma is
+// exactly rounded), so the output does not depend on the thread count or the machine. Every
+// pass throws InputError unless the depth map has the camera's size.
 class ExactCorrection {
  public:
   explicit ExactCorrection(const RefractiveCamera& camera);
@@ -70,8 +81,14 @@ class ExactCorrection {
   // Distances along each pixel's refracted ray from its exit point on the port (0 = invalid):
   // the measurement fusion integrates with the refractive model.
   void RayDistances(const DepthMap& depth, std::vector<float>* distance) const;
+  // Both of the above in one pass over the frame (what the `exact` pipeline needs per frame);
+  // identical values.
+  void Correct(const DepthMap& depth, std::vector<float>* distance,
+               std::vector<Eigen::Vector3f>* points) const;
 
  private:
+  void Run(const DepthMap& depth, float* distance, float* points) const;
+
   int width_ = 0, height_ = 0;
   std::vector<float> origin_x_, origin_y_, origin_z_, slope_x_, slope_y_, slope_z_;
   std::vector<float> distance_offset_, distance_slope_;  // s = offset + slope * Z
