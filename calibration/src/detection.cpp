@@ -1,0 +1,254 @@
+#include "aquatof/calibration/detection.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "aquatof/core/error.h"
+
+namespace aquatof {
+
+std::vector<Eigen::Vector3d> BoardSpec::InnerCorners() const {
+  std::vector<Eigen::Vector3d> corners;
+  corners.reserve(static_cast<std::size_t>(corner_count()));
+  for (int j = 0; j < inner_y(); ++j)
+    for (int i = 0; i < inner_x(); ++i)
+      corners.emplace_back(square_m * (i + 1 - 0.5 * squares_x),
+                           square_m * (j + 1 - 0.5 * squares_y), 0.0);
+  return corners;
+}
+
+void BoardSpec::Check() const {
+  if (squares_x < 3 || squares_y < 3 || squares_x > 100 || squares_y > 100)
+    throw InputError("", 0, "--board", "squares per side must be in 3..100");
+  if (!(square_m > 0 && square_m < 10))
+    throw InputError("", 0, "--board", "the square size must be in (0, 10) m");
+}
+
+BoardSpec ParseBoardSpec(const std::string& text) {
+  BoardSpec b;
+  const auto x = text.find('x'), colon = text.find(':');
+  bool ok = x != std::string::npos && colon != std::string::npos && x < colon;
+  if (ok) {
+    try {
+      std::size_t used = 0;
+      const std::string sx = text.substr(0, x), sy = text.substr(x + 1, colon - x - 1),
+                        sq = text.substr(colon + 1);
+      b.squares_x = std::stoi(sx, &used);
+      ok = ok && used == sx.size();
+      b.squares_y = std::stoi(sy, &used);
+      ok = ok && used == sy.size();
+      b.square_m = std::stod(sq, &used);
+      ok = ok && used == sq.size();
+    } catch (const std::exception&) {
+      ok = false;
+    }
+  }
+  if (!ok)
+    throw InputError("", 0, "--board",
+                     "expected SQUARESxSQUARES:SQUARE_M (e.g. 7x8:0.030), got '" + text + "'");
+  b.Check();
+  return b;
+}
+
+void DetectionOptions::Check() const {
+  auto fail = [](const char* key, double v, const char* range) {
+    std::ostringstream msg;
+    msg << "is " << v << ", allowed " << range;
+    throw InputError("", 0, std::string("detection.") + key, msg.str());
+  };
+  if (!(white_quantile > 0 && white_quantile <= 1))
+    fail("white_quantile", white_quantile, "(0, 1]");
+  if (!(gamma > 0 && gamma <= 4)) fail("gamma", gamma, "(0, 4]");
+  if (!(clahe_clip_limit >= 0 && clahe_clip_limit <= 100))
+    fail("clahe_clip_limit", clahe_clip_limit, "[0, 100]");
+  if (clahe_tiles < 1 || clahe_tiles > 64) fail("clahe_tiles", clahe_tiles, "1..64");
+  if (refine != "cornersubpix" && refine != "none")
+    throw InputError("", 0, "detection.refine",
+                     "expected cornersubpix or none, got '" + refine + "'");
+  if (!(refine_blur_sigma_px >= 0 && refine_blur_sigma_px <= 5))
+    fail("refine_blur_sigma_px", refine_blur_sigma_px, "[0, 5]");
+  if (refine_half_window_px != 0 && (refine_half_window_px < 2 || refine_half_window_px > 20))
+    fail("refine_half_window_px", refine_half_window_px, "0 (adaptive) or 2..20");
+  if (detector_upscale < 1 || detector_upscale > 4)
+    fail("detector_upscale", detector_upscale, "1..4");
+}
+
+namespace {
+
+// The amplitude scaled to [0, 1] by the white quantile of the nonzero pixels.
+cv::Mat LinearImage(const ImageU16& image, double white_quantile, double* white) {
+  std::vector<std::uint16_t> nonzero;
+  nonzero.reserve(image.pixels.size());
+  for (std::uint16_t p : image.pixels)
+    if (p > 0) nonzero.push_back(p);
+  *white = 0;
+  if (!nonzero.empty()) {
+    const std::size_t k = std::min(
+        nonzero.size() - 1,
+        static_cast<std::size_t>(white_quantile * static_cast<double>(nonzero.size() - 1)));
+    std::nth_element(nonzero.begin(), nonzero.begin() + static_cast<std::ptrdiff_t>(k),
+                     nonzero.end());
+    *white = nonzero[k];
+  }
+  cv::Mat linear(image.height, image.width, CV_32F);
+  const float scale = *white > 0 ? static_cast<float>(1.0 / *white) : 0.0f;
+  for (int v = 0; v < image.height; ++v)
+    for (int u = 0; u < image.width; ++u)
+      linear.at<float>(v, u) = std::min(1.0f, static_cast<float>(image.at(u, v)) * scale);
+  return linear;
+}
+
+double Cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+
+}  // namespace
+
+BoardDetection DetectBoard(const ImageU16& image, const BoardSpec& board,
+                           const DetectionOptions& options) {
+  options.Check();
+  board.Check();
+  BoardDetection out;
+  if (image.width <= 0 || image.height <= 0 ||
+      image.pixels.size() != static_cast<std::size_t>(image.width) * image.height) {
+    out.message = "empty image";
+    return out;
+  }
+  double white = 0;
+  const cv::Mat linear = LinearImage(image, options.white_quantile, &white);
+  if (!(white > 0)) {
+    out.message = "the image is black";
+    return out;
+  }
+  cv::Mat enhanced(linear.size(), CV_8U);
+  for (int v = 0; v < linear.rows; ++v)
+    for (int u = 0; u < linear.cols; ++u)
+      enhanced.at<std::uint8_t>(v, u) = cv::saturate_cast<std::uint8_t>(
+          255.0 * std::pow(static_cast<double>(linear.at<float>(v, u)), options.gamma));
+  if (options.clahe_clip_limit > 0) {
+    cv::Ptr<cv::CLAHE> clahe = cv::createCLAHE(options.clahe_clip_limit,
+                                               cv::Size(options.clahe_tiles, options.clahe_tiles));
+    clahe->apply(enhanced, enhanced);
+  }
+  cv::Mat detector_image = enhanced;
+  const int up = options.detector_upscale;
+  if (up > 1) cv::resize(enhanced, detector_image, cv::Size(), up, up, cv::INTER_CUBIC);
+
+  const cv::Size pattern(board.inner_x(), board.inner_y());
+  std::vector<cv::Point2f> found;
+  // The classic detector first (milliseconds when it succeeds), the sector-based one (a few
+  // hundred milliseconds, finds more boards in hard images) when it fails.
+  bool ok = cv::findChessboardCorners(detector_image, pattern, found,
+                                      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE |
+                                          cv::CALIB_CB_FILTER_QUADS | cv::CALIB_CB_FAST_CHECK);
+  if (!ok || static_cast<int>(found.size()) != board.corner_count()) {
+    found.clear();
+    ok = cv::findChessboardCornersSB(detector_image, pattern, found,
+                                     cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY |
+                                         (options.exhaustive ? cv::CALIB_CB_EXHAUSTIVE : 0));
+  }
+  if (!ok || static_cast<int>(found.size()) != board.corner_count()) {
+    std::ostringstream msg;
+    msg << "no " << board.squares_x << "x" << board.squares_y << " board found";
+    out.message = msg.str();
+    return out;
+  }
+  // Back to original pixels: a pixel centre of the upscaled image at U is at (U + 0.5) / up - 0.5.
+  for (cv::Point2f& p : found) {
+    p.x = static_cast<float>((static_cast<double>(p.x) + 0.5) / up - 0.5);
+    p.y = static_cast<float>((static_cast<double>(p.y) + 0.5) / up - 0.5);
+  }
+  const int nx = board.inner_x(), ny = board.inner_y();
+  std::vector<Eigen::Vector2d> c(found.size());
+  for (std::size_t i = 0; i < found.size(); ++i)
+    c[i] = Eigen::Vector2d(static_cast<double>(found[i].x), static_cast<double>(found[i].y));
+  if (options.refine != "none") {
+    // Flat field: the amplitude divided by a smooth estimate of the local white level (the
+    // grey-level dilation over 1.5 squares, smoothed over half a square), so that the
+    // illumination's fall-off across a corner's window (emitter profile, vignetting, the
+    // board's tilt; a factor 2 over 150 px is common) does not pull the corner along it.
+    std::vector<double> spacings;
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i + 1 < nx; ++i)
+        spacings.push_back(
+            (c[static_cast<std::size_t>(j * nx + i + 1)] - c[static_cast<std::size_t>(j * nx + i)])
+                .norm());
+    std::nth_element(spacings.begin(),
+                     spacings.begin() + static_cast<std::ptrdiff_t>(spacings.size() / 2),
+                     spacings.end());
+    const double square_px = spacings[spacings.size() / 2];
+    const int kernel = 2 * static_cast<int>(std::lround(0.75 * square_px)) + 1;
+    cv::Mat envelope;
+    cv::dilate(linear, envelope,
+               cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kernel, kernel)));
+    cv::GaussianBlur(envelope, envelope, cv::Size(), 0.5 * square_px, 0.5 * square_px,
+                     cv::BORDER_REPLICATE);
+    cv::Mat flat = linear / cv::max(envelope, 1e-6);
+    cv::Mat smooth = flat;
+    if (options.refine_blur_sigma_px > 0)
+      cv::GaussianBlur(flat, smooth, cv::Size(), options.refine_blur_sigma_px,
+                       options.refine_blur_sigma_px, cv::BORDER_REPLICATE);
+    const cv::TermCriteria stop(cv::TermCriteria::EPS | cv::TermCriteria::COUNT, 100, 1e-5);
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const std::size_t k = static_cast<std::size_t>(j * nx + i);
+        int hw = options.refine_half_window_px;
+        if (hw == 0) {
+          double spacing = 1e9;
+          for (const auto& [di, dj] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+            if (i + di < 0 || i + di >= nx || j + dj < 0 || j + dj >= ny) continue;
+            spacing = std::min(spacing,
+                               (c[k] - c[static_cast<std::size_t>((j + dj) * nx + i + di)]).norm());
+          }
+          hw = std::clamp(static_cast<int>(std::lround(0.3 * spacing)), 3, 10);
+        }
+        std::vector<cv::Point2f> one = {found[k]};
+        cv::cornerSubPix(smooth, one, cv::Size(hw, hw), cv::Size(-1, -1), stop);
+        c[k] = Eigen::Vector2d(static_cast<double>(one[0].x), static_cast<double>(one[0].y));
+      }
+  }
+  auto at = [&](int i, int j) -> Eigen::Vector2d& {
+    return c[static_cast<std::size_t>(j * nx + i)];
+  };
+  // Right-handed: board x cross board y points along the viewing direction, which in pixel
+  // coordinates (v down) is a positive 2-D cross product. A mirrored ordering reverses each row.
+  double handed = 0;
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nx; ++i)
+      handed += Cross2(at(i + 1, j) - at(i, j), at(i, j + 1) - at(i, j));
+  if (handed < 0)
+    for (int j = 0; j < ny; ++j) std::reverse(c.begin() + j * nx, c.begin() + (j + 1) * nx);
+  // Half-turn ambiguity: the cell between corners (i, j) and (i + 1, j + 1) is square
+  // (i + 1, j + 1), dark when i + j is even. Compare the mean amplitude of the cells this
+  // ordering calls dark with those it calls light; reverse if it has them the wrong way round.
+  if ((board.squares_x + board.squares_y) % 2 == 1) {
+    double dark = 0, light = 0;
+    int n_dark = 0, n_light = 0;
+    for (int j = 0; j + 1 < ny; ++j)
+      for (int i = 0; i + 1 < nx; ++i) {
+        const Eigen::Vector2d centre =
+            0.25 * (at(i, j) + at(i + 1, j) + at(i, j + 1) + at(i + 1, j + 1));
+        const int u = static_cast<int>(std::lround(centre.x()));
+        const int v = static_cast<int>(std::lround(centre.y()));
+        if (u < 0 || v < 0 || u >= image.width || v >= image.height) continue;
+        const double a = image.at(u, v);
+        if ((i + j) % 2 == 0) {
+          dark += a;
+          ++n_dark;
+        } else {
+          light += a;
+          ++n_light;
+        }
+      }
+    if (n_dark > 0 && n_light > 0 && dark / n_dark > light / n_light)
+      std::reverse(c.begin(), c.end());
+  }
+  out.found = true;
+  out.corners_px = std::move(c);
+  return out;
+}
+
+}  // namespace aquatof
