@@ -11,5 +11,7 @@ file(GLOB AQUATOF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cp
 add_executable(aquatof ${AQUATOF_CLI_SOURCES})
 target_include_directories(aquatof PRIVATE ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(aquatof PRIVATE aquatof_recon aquatof_sim aquatof_core CLI11::CLI11 TBB::tbb)
+# aquatof score and aquatof snapshot (score/: distances, heatmap PLY with colours).
+target_link_libraries(aquatof PRIVATE aquatof_score)
 set_target_properties(aquatof PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 aquatof_target_warnings(aquatof)

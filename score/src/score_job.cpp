@@ -1,0 +1,136 @@
+#include "aquatof/score/score_job.h"
+
+#include <aquatof_git_revision.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <system_error>
+
+#include "aquatof/core/dataset.h"
+#include "aquatof/core/error.h"
+#include "aquatof/core/fs.h"
+#include "aquatof/core/mesh.h"
+
+namespace aquatof {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string Str(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.9g", value);
+  return buffer;
+}
+
+void CheckJob(const ScoreJob& job) {
+  job.options.Check();
+  const auto positive = [](double value, const char* key) {
+    if (!(std::isfinite(value) && value > 0)) {
+      throw InputError("", 0, key, "is " + Str(value) + ", must be > 0 metres");
+    }
+  };
+  positive(job.heatmap_saturation_m, "score.heatmap_saturation_m");
+  positive(job.histogram_bin_m, "score.histogram_bin_m");
+  positive(job.histogram_range_m, "score.histogram_range_m");
+  // The rule of WriteHistogramCsv, checked before any work.
+  const double ratio = 2 * job.histogram_range_m / job.histogram_bin_m;
+  const double bins = std::round(ratio);
+  if (!(std::abs(ratio - bins) <= 1e-6 * std::max(1.0, bins)) || bins < 1 || bins > 1e7) {
+    throw InputError("", 0, "score.histogram_bin_m",
+                     "is " + Str(job.histogram_bin_m) + ": 2 * score.histogram_range_m (" +
+                         Str(2 * job.histogram_range_m) +
+                         ") must be a whole number of at most 10^7 bins");
+  }
+}
+
+}  // namespace
+
+fs::path ResolveReconstructionPly(const fs::path& reconstruction) {
+  std::error_code error;
+  if (fs::is_directory(reconstruction, error)) {
+    const fs::path mesh = reconstruction / "mesh.ply";
+    if (!fs::is_regular_file(mesh, error)) {
+      throw InputError(reconstruction.string(), 0, "",
+                       "is a directory without mesh.ply (expected a PLY file or the output "
+                       "directory of aquatof reconstruct)");
+    }
+    return mesh;
+  }
+  if (!fs::exists(reconstruction, error)) {
+    throw InputError(reconstruction.string(), 0, "", "reconstruction file not found");
+  }
+  return reconstruction;
+}
+
+fs::path ResolveTruthPly(const fs::path& truth) {
+  std::error_code error;
+  if (fs::is_directory(truth, error)) {
+    const Dataset dataset = ReadDataset(truth);
+    if (dataset.truth_ply.empty()) {
+      throw InputError(truth.string(), 0, "", "the dataset has no truth.ply");
+    }
+    return dataset.truth_ply;
+  }
+  if (!fs::exists(truth, error)) {
+    throw InputError(truth.string(), 0, "", "truth file not found");
+  }
+  return truth;
+}
+
+ScoreSummary RunScore(const ScoreJob& job) {
+  CheckJob(job);
+  ScoreSummary summary;
+  summary.reconstruction_ply = ResolveReconstructionPly(job.reconstruction);
+  summary.truth_ply = ResolveTruthPly(job.truth);
+  // Refuse an existing output before the (possibly long) work.
+  StagedDirectory dir(job.out, job.force);
+
+  const TriangleMesh reconstruction = ReadPly(summary.reconstruction_ply);
+  const TriangleMesh truth = ReadPly(summary.truth_ply);
+  summary.truth_triangles = truth.triangles.size();
+  const auto start = std::chrono::steady_clock::now();
+  summary.result = Score(reconstruction, truth, job.options);
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  TriangleMesh aligned;
+  aligned.triangles = reconstruction.triangles;
+  aligned.vertices.reserve(reconstruction.vertices.size());
+  const Eigen::Matrix3d rotation = summary.result.transform.topLeftCorner<3, 3>();
+  const Eigen::Vector3d translation = summary.result.transform.topRightCorner<3, 1>();
+  for (const Eigen::Vector3d& v : reconstruction.vertices) {
+    aligned.vertices.push_back(rotation * v + translation);
+  }
+
+  const fs::path& root = dir.staging();
+  WriteFileAtomic(root / "score.json", ScoreJson(summary.result), false);
+  WriteHeatmapPly(root / "heatmap.ply", aligned, summary.result.signed_distances,
+                  job.heatmap_saturation_m);
+  WriteHistogramCsv(root / "histogram.csv", summary.result.signed_distances, job.histogram_bin_m,
+                    job.histogram_range_m);
+  const ScoreOptions& o = job.options;
+  const nlohmann::ordered_json config = {
+      {"format", "aquatof-score-config/1"},
+      {"reconstruction", fs::absolute(summary.reconstruction_ply).lexically_normal().string()},
+      {"truth", fs::absolute(summary.truth_ply).lexically_normal().string()},
+      {"align", AlignName(o.align)},
+      {"tau_m", o.tau_m},
+      {"max_distance_m", o.max_distance_m},
+      {"truth_samples", o.truth_samples},
+      {"icp_iterations", o.icp_iterations},
+      {"heatmap_saturation_m", job.heatmap_saturation_m},
+      {"histogram_bin_m", job.histogram_bin_m},
+      {"histogram_range_m", job.histogram_range_m},
+      {"generator",
+       {{"name", "aquatof"}, {"version", "0.1.0"}, {"git_revision", AQUATOF_GIT_REVISION}}}};
+  WriteFileAtomic(root / "config.json", config.dump(2) + "\n", false);
+  dir.Commit();
+  summary.out = job.out;
+  return summary;
+}
+
+}  // namespace aquatof

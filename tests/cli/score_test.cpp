@@ -1,0 +1,223 @@
+// `aquatof score` and `aquatof snapshot` end to end: the output directory, exit codes and the
+// one-line errors of design.md. Oracles: a reconstruction at a known offset from a plane (its
+// distances are that offset exactly), a truth scored against itself (0), and the bad-input
+// contract (exit 2, one line, nothing written or replaced).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "aquatof/core/mesh.h"
+#include "common/test_util.h"
+
+namespace aquatof {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+class ScoreCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    fs::create_directories(dir() / "logs");
+    // Truth: the square |x|, |y| <= 0.1 in z = 0.5, normal +z (toward +z is "in front").
+    TriangleMesh truth;
+    truth.vertices = {{-0.1, -0.1, 0.5}, {0.1, -0.1, 0.5}, {0.1, 0.1, 0.5}, {-0.1, 0.1, 0.5}};
+    truth.triangles = {{0, 1, 2}, {0, 2, 3}};
+    truth.SetUniformAlbedo(0.5f);
+    WritePlyBinary(truth_ply(), truth);
+    // Reconstruction: a 21 x 21 grid of points 2 mm in front of it.
+    TriangleMesh recon;
+    for (int i = 0; i <= 20; ++i)
+      for (int j = 0; j <= 20; ++j)
+        recon.vertices.push_back({-0.09 + 0.009 * i, -0.09 + 0.009 * j, 0.502});
+    WritePlyBinary(recon_ply(), recon);
+  }
+
+  const fs::path& dir() const { return tmp_.path(); }
+  fs::path out() const { return dir() / "out"; }
+  fs::path truth_ply() const { return dir() / "truth.ply"; }
+  fs::path recon_ply() const { return dir() / "recon.ply"; }
+
+  RunResult Aquatof(const std::string& args) {
+    const fs::path out_file = dir() / "logs" / "stdout.txt";
+    const fs::path err_file = dir() / "logs" / "stderr.txt";
+    const std::string command = std::string("'") + AQUATOF_BINARY + "' " + args + " >'" +
+                                out_file.string() + "' 2>'" + err_file.string() + "'";
+    const int status = std::system(command.c_str());
+    RunResult r;
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = ReadText(out_file);
+    r.err = ReadText(err_file);
+    return r;
+  }
+
+  RunResult Score(const std::string& recon, const std::string& more = "") {
+    return Aquatof("score '" + recon + "' --truth '" + truth_ply().string() + "' --out '" +
+                   out().string() + "' --truth-samples 2000 " + more);
+  }
+
+  // Exit 2, one line on stderr starting "aquatof: error: ", no hidden staging sibling left.
+  void ExpectBadInput(const RunResult& r) {
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    ASSERT_FALSE(r.err.empty());
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.err.back(), '\n');
+    EXPECT_EQ(r.err.rfind("aquatof: error: ", 0), 0u) << r.err;
+    for (const auto& entry : fs::directory_iterator(dir())) {
+      EXPECT_NE(entry.path().filename().string().rfind(".out", 0), 0u)
+          << "left behind: " << entry.path();
+    }
+  }
+
+ private:
+  testing::TempDir tmp_;
+};
+
+// The four files; the distances are the 2 mm offset exactly (the closest point of every grid
+// point is its foot on the square), positive (in front); config.json records the options.
+TEST_F(ScoreCli, ScoresAPointCloudAtAKnownOffset) {
+  const RunResult r = Score(recon_ply().string(), "--tau 0.003");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("aquatof score:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("mean 2.000 mm"), std::string::npos) << r.out;
+  EXPECT_EQ(testing::ListEntries(out()), (std::vector<std::string>{"config.json", "heatmap.ply",
+                                                                   "histogram.csv", "score.json"}));
+  const nlohmann::json score = nlohmann::json::parse(ReadText(out() / "score.json"));
+  EXPECT_EQ(score.at("format"), "aquatof-score/1");
+  EXPECT_EQ(score.at("n_points"), 441);
+  EXPECT_NEAR(score.at("mean_m").get<double>(), 0.002, 1e-12);
+  EXPECT_NEAR(score.at("max_abs_m").get<double>(), 0.002, 1e-12);
+  EXPECT_NEAR(score.at("std_m").get<double>(), 0.0, 1e-12);
+  EXPECT_EQ(score.at("precision").get<double>(), 1.0);
+  EXPECT_EQ(score.at("tau_m").get<double>(), 0.003);
+  EXPECT_EQ(score.at("align"), "none");
+  EXPECT_TRUE(score.contains("flatness_rms_m"));  // the truth is planar
+  const nlohmann::json config = nlohmann::json::parse(ReadText(out() / "config.json"));
+  EXPECT_EQ(config.at("tau_m").get<double>(), 0.003);
+  EXPECT_EQ(config.at("truth_samples"), 2000);
+  EXPECT_FALSE(config.at("generator").at("git_revision").get<std::string>().empty());
+  EXPECT_EQ(ReadPly(out() / "heatmap.ply").vertices.size(), 441u);
+
+  // --align icp: the plane leaves the in-plane motion free; the offset along the normal is
+  // removed (the points are exactly parallel to it), so every distance becomes ~0.
+  const RunResult icp = Score(recon_ply().string(), "--align icp --force");
+  ASSERT_EQ(icp.exit_code, 0) << icp.err;
+  const nlohmann::json aligned = nlohmann::json::parse(ReadText(out() / "score.json"));
+  EXPECT_EQ(aligned.at("align"), "icp");
+  EXPECT_LT(aligned.at("max_abs_m").get<double>(), 1e-9);
+  EXPECT_NEAR(aligned.at("transform").at(2).at(3).get<double>(), -0.002, 1e-9);
+}
+
+// A dataset directory as the truth (its truth.ply) and a reconstruction directory (its mesh.ply):
+// the dataset's own truth scored against itself is 0 everywhere, completeness 1.
+TEST_F(ScoreCli, AcceptsDatasetAndReconstructionDirectories) {
+  testing::WriteText(dir() / "wall.yaml",
+                     "format: aquatof-scene/1\n"
+                     "objects:\n"
+                     "  - asset: builtin:pool_wall\n"
+                     "    pose: {translation_m: [0, 0, 0.5]}\n");
+  const fs::path dataset = dir() / "dataset";
+  const RunResult render = Aquatof("render '" + (dir() / "wall.yaml").string() + "' --out '" +
+                                   dataset.string() + "' --frames 1 --ideal");
+  ASSERT_EQ(render.exit_code, 0) << render.err;
+  fs::create_directories(dir() / "recon");
+  fs::copy_file(dataset / "truth.ply", dir() / "recon" / "mesh.ply");
+  const RunResult r =
+      Aquatof("score '" + (dir() / "recon").string() + "' --truth '" + dataset.string() +
+              "' --out '" + out().string() + "' --truth-samples 2000");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json score = nlohmann::json::parse(ReadText(out() / "score.json"));
+  EXPECT_NEAR(score.at("max_abs_m").get<double>(), 0.0, 1e-12);
+  EXPECT_EQ(score.at("completeness").get<double>(), 1.0);
+  const nlohmann::json config = nlohmann::json::parse(ReadText(out() / "config.json"));
+  EXPECT_EQ(fs::path(config.at("truth").get<std::string>()).filename(), "truth.ply");
+  EXPECT_EQ(fs::path(config.at("reconstruction").get<std::string>()).filename(), "mesh.ply");
+}
+
+TEST_F(ScoreCli, MissingReconstructionIsBadInput) {
+  const fs::path missing = dir() / "missing.ply";
+  const RunResult r = Score(missing.string());
+  ExpectBadInput(r);
+  EXPECT_EQ(r.err, "aquatof: error: " + missing.string() + ": reconstruction file not found\n");
+  EXPECT_FALSE(fs::exists(out()));
+}
+
+TEST_F(ScoreCli, CorruptPlyIsBadInput) {
+  const fs::path bad = dir() / "bad.ply";
+  testing::WriteText(bad, "this is not a mesh\n");
+  const RunResult r = Score(bad.string());
+  ExpectBadInput(r);
+  EXPECT_NE(r.err.find(bad.string() + ": not a PLY file"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out()));
+}
+
+TEST_F(ScoreCli, BadOptionsNameTheirKey) {
+  RunResult r = Score(recon_ply().string(), "--align best");
+  ExpectBadInput(r);
+  EXPECT_NE(r.err.find("score.align"), std::string::npos) << r.err;
+  r = Score(recon_ply().string(), "--tau 0");
+  ExpectBadInput(r);
+  EXPECT_NE(r.err.find("score.tau_m"), std::string::npos) << r.err;
+  r = Score(recon_ply().string(), "--heatmap-saturation -1");
+  ExpectBadInput(r);
+  EXPECT_NE(r.err.find("score.heatmap_saturation_m"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out()));
+}
+
+// An existing output directory is neither replaced nor touched without --force.
+TEST_F(ScoreCli, ExistingOutputNeedsForce) {
+  fs::create_directories(out());
+  testing::WriteText(out() / "keep.txt", "mine");
+  const RunResult r = Score(recon_ply().string());
+  ExpectBadInput(r);
+  EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+  EXPECT_EQ(testing::ListEntries(out()), std::vector<std::string>{"keep.txt"});
+  const RunResult forced = Score(recon_ply().string(), "--force");
+  ASSERT_EQ(forced.exit_code, 0) << forced.err;
+  EXPECT_FALSE(fs::exists(out() / "keep.txt"));
+}
+
+// aquatof snapshot: a PNG of the heatmap; the same bad-input contract.
+TEST_F(ScoreCli, SnapshotOfAHeatmap) {
+  ASSERT_EQ(Score(recon_ply().string()).exit_code, 0);
+  const fs::path png = dir() / "heat.png";
+  const std::string heatmap = (out() / "heatmap.ply").string();
+  const RunResult r = Aquatof("snapshot '" + heatmap + "' --out '" + png.string() +
+                              "' --width 120 --height 90 --view iso");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string bytes = ReadText(png);
+  ASSERT_GT(bytes.size(), 8u);
+  EXPECT_EQ(bytes.substr(1, 3), "PNG");
+  // Again without --force: refused, the file untouched.
+  RunResult again = Aquatof("snapshot '" + heatmap + "' --out '" + png.string() + "'");
+  ExpectBadInput(again);
+  EXPECT_NE(again.err.find("--force"), std::string::npos) << again.err;
+  EXPECT_EQ(ReadText(png), bytes);
+  again = Aquatof("snapshot '" + heatmap + "' --out '" + (dir() / "x.png").string() +
+                  "' --view sideways");
+  ExpectBadInput(again);
+  EXPECT_NE(again.err.find("snapshot.view"), std::string::npos) << again.err;
+  EXPECT_FALSE(fs::exists(dir() / "x.png"));
+}
+
+}  // namespace
+}  // namespace aquatof
