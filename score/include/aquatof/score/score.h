@@ -28,7 +28,7 @@ struct ScoreOptions {
   // Completeness / precision / F-score threshold, metres, > 0 and <= max_distance_m.
   double tau_m = 0.005;
   // kNone: known poses, the absolute error including any bias. kIcp: the thesis's CloudCompare
-  // protocol: rigid point-to-plane ICP of the reconstruction onto the truth first, then measure.
+  // protocol: rigid ICP of the reconstruction onto the truth first (icp_iterations), then measure.
   enum class Align { kNone, kIcp } align = Align::kNone;
   // Points sampled uniformly on the truth surface (area-weighted, fixed seed) for completeness,
   // in [1, 100000000].
