@@ -128,27 +128,41 @@ BoardDetection DetectBoard(const ImageU16& image, const BoardSpec& board,
     for (int u = 0; u < linear.cols; ++u)
       enhanced.at<std::uint8_t>(v, u) = cv::saturate_cast<std::uint8_t>(
           255.0 * std::pow(static_cast<double>(linear.at<float>(v, u)), options.gamma));
+  // The detectors' inputs: the gamma-corrected image and, with CLAHE, its locally equalised
+  // version (CLAHE rescues dim, unevenly lit boards but amplifies the background noise, which
+  // defeats the quad detector on some noisy frames), upscaled if asked.
+  std::vector<cv::Mat> inputs = {enhanced};
   if (options.clahe_clip_limit > 0) {
     cv::Ptr<cv::CLAHE> clahe = cv::createCLAHE(options.clahe_clip_limit,
                                                cv::Size(options.clahe_tiles, options.clahe_tiles));
-    clahe->apply(enhanced, enhanced);
+    cv::Mat equalised;
+    clahe->apply(enhanced, equalised);
+    inputs.push_back(equalised);
   }
-  cv::Mat detector_image = enhanced;
   const int up = options.detector_upscale;
-  if (up > 1) cv::resize(enhanced, detector_image, cv::Size(), up, up, cv::INTER_CUBIC);
+  if (up > 1)
+    for (cv::Mat& m : inputs) cv::resize(cv::Mat(m), m, cv::Size(), up, up, cv::INTER_CUBIC);
 
   const cv::Size pattern(board.inner_x(), board.inner_y());
   std::vector<cv::Point2f> found;
-  // The classic detector first (milliseconds when it succeeds), the sector-based one (a few
-  // hundred milliseconds, finds more boards in hard images) when it fails.
-  bool ok = cv::findChessboardCorners(detector_image, pattern, found,
-                                      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE |
-                                          cv::CALIB_CB_FILTER_QUADS | cv::CALIB_CB_FAST_CHECK);
-  if (!ok || static_cast<int>(found.size()) != board.corner_count()) {
+  // The classic detector first (milliseconds when it succeeds), on each input; then the
+  // sector-based one (a few hundred milliseconds, finds more boards in hard images).
+  auto complete = [&] { return static_cast<int>(found.size()) == board.corner_count(); };
+  bool ok = false;
+  for (const cv::Mat& m : inputs) {
+    if (ok) break;
     found.clear();
-    ok = cv::findChessboardCornersSB(detector_image, pattern, found,
+    ok = cv::findChessboardCorners(m, pattern, found,
+                                   cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE |
+                                       cv::CALIB_CB_FILTER_QUADS) &&
+         complete();
+  }
+  for (auto it = inputs.rbegin(); it != inputs.rend() && !ok; ++it) {
+    found.clear();
+    ok = cv::findChessboardCornersSB(*it, pattern, found,
                                      cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY |
-                                         (options.exhaustive ? cv::CALIB_CB_EXHAUSTIVE : 0));
+                                         (options.exhaustive ? cv::CALIB_CB_EXHAUSTIVE : 0)) &&
+         complete();
   }
   if (!ok || static_cast<int>(found.size()) != board.corner_count()) {
     std::ostringstream msg;

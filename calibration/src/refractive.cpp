@@ -5,6 +5,7 @@
 #include <cmath>
 #include <memory>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "aquatof/calibration/refractive_cost.h"
@@ -67,12 +68,14 @@ Rigid3 PoseFromBlock(const double* b) {
   return p;
 }
 
-// 1.4826 x the median absolute value: the standard deviation of Gaussian residuals, robust to
-// outliers.
+// 1.4826 x the median absolute deviation about the median: the standard deviation of Gaussian
+// residuals, robust to outliers and to an offset.
 double RobustSigma(std::vector<double> values) {
   if (values.empty()) return 0;
-  for (double& v : values) v = std::abs(v);
   const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), mid, values.end());
+  const double median = *mid;
+  for (double& v : values) v = std::abs(v - median);
   std::nth_element(values.begin(), mid, values.end());
   return 1.4826 * *mid;
 }
@@ -124,6 +127,57 @@ void RefractiveCalibrationOptions::Check() const {
   if (!(min_normal_spread_deg >= 0))
     FailOption("min_normal_spread_deg", min_normal_spread_deg, ">= 0");
   if (!(min_distance_spread >= 0)) FailOption("min_distance_spread", min_distance_spread, ">= 0");
+}
+
+std::vector<DepthSample> BoardDepthSamples(const ImageU16& depth, double depth_scale,
+                                           const ImageU16& amplitude,
+                                           const std::vector<Eigen::Vector2d>& corners_px,
+                                           int inner_x, int inner_y, int stride,
+                                           double min_relative_amplitude) {
+  std::vector<DepthSample> out;
+  const bool use_amplitude = !amplitude.pixels.empty();
+  if (static_cast<int>(corners_px.size()) != inner_x * inner_y || inner_x < 2 || inner_y < 2 ||
+      stride < 1 || !(depth_scale > 0) ||
+      (use_amplitude && (amplitude.width != depth.width || amplitude.height != depth.height)))
+    return out;
+  // The border of the corner grid, in order.
+  std::vector<cv::Point2f> polygon;
+  auto add = [&](int i, int j) {
+    const Eigen::Vector2d& c = corners_px[static_cast<std::size_t>(j * inner_x + i)];
+    polygon.emplace_back(static_cast<float>(c.x()), static_cast<float>(c.y()));
+  };
+  for (int i = 0; i < inner_x; ++i) add(i, 0);
+  for (int j = 1; j < inner_y; ++j) add(inner_x - 1, j);
+  for (int i = inner_x - 2; i >= 0; --i) add(i, inner_y - 1);
+  for (int j = inner_y - 2; j > 0; --j) add(0, j);
+  const cv::Rect box = cv::boundingRect(polygon) & cv::Rect(0, 0, depth.width, depth.height);
+  struct Candidate {
+    int u, v;
+    std::uint16_t z, a;
+  };
+  std::vector<Candidate> candidates;
+  const int u0 = (box.x + stride - 1) / stride * stride,
+            v0 = (box.y + stride - 1) / stride * stride;
+  for (int v = v0; v < box.y + box.height; v += stride)
+    for (int u = u0; u < box.x + box.width; u += stride) {
+      if (cv::pointPolygonTest(polygon, cv::Point2f(static_cast<float>(u), static_cast<float>(v)),
+                               false) <= 0)
+        continue;
+      candidates.push_back(
+          {u, v, depth.at(u, v), use_amplitude ? amplitude.at(u, v) : std::uint16_t{0}});
+    }
+  double threshold = 0;
+  if (use_amplitude && !candidates.empty()) {
+    std::vector<std::uint16_t> a;
+    for (const Candidate& c : candidates) a.push_back(c.a);
+    const std::size_t k = static_cast<std::size_t>(0.95 * static_cast<double>(a.size() - 1));
+    std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(k), a.end());
+    threshold = min_relative_amplitude * a[k];
+  }
+  for (const Candidate& c : candidates)
+    if (c.z != 0 && (!use_amplitude || c.a >= threshold))
+      out.push_back({static_cast<double>(c.u), static_cast<double>(c.v), c.z / depth_scale});
+  return out;
 }
 
 std::vector<Rigid3> InitialBoardPoses(const std::vector<BoardView>& views, const Intrinsics& k,
@@ -229,46 +283,49 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
   for (const Rigid3& p : initial) s.poses.push_back(PoseBlock(p));
 
   RefractiveCalibrationResult result;
+  // The whitening: one corner sigma, one depth sigma per view (the range noise grows steeply
+  // with distance and obliquity under water: 2-7 mm between views of one set).
   double corner_sigma = options.corner_sigma_px > 0 ? options.corner_sigma_px : 0.5;
-  double depth_sigma = options.depth_sigma_m > 0 ? options.depth_sigma_m : 0.003;
-  const int depth_stride = 1;
+  std::vector<double> depth_sigma(views.size(),
+                                  options.depth_sigma_m > 0 ? options.depth_sigma_m : 0.003);
 
-  // Builds and solves the problem; `all` = false refines the poses only.
-  auto solve = [&](bool all, ceres::Solver::Summary* summary) {
-    ceres::Problem problem;
+  // Stages of the fit: the poses alone (housing at its start), every estimated quantity from the
+  // corners, then (with depth samples) from corners and ranges together.
+  enum class Stage { kPoses, kImage, kJoint };
+  double* shared[5] = {s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water};
+  auto build = [&](Stage stage, ceres::Problem* problem) {
     ceres::LossFunction* corner_loss = MakeLoss(options.loss, options.loss_scale);
-    ceres::LossFunction* depth_loss = MakeLoss(options.loss, options.loss_scale);
-    double* shared[5] = {s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water};
+    ceres::LossFunction* depth_loss =
+        stage == Stage::kJoint ? MakeLoss(options.loss, options.loss_scale) : nullptr;
     for (std::size_t v = 0; v < views.size(); ++v) {
       for (std::size_t i = 0; i < views[v].image_points.size(); ++i)
-        problem.AddResidualBlock(
+        problem->AddResidualBlock(
             RefractiveCornerCost::Create(views[v].object_points[i], views[v].image_points[i],
                                          corner_sigma, nominal.n_port),
             corner_loss, shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data());
-      if (with_depth)
-        for (std::size_t i = 0; i < input.depth[v].size(); i += depth_stride) {
-          const DepthSample& d = input.depth[v][i];
-          problem.AddResidualBlock(
-              RefractiveDepthCost::Create(d.u_px, d.v_px, d.reported_z_m, depth_sigma, inverse),
+      if (stage == Stage::kJoint)
+        for (const DepthSample& d : input.depth[v])
+          problem->AddResidualBlock(
+              RefractiveDepthCost::Create(d.u_px, d.v_px, d.reported_z_m, depth_sigma[v], inverse),
               depth_loss, shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data());
-        }
     }
-    if (!all || !options.refine_intrinsics) problem.SetParameterBlockConstant(shared[0]);
+    const bool all = stage != Stage::kPoses;
+    if (!all || !options.refine_intrinsics) problem->SetParameterBlockConstant(shared[0]);
     if (!all) {
-      problem.SetParameterBlockConstant(shared[1]);
-      problem.SetParameterBlockConstant(shared[2]);
+      problem->SetParameterBlockConstant(shared[1]);
+      problem->SetParameterBlockConstant(shared[2]);
     }
-    if (!all || !options.refine_thickness) problem.SetParameterBlockConstant(shared[3]);
-    if (!all || !options.refine_water_index) problem.SetParameterBlockConstant(shared[4]);
-    problem.SetParameterLowerBound(&s.air_gap, 0, 0.0);
-    problem.SetParameterUpperBound(&s.air_gap, 0, 0.5);
-    problem.SetParameterLowerBound(&s.thickness, 0, 0.0);
-    problem.SetParameterUpperBound(&s.thickness, 0, 0.2);
-    problem.SetParameterLowerBound(&s.n_water, 0, 1.0);
-    problem.SetParameterUpperBound(&s.n_water, 0, 5.0);
+    if (!all || !options.refine_thickness) problem->SetParameterBlockConstant(shared[3]);
+    if (!all || !options.refine_water_index) problem->SetParameterBlockConstant(shared[4]);
+    problem->SetParameterLowerBound(&s.air_gap, 0, 0.0);
+    problem->SetParameterUpperBound(&s.air_gap, 0, 0.5);
+    problem->SetParameterLowerBound(&s.thickness, 0, 0.0);
+    problem->SetParameterUpperBound(&s.thickness, 0, 0.2);
+    problem->SetParameterLowerBound(&s.n_water, 0, 1.0);
+    problem->SetParameterUpperBound(&s.n_water, 0, 5.0);
     for (int i = 0; i < 2; ++i) {
-      problem.SetParameterLowerBound(s.tilt.data(), i, -0.9);
-      problem.SetParameterUpperBound(s.tilt.data(), i, 0.9);
+      problem->SetParameterLowerBound(s.tilt.data(), i, -0.9);
+      problem->SetParameterUpperBound(s.tilt.data(), i, 0.9);
     }
     if (all && options.refine_intrinsics) {
       std::array<double, kIntrinsicsBlockSize> mean = ToBlock(input.air_intrinsics), sigma{};
@@ -280,19 +337,22 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
         any |= sigma[static_cast<std::size_t>(i)] > 0;
       }
       if (any)
-        problem.AddResidualBlock(
+        problem->AddResidualBlock(
             GaussianPriorCost<kIntrinsicsBlockSize>::Create(mean.data(), sigma.data()), nullptr,
             shared[0]);
     }
     if (all && options.refine_thickness && options.thickness_prior_sigma_m > 0)
-      problem.AddResidualBlock(
+      problem->AddResidualBlock(
           GaussianPriorCost<1>::Create(&nominal.thickness_m, &options.thickness_prior_sigma_m),
           nullptr, shared[3]);
     if (all && options.refine_water_index && options.water_index_prior_sigma > 0)
-      problem.AddResidualBlock(
+      problem->AddResidualBlock(
           GaussianPriorCost<1>::Create(&nominal.n_water, &options.water_index_prior_sigma), nullptr,
           shared[4]);
-
+  };
+  auto solve = [&](Stage stage, ceres::Solver::Summary* summary) {
+    ceres::Problem problem;
+    build(stage, &problem);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_SCHUR;
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
@@ -307,17 +367,17 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
     so.logging_type = ceres::SILENT;
     ceres::Solve(so, &problem, summary);
     result.iterations += static_cast<int>(summary->iterations.size());
-    if (!all) return;
-
+  };
+  // Standard deviations of the estimated shared quantities at the final state (the poses are
+  // marginalised: their columns stay in the Jacobian).
+  auto covariance_of = [&](Stage stage) {
     result.covariance_ok = false;
     if (!options.compute_covariance) return;
-    std::vector<const double*> blocks;
+    ceres::Problem problem;
+    build(stage, &problem);
     std::vector<std::pair<const double*, const double*>> pairs;
     for (double* b : shared)
-      if (!problem.IsParameterBlockConstant(b)) {
-        blocks.push_back(b);
-        pairs.emplace_back(b, b);
-      }
+      if (!problem.IsParameterBlockConstant(b)) pairs.emplace_back(b, b);
     // Sparse QR: it fails (covariance_ok = false, no std written) on a rank-deficient Jacobian
     // instead of returning huge numbers, which is the honest answer for an unobservable set.
     ceres::Covariance::Options co;
@@ -364,36 +424,51 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
         (*per_view_ss)[v] += r[0] * r[0] + r[1] * r[1];
       }
   };
-  auto depth_errors = [&](std::vector<double>* out) {
+  auto depth_errors = [&](std::size_t v, std::vector<double>* out) {
     out->clear();
-    if (!with_depth) return;
-    for (std::size_t v = 0; v < views.size(); ++v)
-      for (std::size_t i = 0; i < input.depth[v].size(); i += depth_stride) {
-        const DepthSample& d = input.depth[v][i];
-        const RefractiveDepthCost cost(d.u_px, d.v_px, d.reported_z_m, 1.0, inverse);
-        double r = 0;
-        if (cost(s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water,
-                 s.poses[v].data(), &r))
-          out->push_back(r);
+    for (const DepthSample& d : input.depth[v]) {
+      const RefractiveDepthCost cost(d.u_px, d.v_px, d.reported_z_m, 1.0, inverse);
+      double r = 0;
+      if (cost(s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water,
+               s.poses[v].data(), &r))
+        out->push_back(r);
+    }
+  };
+  // Two-step variance components: the noise levels from the residuals of a fit (median absolute
+  // deviation about the median: robust to outliers and to a view's offset before the joint
+  // fit), floored so that exact synthetic data keep a finite whitening.
+  auto estimate_sigmas = [&] {
+    if (options.corner_sigma_px <= 0) {
+      std::vector<double> components, per_view;
+      corner_errors(&components, &per_view);
+      corner_sigma = std::max(RobustSigma(components), 1e-9);
+    }
+    if (with_depth && options.depth_sigma_m <= 0)
+      for (std::size_t v = 0; v < views.size(); ++v) {
+        std::vector<double> r;
+        depth_errors(v, &r);
+        if (r.size() >= 10) depth_sigma[v] = std::max(RobustSigma(r), 1e-12);
       }
   };
 
   ceres::Solver::Summary summary;
-  solve(false, &summary);  // poses only, housing at its start
-  solve(true, &summary);   // everything
-  const bool estimate_sigmas =
-      options.corner_sigma_px <= 0 || (with_depth && options.depth_sigma_m <= 0);
-  if (estimate_sigmas) {
-    std::vector<double> components, per_view, depth;
-    corner_errors(&components, &per_view);
-    depth_errors(&depth);
-    // Floors keep the whitening finite on exact synthetic data.
-    if (options.corner_sigma_px <= 0) corner_sigma = std::max(RobustSigma(components), 1e-9);
-    if (with_depth && options.depth_sigma_m <= 0) depth_sigma = std::max(RobustSigma(depth), 1e-12);
-    solve(true, &summary);
+  solve(Stage::kPoses, &summary);
+  solve(Stage::kImage, &summary);
+  estimate_sigmas();
+  Stage final_stage = Stage::kImage;
+  if (with_depth) {
+    final_stage = Stage::kJoint;
+    solve(Stage::kJoint, &summary);
+    estimate_sigmas();
   }
+  solve(final_stage, &summary);
+  covariance_of(final_stage);
   result.corner_sigma_px = corner_sigma;
-  result.depth_sigma_m = with_depth ? depth_sigma : 0.0;
+  if (with_depth) {
+    double ss = 0;
+    for (double sd : depth_sigma) ss += sd * sd;
+    result.depth_sigma_m = std::sqrt(ss / static_cast<double>(depth_sigma.size()));
+  }
   result.converged = summary.termination_type == ceres::CONVERGENCE && summary.IsSolutionUsable();
   result.solver_brief = summary.BriefReport();
   result.solver_report = summary.FullReport();
@@ -423,12 +498,15 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
         {views[v].name, std::sqrt(per_view[v] / static_cast<double>(n)), static_cast<int>(n)});
   }
   c.rms_px = std::sqrt(total / static_cast<double>(points));
-  depth_errors(&depth);
-  if (!depth.empty()) {
+  if (with_depth) {
     double ss = 0;
-    for (double d : depth) ss += d * d;
-    result.depth_rms_m = std::sqrt(ss / static_cast<double>(depth.size()));
-    result.depth_samples = static_cast<int>(depth.size());
+    for (std::size_t v = 0; v < views.size(); ++v) {
+      depth_errors(v, &depth);
+      for (double d : depth) ss += d * d;
+      result.depth_samples += static_cast<int>(depth.size());
+    }
+    if (result.depth_samples > 0)
+      result.depth_rms_m = std::sqrt(ss / static_cast<double>(result.depth_samples));
   }
   for (const auto& p : s.poses) result.camera_from_board.push_back(PoseFromBlock(p.data()));
   return result;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "aquatof/calibration/detection.h"
 #include "aquatof/calibration/pinhole.h"
 #include "aquatof/core/calibration_file.h"
 #include "aquatof/core/constants.h"
@@ -100,7 +101,18 @@ inline BoardRenderer MakeBoardRenderer(const BoardSceneOptions& o,
   return out;
 }
 
-// The IR amplitude as the dataset writer stores it (ir/NNNNNN.png: DN rounded to uint16).
+// The renderer's sub-pixel sample set (sim/src/renderer.cpp: a Hammersley set shifted so that
+// one sample falls on the pixel centre) has its mean at -1/(2 spp) px in u and v for spp a power
+// of two, so a rendered image is the exact image translated by +1/(2 spp) px: to the
+// calibration that is a principal point moved by this much. The tests give the calibrator the
+// true in-air intrinsics with this shift (what an in-air calibration of rendered boards would
+// find); when the renderer's set is centred this becomes 0.
+inline double RenderedPrincipalPointShiftPx(int samples_per_pixel) {
+  return samples_per_pixel > 1 ? 0.5 / samples_per_pixel : 0.0;
+}
+
+// The IR amplitude and depth as the dataset writer stores them (ir/NNNNNN.png: DN rounded to
+// uint16; depth/NNNNNN.png: reported Z in mm).
 inline ImageU16 AmplitudeImage(const RenderedFrame& f) {
   ImageU16 img;
   img.width = f.width;
@@ -112,23 +124,65 @@ inline ImageU16 AmplitudeImage(const RenderedFrame& f) {
   return img;
 }
 
-// Board views that a careful operator takes under water: the whole board in the image, at 0.42
-// to 0.58 m (inside the Kinect's valid 0.39-0.65 m), tilted up to 30 degrees about both axes,
-// moved about the field of view.
-inline std::vector<Rigid3> UnderwaterBoardPoses(int count) {
+inline ImageU16 DepthImage(const RenderedFrame& f) {
+  ImageU16 img;
+  img.width = f.width;
+  img.height = f.height;
+  img.pixels.resize(f.depth_m.size());
+  for (std::size_t i = 0; i < f.depth_m.size(); ++i)
+    img.pixels[i] = static_cast<std::uint16_t>(
+        std::clamp(std::round(1000.0 * static_cast<double>(f.depth_m[i])), 0.0, 65535.0));
+  return img;
+}
+
+// Board views that a careful operator takes: the board centre aimed along a golden-angle spiral
+// of directions out to `reach` (1 = the image edges), at three distances from `near_m` to
+// `far_m`, tilted up to `max_tilt_deg` about both axes and turned in its plane, each pulled
+// toward the image centre until the whole board (margin included) is in the image of `camera`
+// with every inner corner 8 px inside.
+inline std::vector<Rigid3> BoardPoses(const RefractiveCamera& camera, int count, double near_m,
+                                      double far_m, double max_tilt_deg = 30.0,
+                                      double reach = 1.0) {
   std::vector<Rigid3> poses;
+  const double w = camera.width() - 1.0, h = camera.height() - 1.0;
+  auto inside = [&](const Rigid3& p) {
+    for (const Eigen::Vector3d& c : BoardSpec{}.InnerCorners()) {
+      const RefractiveCamera::Projection pr = camera.Project(p * c);
+      if (pr.status != RayStatus::kOk || pr.pixel.x() < 8 || pr.pixel.y() < 8 ||
+          pr.pixel.x() > w - 8 || pr.pixel.y() > h - 8)
+        return false;
+    }
+    for (double x : {-0.135, 0.135})
+      for (double y : {-0.15, 0.15}) {
+        const RefractiveCamera::Projection pr = camera.Project(p * Eigen::Vector3d(x, y, 0));
+        if (pr.status != RayStatus::kOk || pr.pixel.x() < 0 || pr.pixel.y() < 0 ||
+            pr.pixel.x() > w || pr.pixel.y() > h)
+          return false;
+      }
+    return true;
+  };
   for (int i = 0; i < count; ++i) {
-    const double a = i * 2.399963229728653, r = std::sqrt((i + 0.5) / count);
-    const double d = 0.42 + 0.16 * ((i % 3) / 2.0);
+    const double a = i * 2.399963229728653, r = reach * std::sqrt((i + 0.5) / count);
+    const double d = near_m + (far_m - near_m) * ((i % 3) / 2.0);
     Rigid3 p;
     p.rotation = Eigen::Quaterniond(RotationFromXyzFixed(
-        Eigen::Vector3d(30.0 * kDegToRad * std::sin(2.0 * a), 30.0 * kDegToRad * std::cos(3.0 * a),
-                        0.15 * std::sin(a))));
-    p.translation =
-        Eigen::Vector3d(0.09 * d * r * std::cos(a) / 0.5, 0.06 * d * r * std::sin(a) / 0.5, d);
+        Eigen::Vector3d(max_tilt_deg * kDegToRad * std::sin(2.0 * a),
+                        max_tilt_deg * kDegToRad * std::cos(3.0 * a), 0.3 * std::sin(a))));
+    for (double shrink = 1.0; shrink > 0; shrink -= 0.05) {
+      p.translation = Eigen::Vector3d(shrink * r * 0.45 * d * std::cos(a),
+                                      shrink * r * 0.38 * d * std::sin(a), d);
+      if (inside(p)) break;
+    }
     poses.push_back(p);
   }
   return poses;
+}
+
+// Under water: 0.42-0.58 m, inside the Kinect's valid 0.39-0.65 m.
+inline std::vector<Rigid3> UnderwaterBoardPoses(int count) {
+  const FlatPort::Options o = PortOptions(TrueHousing());
+  static const RefractiveCamera camera(Intrinsics::KinectV2(), FlatPort(o));
+  return BoardPoses(camera, count, 0.42, 0.58);
 }
 
 }  // namespace aquatof::testing

@@ -33,21 +33,23 @@ BoardSpec ParseBoardSpec(const std::string& text);
 struct DetectionOptions {
   // Enhancement before detection: the amplitude is scaled so that this quantile of the nonzero
   // pixels maps to white (clipping the few brightest), then gamma-corrected (out = in^gamma;
-  // < 1 lifts the dim edges), converted to 8 bits, and equalised locally by CLAHE.
+  // < 1 lifts the dim edges), converted to 8 bits, and (a second detector input) equalised
+  // locally by CLAHE.
   double white_quantile = 0.995;  // (0, 1]
   double gamma = 0.5;             // (0, 4]
   double clahe_clip_limit = 2.0;  // OpenCV's clipLimit; 0 = no CLAHE
   int clahe_tiles = 8;            // CLAHE grid, tiles per side, >= 1
-  // Corners from cv::findChessboardCorners (adaptive threshold) on the enhanced image; if it
-  // finds nothing, cv::findChessboardCornersSB. Then cv::cornerSubPix on the LINEAR amplitude
-  // (CLAHE is not pointwise and would move a corner) divided by a smooth estimate of the local
-  // white level (flat field: the fall-off of the illumination across a window otherwise pulls
-  // the corner along it, 0.05-0.1 px) and smoothed by a Gaussian of `refine_blur_sigma_px`: the
-  // smoothing is point-symmetric, so it keeps an X-junction's centre where it is, and it
-  // spreads the gradient of the sharp (one-pixel box-filtered) edges over the window, which
-  // removes most of cornerSubPix's sub-pixel-phase error (exactly integrated synthetic board:
-  // 0.08 px RMS unsmoothed, 0.02 px smoothed; refraction curves the edges, so under water more
-  // smoothing is worse). "none" keeps the detector's own positions.
+  // Corners from cv::findChessboardCorners (adaptive threshold) on the gamma-corrected image,
+  // then on its CLAHE version; if both find nothing, cv::findChessboardCornersSB on them. Then
+  // cv::cornerSubPix on the LINEAR amplitude (CLAHE is not pointwise and would move a corner)
+  // divided by a smooth estimate of the local white level (flat field: the fall-off of the
+  // illumination across a window otherwise pulls the corner along it, 0.05-0.1 px) and smoothed by
+  // a Gaussian of `refine_blur_sigma_px`: the smoothing is point-symmetric, so it keeps an
+  // X-junction's centre where it is, and it spreads the gradient of the sharp (one-pixel
+  // box-filtered) edges over the window, which removes most of cornerSubPix's sub-pixel-phase error
+  // (exactly integrated synthetic board: 0.08 px RMS unsmoothed, 0.02 px smoothed; refraction
+  // curves the edges, so under water more smoothing is worse). "none" keeps the detector's own
+  // positions.
   std::string refine = "cornersubpix";
   double refine_blur_sigma_px = 1.2;  // 0 = no smoothing; [0, 5]
   // Half window of cornerSubPix; 0 = per corner, 0.3 x the distance to its nearest grid

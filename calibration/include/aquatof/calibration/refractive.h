@@ -24,6 +24,7 @@
 #include "aquatof/calibration/pinhole.h"
 #include "aquatof/core/calibration_file.h"
 #include "aquatof/core/camera.h"
+#include "aquatof/core/image_io.h"
 #include "aquatof/core/rigid.h"
 
 namespace aquatof {
@@ -33,6 +34,20 @@ struct DepthSample {
   double u_px = 0, v_px = 0;
   double reported_z_m = 0;
 };
+
+// The ToF samples of a board view: every `stride`-th pixel (in u and v, on a fixed lattice) with
+// a valid depth (nonzero) inside the polygon of the detected inner corners' border (all of it
+// lies on the board: the pattern extends 1.5 squares beyond the inner corners) and, when an
+// amplitude image is given (non-empty), an amplitude of at least `min_relative_amplitude` of the
+// 95th percentile inside that polygon: the dark squares return 5 % of the light ones' signal
+// and their range noise is an order of magnitude larger, so they are left out. `depth` is the
+// depth PNG (reported Z in units of 1 / depth_scale m); corners_px in BoardSpec::InnerCorners()
+// order for an inner_x x inner_y grid.
+std::vector<DepthSample> BoardDepthSamples(const ImageU16& depth, double depth_scale,
+                                           const ImageU16& amplitude,
+                                           const std::vector<Eigen::Vector2d>& corners_px,
+                                           int inner_x, int inner_y, int stride,
+                                           double min_relative_amplitude = 0.3);
 
 struct RefractiveCalibrationOptions {
   bool refine_intrinsics = false;  // else fixed at the in-air intrinsics given

@@ -1,0 +1,153 @@
+// The refractive calibrator on rendered IR board images under water (detection included),
+// image-only and depth-aided, against the housing the images were rendered with. Reduced sets
+// (10 views; calibration_bench runs 30): the image-only port normal is observable only through
+// the centre of the refraction pattern, so its precision is set by the view count and the corner
+// noise, and the oracle for it is the calibrator's own covariance (3 sigma) checked for
+// consistency with the truth; the other tolerances are the (noise-free: RMS < 0.05 px,
+// depth-aided air gap < 0.2 mm; default noise: RMS within 1.5 x the corner error actually present,
+// depth-aided air gap < 0.5 mm).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <vector>
+
+#include "aquatof/calibration/detection.h"
+#include "aquatof/calibration/refractive.h"
+#include "calibration/calibration_test_util.h"
+
+namespace aquatof {
+namespace {
+
+struct RenderedSet {
+  RefractiveCalibrationInput input;  // with depth samples
+  double corner_error_rms_px = 0;    // detected vs true, the renderer's shift removed
+  Eigen::Vector3d true_normal;
+  double true_air_gap_m = 0;
+};
+
+// `count` views of the board under water through the default housing tilted (1.5, -0.8) deg.
+std::unique_ptr<RenderedSet> RenderSet(int count, int spp, bool noise) {
+  auto set = std::make_unique<RenderedSet>();
+  testing::BoardSceneOptions o;
+  o.samples_per_pixel = spp;
+  o.noise = noise;
+  const testing::BoardRenderer r = testing::MakeBoardRenderer(o);
+  const RefractiveCamera& camera = r.camera();
+  const std::vector<Rigid3> poses = testing::BoardPoses(camera, count, 0.42, 0.58);
+  const BoardSpec board;
+  const double shift = testing::RenderedPrincipalPointShiftPx(spp);
+  double ss = 0;
+  int n = 0;
+  for (int v = 0; v < count; ++v) {
+    const RenderedFrame f = r.Render(v, poses[static_cast<std::size_t>(v)]);
+    const ImageU16 amplitude = testing::AmplitudeImage(f);
+    const BoardDetection d = DetectBoard(amplitude, board, DetectionOptions{});
+    EXPECT_TRUE(d.found) << "view " << v << ": " << d.message;
+    if (!d.found) continue;
+    BoardView view;
+    view.name = std::to_string(v);
+    view.object_points = board.InnerCorners();
+    view.image_points = d.corners_px;
+    for (std::size_t i = 0; i < view.object_points.size(); ++i) {
+      const Eigen::Vector2d truth =
+          camera.Project(poses[static_cast<std::size_t>(v)] * view.object_points[i]).pixel;
+      ss += (d.corners_px[i] - truth - Eigen::Vector2d(shift, shift)).squaredNorm();
+      ++n;
+    }
+    set->input.views.push_back(view);
+    set->input.depth.push_back(BoardDepthSamples(testing::DepthImage(f), 1000.0, amplitude,
+                                                 d.corners_px, board.inner_x(), board.inner_y(),
+                                                 4));
+  }
+  set->corner_error_rms_px = std::sqrt(ss / std::max(n, 1));
+  const FlatPort::Options& po = camera.port().options();
+  set->input.air_intrinsics = camera.intrinsics();
+  set->input.air_intrinsics.cx_px += shift;
+  set->input.air_intrinsics.cy_px += shift;
+  set->input.nominal.thickness_m = po.thickness_m;
+  set->input.nominal.n_port = po.port.n_phase;
+  set->input.nominal.n_port_group = po.port.n_group;
+  set->input.nominal.n_water = po.outside.n_phase;
+  set->input.nominal.n_water_group = po.outside.n_group;
+  set->true_normal = camera.port().normal();
+  set->true_air_gap_m = po.air_gap_m;
+  return set;
+}
+
+struct Outcome {
+  double normal_error_deg, normal_std_deg, air_gap_error_m, air_gap_std_m, rms_px;
+};
+
+Outcome Calibrate(const RenderedSet& set, bool use_depth, const char* what) {
+  RefractiveCalibrationInput in = set.input;
+  if (!use_depth) in.depth.clear();
+  RefractiveCalibrationOptions opt;
+  opt.initial_air_gap_m = 0.006;  // a poor start (truth 2 mm), port untilted
+  const RefractiveCalibrationResult r = CalibrateRefractive(in, opt);
+  EXPECT_TRUE(r.converged) << r.solver_report;
+  EXPECT_TRUE(r.covariance_ok);
+  const CalibrationHousing& h = *r.calibration.housing;
+  Outcome o{testing::AngleDeg(h.normal_in_camera, set.true_normal),
+            r.calibration.std.count("normal_deg") ? r.calibration.std.at("normal_deg") : 0.0,
+            h.air_gap_m - set.true_air_gap_m,
+            r.calibration.std.count("air_gap_m") ? r.calibration.std.at("air_gap_m") : 0.0,
+            r.calibration.rms_px};
+  std::printf(
+      "%s, %s: normal error %.4f deg (std %.4f), air gap error %+.3f mm (std %.3f), RMS "
+      "%.4f px (corner error present %.4f px)%s\n",
+      what, use_depth ? "depth-aided" : "image-only", o.normal_error_deg, o.normal_std_deg,
+      1e3 * o.air_gap_error_m, 1e3 * o.air_gap_std_m, o.rms_px, set.corner_error_rms_px,
+      use_depth ? (", " + std::to_string(r.depth_samples) + " depth samples").c_str() : "");
+  return o;
+}
+
+class RenderedBoards : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    noise_free_ = RenderSet(10, 16, false).release();
+    default_noise_ = RenderSet(10, 4, true).release();
+  }
+  static void TearDownTestSuite() {
+    delete noise_free_;
+    delete default_noise_;
+    noise_free_ = default_noise_ = nullptr;
+  }
+  static RenderedSet* noise_free_;
+  static RenderedSet* default_noise_;
+};
+RenderedSet* RenderedBoards::noise_free_ = nullptr;
+RenderedSet* RenderedBoards::default_noise_ = nullptr;
+
+TEST_F(RenderedBoards, NoiseFree) {
+  ASSERT_EQ(noise_free_->input.views.size(), 10u);
+  for (bool depth : {false, true}) {
+    const Outcome o = Calibrate(*noise_free_, depth, "noise-free, 16 spp");
+    EXPECT_LT(o.rms_px, 0.05);
+    EXPECT_LT(o.normal_error_deg, 3.0 * o.normal_std_deg);
+    EXPECT_LT(o.normal_std_deg, 0.06);
+    if (depth) {
+      EXPECT_LT(std::abs(o.air_gap_error_m), 0.2e-3);
+    } else {
+      EXPECT_LT(std::abs(o.air_gap_error_m), 3.0 * o.air_gap_std_m);
+    }
+  }
+}
+
+TEST_F(RenderedBoards, DefaultNoise) {
+  ASSERT_EQ(default_noise_->input.views.size(), 10u);
+  for (bool depth : {false, true}) {
+    const Outcome o = Calibrate(*default_noise_, depth, "default noise, 4 spp");
+    EXPECT_LT(o.rms_px, 1.5 * default_noise_->corner_error_rms_px);
+    EXPECT_LT(o.normal_error_deg, 3.0 * o.normal_std_deg);
+    if (depth) {
+      EXPECT_LT(std::abs(o.air_gap_error_m), 0.5e-3);
+    } else {
+      EXPECT_LT(std::abs(o.air_gap_error_m), 3.0 * o.air_gap_std_m);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace aquatof
