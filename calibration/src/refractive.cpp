@@ -180,6 +180,14 @@ std::vector<DepthSample> BoardDepthSamples(const ImageU16& depth, double depth_s
   return out;
 }
 
+Intrinsics AirIntrinsicsFromUnderwaterPinhole(const Intrinsics& pinhole, double n_water) {
+  Intrinsics k = pinhole;
+  k.fx_px = pinhole.fx_px / n_water;
+  k.fy_px = pinhole.fy_px / n_water;
+  k.k1 = k.k2 = k.k3 = k.p1 = k.p2 = 0;
+  return k;
+}
+
 std::vector<Rigid3> InitialBoardPoses(const std::vector<BoardView>& views, const Intrinsics& k,
                                       double n_out) {
   std::vector<Rigid3> poses;
@@ -292,6 +300,10 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
   // Stages of the fit: the poses alone (housing at its start), every estimated quantity from the
   // corners, then (with depth samples) from corners and ranges together.
   enum class Stage { kPoses, kImage, kJoint };
+  // Corners rejected as misdetections (residual beyond options.outlier_sigmas after the robust
+  // image fit): left out of the later fits, counted in the result.
+  std::vector<std::vector<char>> outlier(views.size());
+  for (std::size_t v = 0; v < views.size(); ++v) outlier[v].assign(views[v].image_points.size(), 0);
   double* shared[5] = {s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water};
   auto build = [&](Stage stage, ceres::Problem* problem) {
     ceres::LossFunction* corner_loss = MakeLoss(options.loss, options.loss_scale);
@@ -299,10 +311,12 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
         stage == Stage::kJoint ? MakeLoss(options.loss, options.loss_scale) : nullptr;
     for (std::size_t v = 0; v < views.size(); ++v) {
       for (std::size_t i = 0; i < views[v].image_points.size(); ++i)
-        problem->AddResidualBlock(
-            RefractiveCornerCost::Create(views[v].object_points[i], views[v].image_points[i],
-                                         corner_sigma, nominal.n_port),
-            corner_loss, shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data());
+        if (!outlier[v][i])
+          problem->AddResidualBlock(
+              RefractiveCornerCost::Create(views[v].object_points[i], views[v].image_points[i],
+                                           corner_sigma, nominal.n_port),
+              corner_loss, shared[0], shared[1], shared[2], shared[3], shared[4],
+              s.poses[v].data());
       if (stage == Stage::kJoint)
         for (const DepthSample& d : input.depth[v])
           problem->AddResidualBlock(
@@ -451,10 +465,31 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
       }
   };
 
+  auto reject_outliers = [&] {
+    if (!(options.outlier_sigmas > 0)) return;
+    int count = 0;
+    for (std::size_t v = 0; v < views.size(); ++v)
+      for (std::size_t i = 0; i < views[v].image_points.size(); ++i) {
+        const RefractiveCornerCost cost(views[v].object_points[i], views[v].image_points[i], 1.0,
+                                        nominal.n_port);
+        double r[2] = {1e3, 1e3};
+        cost(s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water,
+             s.poses[v].data(), r);
+        outlier[v][i] = std::hypot(r[0], r[1]) > options.outlier_sigmas * corner_sigma;
+        count += outlier[v][i];
+      }
+    result.outlier_corners = count;
+  };
+
   ceres::Solver::Summary summary;
   solve(Stage::kPoses, &summary);
   solve(Stage::kImage, &summary);
   estimate_sigmas();
+  reject_outliers();
+  if (result.outlier_corners > 0) {
+    solve(Stage::kImage, &summary);
+    estimate_sigmas();
+  }
   Stage final_stage = Stage::kImage;
   if (with_depth) {
     final_stage = Stage::kJoint;

@@ -11,7 +11,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
+#include <random>
 #include <vector>
 
 #include "aquatof/calibration/refractive_cost.h"
@@ -373,6 +375,127 @@ TEST(RefractiveCalibration, ExactDepthSamplesRecoverAirGapAndThickness) {
       "%d iterations\n",
       rel(got.air_gap_m, h.air_gap_m), rel(got.thickness_m, h.thickness_m), r.depth_samples,
       r.iterations);
+}
+
+TEST(RefractiveCalibration, StartsFromTheUnderwaterPinholeWithoutAirIntrinsics) {
+  // No in-air calibration: the intrinsics start from the thesis's under-water pinhole
+  // calibration of the same corners (focal length / n_water, no distortion) and are refined
+  // with everything else. Exact corners: the truth is recovered (1e-6 relative).
+  const CalibrationHousing h = TrueHousing(1.0, 2.0, 0.003);
+  const Intrinsics k = Intrinsics::KinectV2();
+  const RefractiveCamera camera(k, FlatPort(PortOptions(h)));
+  const std::vector<Rigid3> poses = TwoDistancePoses(14, 0.40, 0.62);
+  RefractiveCalibrationInput in;
+  in.views = ExactViews(camera, poses);
+  const Calibration pinhole = CalibratePinhole(in.views, k.width_px, k.height_px, {});
+  EXPECT_GT(pinhole.intrinsics.fx_px / k.fx_px, 1.25);  // the thesis's x1.33
+  in.air_intrinsics = AirIntrinsicsFromUnderwaterPinhole(pinhole.intrinsics, h.n_water);
+  in.nominal = h;
+  RefractiveCalibrationOptions opt;
+  opt.refine_intrinsics = true;
+  opt.initial_air_gap_m = 0.008;
+  const RefractiveCalibrationResult r = CalibrateRefractive(in, opt);
+  ASSERT_TRUE(r.converged) << r.solver_report;
+  auto rel = [](double a, double b) { return std::abs(a - b) / std::abs(b); };
+  EXPECT_LT(rel(r.calibration.housing->air_gap_m, h.air_gap_m), 1e-6);
+  EXPECT_LT(testing::AngleDeg(r.calibration.housing->normal_in_camera, h.normal_in_camera), 1e-6);
+  EXPECT_LT(rel(r.calibration.intrinsics.fx_px, k.fx_px), 1e-6);
+  EXPECT_LT(rel(r.calibration.intrinsics.k2, k.k2), 1e-6);
+  std::printf(
+      "from the under-water pinhole (fx %.1f px, start %.1f px): fx rel. error %.1e, "
+      "air gap rel. error %.1e\n",
+      pinhole.intrinsics.fx_px, in.air_intrinsics.fx_px,
+      rel(r.calibration.intrinsics.fx_px, k.fx_px),
+      rel(r.calibration.housing->air_gap_m, h.air_gap_m));
+}
+
+TEST(RefractiveCalibration, CovarianceMatchesTheScatterOfRepeatedCalibrations) {
+  // Oracle: with Gaussian corner noise of known sigma, the estimates of repeated calibrations
+  // (independent noise draws) scatter as ceres::Covariance says: the RMS of the z-scores
+  // (error / std) over 8 draws and 3 quantities is 1 within its sampling spread (chi-square,
+  // 24 degrees of freedom: 0.7-1.3 holds with > 95 % probability; the draws are seeded, so the
+  // test is deterministic).
+  const CalibrationHousing h = TrueHousing(1.5, -0.8, 0.002);
+  const Intrinsics k = Intrinsics::KinectV2();
+  const RefractiveCamera camera(k, FlatPort(PortOptions(h)));
+  const std::vector<BoardView> exact = ExactViews(camera, TwoDistancePoses(8));
+  const Eigen::Vector2d tilt = TiltFromNormal(h.normal_in_camera);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  double z2 = 0;
+  int n = 0;
+  for (int draw = 0; draw < 8; ++draw) {
+    RefractiveCalibrationInput in;
+    in.views = exact;
+    for (BoardView& v : in.views)
+      for (Eigen::Vector2d& p : v.image_points) p += Eigen::Vector2d(noise(rng), noise(rng));
+    in.air_intrinsics = k;
+    in.nominal = h;
+    RefractiveCalibrationOptions opt;
+    opt.loss = "none";
+    const RefractiveCalibrationResult r = CalibrateRefractive(in, opt);
+    ASSERT_TRUE(r.covariance_ok);
+    const std::map<std::string, double>& sd = r.calibration.std;
+    const double zs[3] = {(r.calibration.housing->air_gap_m - h.air_gap_m) / sd.at("air_gap_m"),
+                          (r.tilt_rad.x() - tilt.x()) / (sd.at("tilt_x_deg") * kDegToRad),
+                          (r.tilt_rad.y() - tilt.y()) / (sd.at("tilt_y_deg") * kDegToRad)};
+    for (double z : zs) {
+      z2 += z * z;
+      ++n;
+    }
+  }
+  const double rms_z = std::sqrt(z2 / n);
+  EXPECT_GT(rms_z, 0.7);
+  EXPECT_LT(rms_z, 1.3);
+  std::printf("covariance vs scatter: RMS z-score %.2f over %d estimates\n", rms_z, n);
+}
+
+TEST(RefractiveCalibration, RobustLossIgnoresMisdetectedCorners) {
+  // Oracle: the same calibration without the outliers. Corners with 0.05 px noise; then four
+  // corners of two views moved by 3-6 px (misdetections). With the defaults (Huber loss, then
+  // corners beyond 5 sigma left out) exactly those four are rejected and the housing moves by a
+  // small fraction of its noise-driven uncertainty; plain least squares moves it by many times
+  // that.
+  const CalibrationHousing h = TrueHousing();
+  const Intrinsics k = Intrinsics::KinectV2();
+  const RefractiveCamera camera(k, FlatPort(PortOptions(h)));
+  RefractiveCalibrationInput clean;
+  clean.views = ExactViews(camera, TwoDistancePoses(10));
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> small(0.0, 0.05);
+  for (BoardView& v : clean.views)
+    for (Eigen::Vector2d& p : v.image_points) p += Eigen::Vector2d(small(rng), small(rng));
+  clean.air_intrinsics = k;
+  clean.nominal = h;
+  RefractiveCalibrationInput dirty = clean;
+  dirty.views[1].image_points[5] += Eigen::Vector2d(4.0, -3.0);
+  dirty.views[1].image_points[20] += Eigen::Vector2d(-5.0, 2.0);
+  dirty.views[6].image_points[0] += Eigen::Vector2d(6.0, 0.0);
+  dirty.views[6].image_points[33] += Eigen::Vector2d(0.0, 3.0);
+  RefractiveCalibrationOptions huber, plain;
+  plain.loss = "none";
+  plain.outlier_sigmas = 0;
+  const RefractiveCalibrationResult reference = CalibrateRefractive(clean, huber);
+  const RefractiveCalibrationResult robust = CalibrateRefractive(dirty, huber);
+  const RefractiveCalibrationResult least_squares = CalibrateRefractive(dirty, plain);
+  auto normal_shift = [&](const RefractiveCalibrationResult& r) {
+    return testing::AngleDeg(r.calibration.housing->normal_in_camera,
+                             reference.calibration.housing->normal_in_camera);
+  };
+  auto gap_shift = [&](const RefractiveCalibrationResult& r) {
+    return std::abs(r.calibration.housing->air_gap_m - reference.calibration.housing->air_gap_m);
+  };
+  const double normal_std = reference.calibration.std.at("normal_deg");
+  const double gap_std = reference.calibration.std.at("air_gap_m");
+  EXPECT_EQ(robust.outlier_corners, 4);
+  EXPECT_LT(normal_shift(robust), 0.2 * normal_std);
+  EXPECT_LT(gap_shift(robust), 0.2 * gap_std);
+  EXPECT_GT(normal_shift(least_squares), 2.0 * normal_std);
+  std::printf(
+      "outliers: the housing moves by %.4f deg / %.3f mm with the defaults, %.4f deg / "
+      "%.3f mm with plain least squares (std %.4f deg / %.3f mm)\n",
+      normal_shift(robust), 1e3 * gap_shift(robust), normal_shift(least_squares),
+      1e3 * gap_shift(least_squares), normal_std, 1e3 * gap_std);
 }
 
 }  // namespace

@@ -67,6 +67,9 @@ struct RefractiveCalibrationOptions {
   // Robust loss on each whitened residual: "huber", "cauchy" or "none"; scale in sigmas.
   std::string loss = "huber";
   double loss_scale = 3.0;
+  // After the robust image fit, corners further than this many corner sigmas from their
+  // projection are misdetections and are left out of the later fits; <= 0 keeps them all.
+  double outlier_sigmas = 5.0;
   int max_iterations = 200;
   double function_tolerance = 1e-14;  // Ceres' relative tolerances
   double parameter_tolerance = 1e-14;
@@ -104,6 +107,7 @@ struct RefractiveCalibrationResult {
   double depth_sigma_m = 0;
   double depth_rms_m = 0;  // RMS plane distance of the depth samples (0 if none)
   int depth_samples = 0;
+  int outlier_corners = 0;     // corners left out as misdetections
   bool covariance_ok = false;  // false if ceres::Covariance failed (rank deficient)
 };
 
@@ -111,6 +115,13 @@ struct RefractiveCalibrationResult {
 // vector of the wrong size). Non-convergence is not an error: converged = false with the report.
 RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput& input,
                                                 const RefractiveCalibrationOptions& options);
+
+// A start for the in-air intrinsics when no in-air calibration is given: the under-water
+// pinhole calibration of the same views (the thesis's model, pinhole.h) has the focal lengths
+// of the water side, about n_water x the air ones, and close to the air principal point; its
+// distortion absorbed the refraction and is not the lens's, so the start has none. Refine the
+// intrinsics from it (RefractiveCalibrationOptions::refine_intrinsics).
+Intrinsics AirIntrinsicsFromUnderwaterPinhole(const Intrinsics& underwater_pinhole, double n_water);
 
 // The virtual-central-camera board poses used to start (see the top of this file): for each view
 // the camera_from_board pose from the corners, in-air intrinsics and outside index n_out.
