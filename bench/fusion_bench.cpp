@@ -27,6 +27,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -234,6 +235,61 @@ void BM_Fusion(benchmark::State& state, Scan* scan) {
   }
 }
 
+// Integration and raycasting alone, with the ground-truth poses: the volume holds the whole scan
+// (integrated once, tracking off), then each iteration raycasts it from the next frame's pose,
+// or integrates the next frame into it again (the steady state of fusion: blocks allocated).
+// Isolates the two stages from tracking, so that their figures do not depend on ICP.
+struct StageSetup {
+  std::unique_ptr<KinectFusion> fusion;
+  std::vector<Rigid3> poses;
+};
+
+StageSetup& Stages(Scan* scan) {
+  static std::map<Scan*, StageSetup> setups;
+  StageSetup& setup = setups[scan];
+  if (setup.fusion) return setup;
+  FusionOptions options;
+  options.track = false;
+  const Rigid3 first = scan->dataset.frames[0].world_from_camera.value_or(Rigid3{});
+  setup.fusion = std::make_unique<KinectFusion>(*scan->model, options, first);
+  for (std::size_t i = 0; i < scan->distance.size(); ++i) {
+    setup.poses.push_back(scan->dataset.frames[i].world_from_camera.value_or(first));
+    setup.fusion->ProcessFrame(scan->distance[i], static_cast<int>(i), setup.poses.back());
+  }
+  return setup;
+}
+
+void BM_Raycast(benchmark::State& state, Scan* scan) {
+  StageSetup& setup = Stages(scan);
+  std::size_t i = 0, hits = 0;
+  for (auto _ : state) {
+    const TsdfVolume::RaycastResult r =
+        setup.fusion->volume().Raycast(*scan->model, setup.poses[i++ % setup.poses.size()]);
+    for (float d : r.distance) hits += d > 0.0f;
+    benchmark::DoNotOptimize(r.distance.data());
+  }
+  state.counters["hit_fraction"] =
+      static_cast<double>(hits) / static_cast<double>(state.iterations()) /
+      static_cast<double>(scan->model->width() * scan->model->height());
+}
+
+void BM_Integrate(benchmark::State& state, Scan* scan) {
+  StageSetup& setup = Stages(scan);
+  // A second volume with the whole scan in it (KinectFusion with tracking off only integrates).
+  FusionOptions options;
+  options.track = false;
+  KinectFusion fusion(*scan->model, options, setup.poses[0]);
+  for (std::size_t k = 0; k < setup.poses.size(); ++k)
+    fusion.ProcessFrame(scan->distance[k], static_cast<int>(k), setup.poses[k]);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % setup.poses.size();
+    const FrameStats f =
+        fusion.ProcessFrame(scan->distance[k], static_cast<int>(k), setup.poses[k]);
+    benchmark::DoNotOptimize(f.ms_integrate);
+  }
+}
+
 void RunOpen3dPeer() {
   const std::filesystem::path script =
       std::filesystem::path(AQUATOF_SOURCE_DIR) / "bench" / "open3d_peer.py";
@@ -298,6 +354,18 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("ExactCorrection", BM_ExactCorrection)
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
+  for (const auto& [name, scan] :
+       {std::pair<const char*, Scan*>{"underwater_refractive", g_water.get()},
+        std::pair<const char*, Scan*>{"in_air_pinhole", g_air.get()}}) {
+    benchmark::RegisterBenchmark((std::string("Raycast/") + name).c_str(),
+                                 [scan = scan](benchmark::State& s) { BM_Raycast(s, scan); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark((std::string("Integrate/") + name).c_str(),
+                                 [scan = scan](benchmark::State& s) { BM_Integrate(s, scan); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
   benchmark::RegisterBenchmark("Fusion/underwater_refractive",
                                [](benchmark::State& s) { BM_Fusion(s, g_water.get()); })
       ->Unit(benchmark::kMillisecond)

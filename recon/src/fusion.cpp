@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <string>
 
 #include "aquatof/core/error.h"
 
@@ -20,6 +21,10 @@ void FusionOptions::Check() const {
   icp.Check();
   if (icp.levels > pyramid.levels)
     throw InputError("", 0, "icp.levels", "must not exceed pyramid.levels");
+  if (raycast_level < 0 || raycast_level >= pyramid.levels)
+    throw InputError(
+        "", 0, "fusion.raycast_level",
+        "is " + std::to_string(raycast_level) + ", must be in [0, pyramid.levels - 1]");
   if (!(volume_centre_distance_m >= 0))
     throw InputError("", 0, "fusion.volume_centre_distance_m", "must be >= 0 (0 = auto)");
 }
@@ -76,7 +81,8 @@ FrameStats KinectFusion::ProcessFrame(const RayDistanceImage& frame, int index,
         pyramid_.ComputeVertexNormals(filtered, options_.pyramid);
     s.ms_pyramid = Ms(t0);
     t0 = std::chrono::steady_clock::now();
-    const IcpResult r = TrackFrameToModel(model_, maps, model_world_, pose_, pose_, options_.icp);
+    const IcpResult r = TrackFrameToModel(pyramid_.level(options_.raycast_level), maps,
+                                          model_world_, pose_, pose_, options_.icp);
     s.ms_track = Ms(t0);
     s.icp_rms_m = r.rms_residual_m;
     s.icp_inliers = r.inliers;
@@ -101,7 +107,8 @@ FrameStats KinectFusion::ProcessFrame(const RayDistanceImage& frame, int index,
   s.ms_integrate = Ms(t0);
   if (options_.track) {
     t0 = std::chrono::steady_clock::now();
-    const TsdfVolume::RaycastResult ray = volume_->Raycast(model_, pose_);
+    const TsdfVolume::RaycastResult ray =
+        volume_->Raycast(pyramid_.level(options_.raycast_level), pose_);
     s.ms_raycast = Ms(t0);
     model_world_.width = ray.width;
     model_world_.height = ray.height;

@@ -5,11 +5,13 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 
 #include "aquatof/core/error.h"
+#include "projectors.h"
 
 namespace aquatof {
 namespace {
@@ -105,7 +107,12 @@ struct Association {
   float min_cos_angle;
 };
 
-RowSums AccumulateRow(const Association& a, int v) {
+// One image row. The frame vertices are moved into the model camera and projected 8 at a time
+// (projectors.h: the model's projection in float, vectorised); the rest is per vertex.
+template <typename Projector>
+RowSums AccumulateRow(const Association& a, const Projector& projector, int v) {
+  using fusion_detail::kLanes;
+  using fusion_detail::Lane;
   RowSums s;
   // Full 6x6 outer products in registers-sized fixed Eigen blocks (unrolled and vectorised);
   // the row's upper triangle goes to the row sums at the end.
@@ -114,40 +121,53 @@ RowSums AccumulateRow(const Association& a, int v) {
   const VertexNormalMap& frame = *a.frame;
   const VertexNormalMap& world = *a.model_world;
   const int mw = world.width, mh = world.height;
-  for (int u = 0; u < frame.width; ++u) {
-    const std::size_t i = frame.index(u, v);
-    const Eigen::Vector3f& vertex = frame.vertices[i];
-    const Eigen::Vector3f& normal = frame.normals[i];
-    if (!AllFinite(vertex) || !AllFinite(normal)) continue;
-    float pu = 0, pv = 0, distance = 0;
-    if (!a.model->Project(a.model_rotation * vertex + a.model_translation, &pu, &pv, &distance))
-      continue;
-    // Nearest pixel; truncation is floor for the non-negative values kept.
-    if (!(pu >= -0.5f && pv >= -0.5f)) continue;
-    const int mu = static_cast<int>(pu + 0.5f), mv = static_cast<int>(pv + 0.5f);
-    if (mu >= mw || mv >= mh) continue;
-    const std::size_t j = world.index(mu, mv);
-    const Eigen::Vector3f& m = world.vertices[j];
-    const Eigen::Vector3f& n = world.normals[j];
-    if (!AllFinite(m) || !AllFinite(n)) continue;
-    const Eigen::Vector3f p = a.rotation * vertex + a.translation;
-    const Eigen::Vector3f diff = p - m;
-    if (diff.squaredNorm() > a.max_distance2) continue;
-    if ((a.rotation * normal).dot(n) < a.min_cos_angle) continue;
-    const double r = static_cast<double>(n.dot(diff));
-    const Eigen::Vector3f arm = p - a.centroid;
-    const Eigen::Vector3f c = arm.cross(n);
-    Eigen::Matrix<double, 6, 1> jac;
-    jac << static_cast<double>(c.x()), static_cast<double>(c.y()), static_cast<double>(c.z()),
-        static_cast<double>(n.x()), static_cast<double>(n.y()), static_cast<double>(n.z());
-    ata.noalias() += jac * jac.transpose();
-    atr.noalias() += r * jac;
-    s.r2 += r * r;
-    s.radius2 += static_cast<double>(arm.squaredNorm());
-    s.arm[0] += static_cast<double>(arm.x());
-    s.arm[1] += static_cast<double>(arm.y());
-    s.arm[2] += static_cast<double>(arm.z());
-    ++s.count;
+  const Eigen::Matrix3f& r = a.model_rotation;
+  const Eigen::Vector3f& t = a.model_translation;
+  for (int u0 = 0; u0 < frame.width; u0 += kLanes) {
+    const int lanes = std::min(kLanes, frame.width - u0);
+    Lane px = Lane::Zero(), py = Lane::Zero(), pz = Lane::Zero();
+    bool usable[kLanes] = {};
+    for (int k = 0; k < lanes; ++k) {
+      const std::size_t i = frame.index(u0 + k, v);
+      const Eigen::Vector3f& vertex = frame.vertices[i];
+      usable[k] = AllFinite(vertex) && AllFinite(frame.normals[i]);
+      if (!usable[k]) continue;
+      const Eigen::Vector3f q = r * vertex + t;
+      px[k] = q.x(), py[k] = q.y(), pz[k] = q.z();
+    }
+    fusion_detail::Projection8 projection;
+    projector.Project(px, py, pz, &projection);
+    for (int k = 0; k < lanes; ++k) {
+      if (!usable[k] || !projection.ok[k]) continue;
+      const float pu = projection.u[k], pv = projection.v[k];
+      // Nearest pixel; truncation is floor for the non-negative values kept.
+      if (!(pu >= -0.5f && pv >= -0.5f)) continue;
+      const int mu = static_cast<int>(pu + 0.5f), mv = static_cast<int>(pv + 0.5f);
+      if (mu >= mw || mv >= mh) continue;
+      const std::size_t j = world.index(mu, mv);
+      const Eigen::Vector3f& m = world.vertices[j];
+      const Eigen::Vector3f& n = world.normals[j];
+      if (!AllFinite(m) || !AllFinite(n)) continue;
+      const std::size_t i = frame.index(u0 + k, v);
+      const Eigen::Vector3f p = a.rotation * frame.vertices[i] + a.translation;
+      const Eigen::Vector3f diff = p - m;
+      if (diff.squaredNorm() > a.max_distance2) continue;
+      if ((a.rotation * frame.normals[i]).dot(n) < a.min_cos_angle) continue;
+      const double res = static_cast<double>(n.dot(diff));
+      const Eigen::Vector3f arm = p - a.centroid;
+      const Eigen::Vector3f c = arm.cross(n);
+      Eigen::Matrix<double, 6, 1> jac;
+      jac << static_cast<double>(c.x()), static_cast<double>(c.y()), static_cast<double>(c.z()),
+          static_cast<double>(n.x()), static_cast<double>(n.y()), static_cast<double>(n.z());
+      ata.noalias() += jac * jac.transpose();
+      atr.noalias() += res * jac;
+      s.r2 += res * res;
+      s.radius2 += static_cast<double>(arm.squaredNorm());
+      s.arm[0] += static_cast<double>(arm.x());
+      s.arm[1] += static_cast<double>(arm.y());
+      s.arm[2] += static_cast<double>(arm.z());
+      ++s.count;
+    }
   }
   std::size_t k = 0;
   for (int row = 0; row < 6; ++row) {
@@ -159,11 +179,13 @@ RowSums AccumulateRow(const Association& a, int v) {
 
 RowSums Accumulate(const Association& a) {
   std::vector<RowSums> rows(static_cast<std::size_t>(a.frame->height));
-  tbb::parallel_for(tbb::blocked_range<int>(0, a.frame->height),
-                    [&](const tbb::blocked_range<int>& range) {
-                      for (int v = range.begin(); v != range.end(); ++v)
-                        rows[static_cast<std::size_t>(v)] = AccumulateRow(a, v);
-                    });
+  fusion_detail::WithProjector(*a.model, [&](const auto& projector) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, a.frame->height),
+                      [&](const tbb::blocked_range<int>& range) {
+                        for (int v = range.begin(); v != range.end(); ++v)
+                          rows[static_cast<std::size_t>(v)] = AccumulateRow(a, projector, v);
+                      });
+  });
   RowSums total;
   for (const RowSums& row : rows) total.Add(row);
   return total;

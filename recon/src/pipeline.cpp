@@ -80,6 +80,7 @@ PipelineOptions ParseOptions(const std::vector<std::string>& overrides, const Da
   if (auto n = root.Optional("fusion")) {
     f.track = n->GetBool("track", f.track);
     f.bilateral_filter = n->GetBool("bilateral_filter", f.bilateral_filter);
+    f.raycast_level = static_cast<int>(n->GetInt("raycast_level", f.raycast_level));
     f.volume_centre_distance_m =
         n->GetDouble("volume_centre_distance_m", f.volume_centre_distance_m);
   }

@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -11,6 +12,7 @@
 #include <string>
 
 #include "aquatof/core/error.h"
+#include "projectors.h"
 
 namespace aquatof {
 namespace {
@@ -18,6 +20,19 @@ namespace {
 constexpr int kSide = TsdfVolume::kBlockSide;
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// Per octant of a block (TsdfVolume::Octant), its 8 bricks' bits (TsdfVolume::Brick).
+constexpr std::array<std::uint64_t, 8> kOctantBricks = [] {
+  std::array<std::uint64_t, 8> masks{};
+  for (int z = 0; z < 8; z += 2)
+    for (int y = 0; y < 8; y += 2)
+      for (int x = 0; x < 8; x += 2) {
+        const int octant = ((x >> 2) & 1) | ((y >> 1) & 2) | (z & 4);
+        const int brick = ((x >> 1) & 3) | (((y >> 1) & 3) << 2) | (((z >> 1) & 3) << 4);
+        masks[static_cast<std::size_t>(octant)] |= std::uint64_t{1} << brick;
+      }
+  return masks;
+}();
 
 std::string Str(double value) {
   std::ostringstream out;
@@ -107,64 +122,17 @@ void MarkSegmentBlocks(const Eigen::Vector3f& a, const Eigen::Vector3f& b, int n
   }
 }
 
-// Integrate projects every voxel of the touched blocks, ~10^6 per frame, a row of 8 at a time.
-struct RowProjection {
-  float u[TsdfVolume::kBlockSide], v[TsdfVolume::kBlockSide];
-  float distance[TsdfVolume::kBlockSide];
-  bool ok[TsdfVolume::kBlockSide];
-};
-
-// Any model, through the interface (a virtual call per voxel).
-struct ModelProjector {
-  const ProjectiveModel* model;
-  void Row(const Eigen::Vector3f& first, const Eigen::Vector3f& dx, RowProjection* out) const {
-    for (int x = 0; x < TsdfVolume::kBlockSide; ++x)
-      out->ok[x] = model->Project(first + static_cast<float>(x) * dx, &out->u[x], &out->v[x],
-                                  &out->distance[x]);
-  }
-};
-
-// The pinhole's own Project (PinholeModel::Project: DistortNormalized, the same image bounds),
-// evaluated in float on the 8 voxels of a row at once so that it vectorises. Float moves the
-// projection by ~1e-4 pixels, which picks another nearest pixel only for voxels that project
-// within that of a pixel boundary; tsdf_test checks that the volume matches the generic path.
-struct PinholeProjector {
-  using Row8 = Eigen::Array<float, TsdfVolume::kBlockSide, 1>;
-  float fx, fy, cx, cy, u_end, v_end, k1, k2, k3, p1, p2;
-  explicit PinholeProjector(const Intrinsics& k)
-      : fx(static_cast<float>(k.fx_px)),
-        fy(static_cast<float>(k.fy_px)),
-        cx(static_cast<float>(k.cx_px)),
-        cy(static_cast<float>(k.cy_px)),
-        u_end(static_cast<float>(k.width_px) - 0.5f),
-        v_end(static_cast<float>(k.height_px) - 0.5f),
-        k1(static_cast<float>(k.k1)),
-        k2(static_cast<float>(k.k2)),
-        k3(static_cast<float>(k.k3)),
-        p1(static_cast<float>(k.p1)),
-        p2(static_cast<float>(k.p2)) {}
-  void Row(const Eigen::Vector3f& first, const Eigen::Vector3f& dx, RowProjection* out) const {
-    const Row8 i = Row8::LinSpaced(0.0f, static_cast<float>(TsdfVolume::kBlockSide - 1));
-    const Row8 px = first.x() + i * dx.x(), py = first.y() + i * dx.y(),
-               pz = first.z() + i * dx.z();
-    const Row8 inv_z = pz.inverse();
-    const Row8 x = px * inv_z, y = py * inv_z;
-    // DistortNormalized (core/camera.h), term by term.
-    const Row8 r2 = x * x + y * y;
-    const Row8 radial = 1.0f + r2 * (k1 + r2 * (k2 + r2 * k3));
-    const Row8 xd = x * radial + (2.0f * p1) * x * y + p2 * (r2 + 2.0f * x * x);
-    const Row8 yd = y * radial + p1 * (r2 + 2.0f * y * y) + (2.0f * p2) * x * y;
-    const Row8 pu = fx * xd + cx, pv = fy * yd + cy;
-    const Row8 distance = (px * px + py * py + pz * pz).sqrt();
-    for (int k = 0; k < TsdfVolume::kBlockSide; ++k) {
-      out->ok[k] =
-          pz[k] > 1e-6f && pu[k] >= -0.5f && pu[k] < u_end && pv[k] >= -0.5f && pv[k] < v_end;
-      out->u[k] = pu[k];
-      out->v[k] = pv[k];
-      out->distance[k] = distance[k];
-    }
-  }
-};
+// Integrate projects every voxel of the touched blocks, ~10^6 per frame, a row of 8 at a time
+// (projectors.h: the model's projection in float, vectorised for the pinhole and the refractive
+// model; tsdf_test and refractive_projector_test compare them with the models' Project()).
+static_assert(TsdfVolume::kBlockSide == fusion_detail::kLanes);
+template <typename Projector>
+void ProjectRow(const Projector& projector, const Eigen::Vector3f& first, const Eigen::Vector3f& dx,
+                fusion_detail::Projection8* out) {
+  using fusion_detail::Lane;
+  const Lane i = Lane::LinSpaced(0.0f, static_cast<float>(TsdfVolume::kBlockSide - 1));
+  projector.Project(first.x() + i * dx.x(), first.y() + i * dx.y(), first.z() + i * dx.z(), out);
+}
 
 }  // namespace
 
@@ -209,7 +177,7 @@ TsdfVolume::Block* TsdfVolume::AllocateBlock(std::size_t block_index) {
     auto block = std::make_unique<Block>();
     std::fill(std::begin(block->tsdf), std::end(block->tsdf), kNaN);
     std::fill(std::begin(block->weight), std::end(block->weight), 0.0f);
-    block->observed_octants = 0;
+    block->observed_bricks = 0;
     blocks_[block_index] = block.get();
     storage_.push_back(std::move(block));
     const std::size_t n = static_cast<std::size_t>(blocks_per_side_);
@@ -275,8 +243,7 @@ void TsdfVolume::SetVoxel(int x, int y, int z, const TsdfVoxel& voxel) {
   block->weight[i] = voxel.weight;
   // Observed octants stay observed (a weight never returns to 0 in integration); a weight set
   // back to 0 here only makes the raycaster sample that octant instead of crossing it.
-  if (voxel.weight > 0.0f)
-    block->observed_octants |= static_cast<std::uint8_t>(1 << Octant(x, y, z));
+  if (voxel.weight > 0.0f) block->observed_bricks |= std::uint64_t{1} << Brick(x, y, z);
   if (is_new) UpdateEmptySpaceDistance({index});
 }
 
@@ -348,14 +315,14 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
                              Eigen::Vector3d::Constant(0.5));
         const Eigen::Vector3f first_centre_c = (camera_from_world * first_centre_w).cast<float>();
         Block& block = *blocks_[index];
-        unsigned observed = block.observed_octants;
+        std::uint64_t observed = block.observed_bricks;
         for (int z = 0; z < kSide; ++z)
           for (int y = 0; y < kSide; ++y) {
             const Eigen::Vector3f row = first_centre_c + static_cast<float>(y) * step.col(1) +
                                         static_cast<float>(z) * step.col(2);
             const int first = (z * kSide + y) * kSide;
-            RowProjection projection;
-            project.Row(row, step.col(0), &projection);
+            fusion_detail::Projection8 projection;
+            ProjectRow(project, row, step.col(0), &projection);
             for (int x = 0; x < kSide; ++x) {
               if (!projection.ok[x]) continue;
               const float pu = projection.u[x], pv = projection.v[x];
@@ -371,17 +338,14 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
               float& weight = block.weight[first + x];
               mean = weight > 0.0f ? mean + (tsdf - mean) / (weight + 1.0f) : tsdf;
               weight = std::min(weight + 1.0f, max_weight);
-              observed |= 1u << Octant(x, y, z);
+              observed |= std::uint64_t{1} << Brick(x, y, z);
             }
           }
-        block.observed_octants = static_cast<std::uint8_t>(observed);
+        block.observed_bricks = observed;
       }
     });
   };
-  if (const auto* pinhole = dynamic_cast<const PinholeModel*>(&model))
-    integrate(PinholeProjector(pinhole->intrinsics()));
-  else
-    integrate(ModelProjector{&model});
+  fusion_detail::WithProjector(model, integrate);
 }
 
 // Trilinear TSDF at g, in voxel-centre coordinates (g = (p - origin) / voxel - 0.5, so integer g
@@ -567,15 +531,24 @@ TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
       const int hi[3] = {kSide * ((x >> 3) + e), kSide * ((y >> 3) + e), kSide * ((z >> 3) + e)};
       return leave(lo, hi);
     }
-    if (!(block->observed_octants & (1u << Octant(x, y, z)))) {
+    const std::uint64_t bricks = block->observed_bricks;
+    if (!(bricks & kOctantBricks[Octant(x, y, z)])) {
       // The sample's first voxel is in an octant without a single observed voxel: so is every
       // sample whose first voxel is there. Leave the octant, [4 o, 4 o + 4).
       const int lo[3] = {x & ~3, y & ~3, z & ~3};
       const int hi[3] = {lo[0] + 4, lo[1] + 4, lo[2] + 4};
       return leave(lo, hi);
     }
+    if (!(bricks & (std::uint64_t{1} << Brick(x, y, z)))) {
+      // The same for the first voxel's brick, [2 b, 2 b + 2).
+      const int lo[3] = {x & ~1, y & ~1, z & ~1};
+      const int hi[3] = {lo[0] + 2, lo[1] + 2, lo[2] + 2};
+      return leave(lo, hi);
+    }
     float f;
-    if (x > last_cell || y > last_cell || z > last_cell || !SampleCell(g, x, y, z, block, &f)) {
+    // An unobserved first voxel (NaN) makes the sample invalid: tested before the other seven.
+    if (x > last_cell || y > last_cell || z > last_cell ||
+        std::isnan(block->tsdf[LocalIndex(x, y, z)]) || !SampleCell(g, x, y, z, block, &f)) {
       m.have_previous = false;
       m.t += voxel;
       return m.t <= m.t_far;

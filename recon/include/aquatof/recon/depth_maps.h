@@ -78,6 +78,7 @@ class DownsampledModel final : public ProjectiveModel {
   }
   bool Project(const Eigen::Vector3f& p, float* u, float* v, float* distance) const override;
   int level() const { return level_; }
+  const ProjectiveModel& base() const { return base_; }
 
  private:
   const ProjectiveModel& base_;

@@ -12,6 +12,9 @@
 #include "aquatof/recon/projective_model.h"
 
 namespace aquatof {
+namespace fusion_detail {
+class RefractiveProjector;  // recon/src/projectors.h: the same projection in float, 8 at a time
+}
 
 class RefractiveModel final : public ProjectiveModel {
  public:
@@ -25,6 +28,7 @@ class RefractiveModel final : public ProjectiveModel {
   const RefractiveCamera& camera() const { return camera_; }
 
  private:
+  friend class fusion_detail::RefractiveProjector;
   double TableSine(double x, double q_norm) const;
 
   const RefractiveCamera& camera_;
@@ -34,8 +38,9 @@ class RefractiveModel final : public ProjectiveModel {
   double s_max_ = 1;  // largest air-angle sine the image sees (plus a margin)
   // Table over x = (g + t) / (w + g + t) in [0, 1] and q_norm = (rho / w) / q_max(x) in [0, 1].
   int nx_ = 0, nq_ = 0;
-  std::vector<double> q_max_;  // per x knot
-  std::vector<double> sine_;   // nx_ * nq_
+  std::vector<double> q_max_;            // per x knot
+  std::vector<double> sine_;             // nx_ * nq_
+  std::vector<float> q_max_f_, sine_f_;  // the same, rounded to float
 };
 
 }  // namespace aquatof

@@ -88,7 +88,8 @@ class TsdfVolume {
   // trilinearly interpolated TSDF (all 8 voxels observed), within max_distance_m of the ray
   // origin. Unallocated space is crossed in jumps of one block or more (an empty-space distance
   // table), observed space in steps of max(1 voxel, 0.75 * tsdf * truncation), never-observed
-  // 4^3 octants of allocated blocks in one step, other unobserved voxels in 1-voxel steps. The
+  // 4^3 octants and 2^3 bricks of allocated blocks in one step each, other unobserved voxels in
+  // 1-voxel steps. The
   // bracket is refined by up to two false-position steps (when longer than 1.5 voxels or clamped at
   // an end) and a final linear interpolation. Normals: central differences one voxel apart of the
   // interpolated TSDF (one-sided at the edge of the observed region). Negative regions thinner than
@@ -132,12 +133,16 @@ class TsdfVolume {
   struct Block {
     float tsdf[kBlockVoxels];
     float weight[kBlockVoxels];
-    // Bit o set once a voxel of octant o (4^3 voxels; o = x / 4 + 2 (y / 4) + 4 (z / 4) in the
-    // block) has been observed: the raycaster crosses unobserved octants in one step.
-    std::uint8_t observed_octants;
+    // Bit b set once a voxel of brick b (2^3 voxels; b = x / 2 + 4 (y / 2) + 16 (z / 2) in the
+    // block) has been observed: the raycaster crosses unobserved octants (4^3 voxels: 8 bricks)
+    // and bricks in one step.
+    std::uint64_t observed_bricks;
   };
   static int LocalIndex(int x, int y, int z) { return ((z & 7) * 8 + (y & 7)) * 8 + (x & 7); }
   static int Octant(int x, int y, int z) { return ((x >> 2) & 1) | ((y >> 1) & 2) | (z & 4); }
+  static int Brick(int x, int y, int z) {
+    return ((x >> 1) & 3) | (((y >> 1) & 3) << 2) | (((z >> 1) & 3) << 4);
+  }
   std::size_t BlockIndex(int bx, int by, int bz) const {
     return (static_cast<std::size_t>(bz) * blocks_per_side_ + by) * blocks_per_side_ + bx;
   }
