@@ -1,6 +1,4 @@
-// aquatof render SCENE --out DIR, and aquatof demo (the built-in pool-wall scene).
-#include <aquatof_demo_scene.h>
-
+// aquatof render SCENE --out DIR.
 #include <cstdio>
 #include <optional>
 
@@ -69,38 +67,7 @@ class RenderCommand : public Command {
   std::optional<std::uint64_t> seed_;
 };
 
-class DemoCommand : public Command {
- public:
-  CLI::App* Add(CLI::App& app, int* threads) override {
-    CLI::App* sub =
-        app.add_subcommand("demo", "render the built-in pool-wall scan and summarise it");
-    sub->add_option("--out", out_, "output directory (default out/demo)");
-    sub->add_option("--frames", frames_, "number of frames")->check(CLI::Range(1, 1000000));
-    AddThreadsOption(sub, threads);
-    sub->add_flag("--force", job_.force, "replace an existing output directory");
-    return sub;
-  }
-  int Run() override {
-    job_.scene_file = "scenes/pool_wall.yaml (built in)";
-    job_.out = out_;
-    job_.frames = frames_;
-    const Scene scene = ParseScene(kDemoSceneYaml, "scenes/pool_wall.yaml (built in)", ".", {});
-    const RenderSummary s = RenderDataset(scene, job_, ProgressPrinter("demo"));
-    std::printf(
-        "aquatof demo: a hand-held scan of a tiled pool wall 0.5 m away, under water "
-        "(Kinect v2, 2 mm air gap, 3 mm Perspex, fresh water at 20 C)\n");
-    PrintRenderSummary(s);
-    return kExitOk;
-  }
-
- private:
-  RenderJob job_;
-  std::string out_ = "out/demo";
-  std::optional<int> frames_;
-};
-
 }  // namespace
 }  // namespace aquatof::cli
 
 AQUATOF_REGISTER_COMMAND(10, aquatof::cli::RenderCommand)
-AQUATOF_REGISTER_COMMAND(90, aquatof::cli::DemoCommand)

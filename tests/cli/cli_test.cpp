@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -469,13 +470,42 @@ TEST_F(Cli, SeedChangesTheNoise) {
   EXPECT_FALSE(ReadText(a / "depth" / "000000.png") == ReadText(b / "depth" / "000000.png"));
 }
 
-TEST_F(Cli, DemoRendersAndSummarises) {
-  const RunResult r = Aquatof("demo --out '" + out().string() + "' --frames 1");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("valid pixels"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("centre pixel"), std::string::npos) << r.out;
-  EXPECT_TRUE(fs::is_regular_file(out() / "dataset.json"));
-  EXPECT_TRUE(fs::is_regular_file(out() / "depth" / "000000.png"));
+// The demo is experiment E2 at demo size (issue 4): the table of the stages, the results and
+// figures where it says. Oracle: the demo's contract, and the physics of the stages: the raw
+// pipeline keeps the water's ~1.34x range scale (tens of mm of bias at 0.5 m), exact removes it.
+TEST_F(Cli, DemoRunsTheStagesAndPrintsTheTable) {
+  const RunResult r = Aquatof("demo --out '" + out().string() + "' --frames 3");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("pipeline  flatness_mm  mean_abs_mm"), std::string::npos) << r.out;
+  for (const char* p : {"raw", "calib", "median", "thesis", "exact"})
+    EXPECT_NE(r.out.find(std::string("\n  ") + p + " "), std::string::npos) << p << "\n" << r.out;
+  EXPECT_NE(r.out.find("figures:"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_regular_file(out() / "figures" / "e2_stages.png"));
+  EXPECT_TRUE(fs::is_regular_file(out() / "README.md"));
+  std::map<std::string, double> mean_abs;
+  const std::vector<std::string> rows = DataLines(ReadText(out() / "summary.csv"));
+  ASSERT_EQ(rows.size(), 6u);
+  std::vector<std::string> header;
+  {
+    std::istringstream h(rows[0]);
+    for (std::string c; std::getline(h, c, ',');) header.push_back(c);
+  }
+  const auto col = static_cast<std::size_t>(std::find(header.begin(), header.end(), "mean_abs_m") -
+                                            header.begin());
+  ASSERT_LT(col, header.size());
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    std::vector<std::string> f;
+    std::istringstream line(rows[i]);
+    for (std::string c; std::getline(line, c, ',');) f.push_back(c);
+    ASSERT_GT(f.size(), col);
+    mean_abs[f[1]] = std::stod(f[col]);
+  }
+  EXPECT_GT(mean_abs["raw"], 0.03);
+  EXPECT_LT(mean_abs["exact"], 0.01);
+  // Again without --force: bad input, nothing changed.
+  const RunResult again = Aquatof("demo --out '" + out().string() + "' --frames 3");
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.err.find("--force"), std::string::npos) << again.err;
 }
 
 }  // namespace

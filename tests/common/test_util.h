@@ -2,12 +2,15 @@
 // Helpers shared by every test module: a per-test temporary directory, whole-file writes,
 // directory listings, and the message of an expected InputError.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -80,6 +83,30 @@ inline std::string ErrorOf(const std::function<void()>& f) {
     return e.what();
   }
   return "no error";
+}
+
+// The result of a shell command: its exit code (-1 if it did not exit normally) and output.
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+// Runs `command` through the shell, stdout and stderr captured in files under `log_dir`.
+inline CommandResult RunCommand(const std::string& command, const std::filesystem::path& log_dir) {
+  std::filesystem::create_directories(log_dir);
+  const std::filesystem::path out_file = log_dir / "stdout.txt", err_file = log_dir / "stderr.txt";
+  const std::string full = command + " >'" + out_file.string() + "' 2>'" + err_file.string() + "'";
+  const int status = std::system(full.c_str());
+  CommandResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  auto slurp = [](const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  r.out = slurp(out_file);
+  r.err = slurp(err_file);
+  return r;
 }
 
 }  // namespace aquatof::testing

@@ -1,0 +1,124 @@
+// aquatof sweep EXPERIMENT.yaml: run an experiment's cells (local backend), or one cell (--cell),
+// or only collect the finished cells (--collect). experiments/README.md documents the format.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+
+#include "aquatof/core/error.h"
+#include "aquatof/experiments/slurm.h"
+#include "aquatof/experiments/sweep.h"
+#include "command.h"
+
+namespace aquatof::cli {
+namespace {
+
+std::filesystem::path SelfExecutable(const char* fallback) {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::filesystem::absolute(fallback) : self;
+}
+
+class SweepCommand : public Command {
+ public:
+  CLI::App* Add(CLI::App& app, int* threads) override {
+    threads_ = threads;
+    CLI::App* sub = app.add_subcommand(
+        "sweep", "run an experiment (experiments/*.yaml): its cells, then summary and figures");
+    sub->add_option("experiment", file_, "experiment file (YAML)")->required();
+    sub->add_option("--out", out_, "results directory (default results/NAME)");
+    sub->add_option("--jobs", jobs_, "cells run at a time (local backend; default 1)")
+        ->check(CLI::Range(1, 256));
+    sub->add_option("--backend", backend_, "local (this machine) or slurm (a job array)")
+        ->check(CLI::IsMember({"local", "slurm"}));
+    sub->add_option("--partition", slurm_.partition, "Slurm partition (default: the cluster's)");
+    sub->add_option("--account", slurm_.account, "Slurm account");
+    sub->add_option("--sbatch-arg", slurm_.sbatch_args, "extra sbatch argument (repeatable)");
+    sub->add_flag("--no-wait", no_wait_, "slurm: submit and return; collect later with --collect");
+    sub->add_option("--cell", cell_, "run only this cell, in this process (what the runner spawns)")
+        ->check(CLI::NonNegativeNumber);
+    sub->add_option("--set", overrides_, "override an experiment key: key.path=value");
+    sub->add_flag("--collect", collect_only_,
+                  "only merge the finished cells into summary.csv, README.md and figures/");
+    sub->add_flag("--force", force_, "re-run finished cells too");
+    sub->add_option("--source-dir", source_dir_,
+                    "source tree with plots/ (default: the experiment file's parent directory)");
+    AddThreadsOption(sub, threads);
+    return sub;
+  }
+
+  int Run() override {
+    const Experiment e = LoadExperiment(file_, overrides_);
+    const std::filesystem::path results =
+        out_.empty() ? std::filesystem::path("results") / e.name : std::filesystem::path(out_);
+    const std::filesystem::path source =
+        source_dir_.empty() ? std::filesystem::absolute(file_).parent_path().parent_path()
+                            : std::filesystem::path(source_dir_);
+    if (cell_) {
+      RunCell(e, static_cast<std::size_t>(*cell_), results);
+      std::printf("aquatof sweep: %s cell %d done (%s)\n", e.name.c_str(), *cell_,
+                  CellDir(results, static_cast<std::size_t>(*cell_)).string().c_str());
+      return kExitOk;
+    }
+    if (!collect_only_) {
+      SweepOptions o;
+      o.results_dir = results;
+      o.jobs = jobs_;
+      o.threads_per_cell = *threads_;
+      o.executable = SelfExecutable("aquatof");
+      o.overrides = overrides_;
+      o.force = force_;
+      const bool tty = isatty(fileno(stderr));
+      auto progress = [tty](const std::string& line) {
+        std::fprintf(stderr, tty ? "\r%s\033[K" : "%s\n", line.c_str());
+      };
+      SweepReport r;
+      if (backend_ == "slurm") {
+        slurm_.sweep = o;
+        slurm_.wait = !no_wait_;
+        r = RunSlurmSweep(e, slurm_, progress);
+        if (no_wait_) {
+          std::printf("aquatof sweep: %s: submitted to Slurm; collect with --collect\n",
+                      e.name.c_str());
+          return kExitOk;
+        }
+      } else {
+        r = RunLocalSweep(e, o, progress);
+      }
+      if (tty) std::fprintf(stderr, "\n");
+      std::printf(
+          "aquatof sweep: %s: %zu cells: %zu run, %zu finished before, %zu failed (%.1f s)\n",
+          e.name.c_str(), r.cells, r.done, r.skipped, r.failed, r.seconds);
+      for (const std::string& f : r.failures) std::printf("  failed: %s\n", f.c_str());
+      Collect(e, results, source);
+      std::printf("%s", ReconstructionTable(e, results).c_str());
+      PrintWhere(results);
+      return r.failed ? kExitRuntime : kExitOk;
+    }
+    Collect(e, results, source);
+    PrintWhere(results);
+    return kExitOk;
+  }
+
+ private:
+  static void PrintWhere(const std::filesystem::path& results) {
+    std::printf("  results:  %s/ (summary.csv, README.md, figures/, cells/)\n",
+                results.string().c_str());
+  }
+
+  int* threads_ = nullptr;
+  std::string file_, out_, source_dir_;
+  int jobs_ = 1;
+  std::string backend_ = "local";
+  SlurmOptions slurm_;
+  bool no_wait_ = false;
+  std::optional<int> cell_;
+  std::vector<std::string> overrides_;
+  bool collect_only_ = false, force_ = false;
+};
+
+}  // namespace
+}  // namespace aquatof::cli
+
+AQUATOF_REGISTER_COMMAND(40, aquatof::cli::SweepCommand)

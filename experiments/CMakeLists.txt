@@ -1,0 +1,11 @@
+# aquatof_experiments: the sweep runner of experiments/*.yaml (issue 4).
+file(GLOB AQUATOF_EXPERIMENTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(TARGET aquatof_score)
+  add_library(aquatof_experiments ${AQUATOF_EXPERIMENTS_SOURCES})
+  target_include_directories(aquatof_experiments PUBLIC include)
+  target_link_libraries(aquatof_experiments
+    PUBLIC aquatof_core
+    PRIVATE aquatof_recon aquatof_sim aquatof_calibration aquatof_score TBB::tbb nlohmann_json::nlohmann_json)
+  add_dependencies(aquatof_experiments aquatof_git_revision)
+  aquatof_target_warnings(aquatof_experiments)
+endif()

@@ -1,0 +1,259 @@
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <unordered_set>
+
+#include "aquatof/calibration/pinhole.h"
+#include "aquatof/core/calibration_file.h"
+#include "aquatof/core/dataset.h"
+#include "aquatof/core/error.h"
+#include "aquatof/core/fs.h"
+#include "aquatof/core/image_io.h"
+#include "aquatof/core/mesh.h"
+#include "aquatof/core/refractive_camera.h"
+#include "aquatof/experiments/sweep.h"
+#include "aquatof/recon/pipeline.h"
+#include "aquatof/score/score.h"
+#include "aquatof/sim/builtin_assets.h"
+#include "aquatof/sim/dataset_writer.h"
+
+namespace aquatof {
+namespace {
+
+using nlohmann::json;
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Frame statistics over the dataset: the whole image and a centre patch.
+json FrameStatistics(const Dataset& d, int patch) {
+  const int w = d.intrinsics.width_px, h = d.intrinsics.height_px;
+  const int u0 = w / 2 - patch / 2, v0 = h / 2 - patch / 2;
+  std::vector<double> sum(static_cast<std::size_t>(patch) * patch), sum2(sum.size());
+  std::vector<int> count(sum.size());
+  double valid = 0, total = 0, centre_valid = 0, centre_total = 0, z = 0, tz = 0, tr = 0;
+  int truth_count = 0, truth_valid = 0;
+  for (const DatasetFrame& f : d.frames) {
+    const ExrImage exr = ReadExr(f.exr);
+    const ExrChannel* depth = exr.Find("depth");
+    const ExrChannel* tx = exr.Find("true_x");
+    const ExrChannel* ty = exr.Find("true_y");
+    const ExrChannel* tzc = exr.Find("true_z");
+    if (!depth || !tx || !ty || !tzc) throw InputError(f.exr.string(), 0, "", "missing channels");
+    for (std::size_t i = 0; i < depth->pixels.size(); ++i) valid += depth->pixels[i] > 0;
+    total += static_cast<double>(depth->pixels.size());
+    for (int j = 0; j < patch; ++j)
+      for (int i = 0; i < patch; ++i) {
+        const std::size_t p = static_cast<std::size_t>(v0 + j) * w + (u0 + i);
+        const double dz = static_cast<double>(depth->pixels[p]);
+        ++centre_total;
+        if (tzc->pixels[p] > 0) {
+          tz += static_cast<double>(tzc->pixels[p]);
+          tr += Eigen::Vector3d(tx->pixels[p], ty->pixels[p], tzc->pixels[p]).norm();
+          ++truth_count;
+          truth_valid += dz > 0;
+        }
+        if (dz > 0) {
+          ++centre_valid;
+          z += dz;
+          const std::size_t k = static_cast<std::size_t>(j * patch + i);
+          sum[k] += dz;
+          sum2[k] += dz * dz;
+          ++count[k];
+        }
+      }
+  }
+  double sd = 0;
+  int sd_n = 0;
+  for (std::size_t k = 0; k < sum.size(); ++k) {
+    if (count[k] < 2) continue;
+    const double m = sum[k] / count[k];
+    sd += std::sqrt(std::max(0.0, sum2[k] / count[k] - m * m));
+    ++sd_n;
+  }
+  json j = {{"count", d.frames.size()},
+            {"valid_fraction", valid / total},
+            {"centre_patch_px", patch},
+            {"centre_valid_fraction", centre_valid / centre_total},
+            {"centre_hit_valid_fraction",
+             truth_count ? static_cast<double>(truth_valid) / truth_count : 0.0},
+            {"centre_reported_z_m", centre_valid > 0 ? z / centre_valid : 0.0},
+            {"centre_true_z_m", truth_count ? tz / truth_count : 0.0},
+            {"centre_true_range_m", truth_count ? tr / truth_count : 0.0}};
+  j["centre_temporal_std_m"] = sd_n ? sd / sd_n : 0.0;
+  (void)h;
+  return j;
+}
+
+// The truth surface the camera saw: the true hit point of every `stride`-th pixel of every
+// frame (EXR true_x/y/z, whether or not the sensor returned depth there), in the world frame,
+// one point per `voxel_m` cube (the first in frame and pixel order), so that overlapping frames do
+// not weigh more. Completeness against these points measures what was reconstructed of what
+// was in view, not of a truth mesh that may extend far beyond it.
+TriangleMesh ObservedTruthPoints(const Dataset& d, int stride, double voxel_m) {
+  TriangleMesh points;
+  std::unordered_set<std::uint64_t> seen;
+  for (const DatasetFrame& f : d.frames) {
+    if (!f.world_from_camera) continue;
+    const ExrImage exr = ReadExr(f.exr);
+    const ExrChannel* tx = exr.Find("true_x");
+    const ExrChannel* ty = exr.Find("true_y");
+    const ExrChannel* tz = exr.Find("true_z");
+    if (!tx || !ty || !tz) throw InputError(f.exr.string(), 0, "", "missing true_x/y/z channels");
+    const int w = d.intrinsics.width_px, h = d.intrinsics.height_px;
+    for (int v = stride / 2; v < h; v += stride)
+      for (int u = stride / 2; u < w; u += stride) {
+        const std::size_t p =
+            static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+        if (!(tz->pixels[p] > 0)) continue;
+        const Eigen::Vector3d world =
+            *f.world_from_camera * Eigen::Vector3d(tx->pixels[p], ty->pixels[p], tz->pixels[p]);
+        const Eigen::Vector3d cell = (world / voxel_m).array().floor();
+        const auto key =
+            (static_cast<std::uint64_t>(static_cast<std::int64_t>(cell.x()) & 0x1fffff) << 42) |
+            (static_cast<std::uint64_t>(static_cast<std::int64_t>(cell.y()) & 0x1fffff) << 21) |
+            (static_cast<std::uint64_t>(static_cast<std::int64_t>(cell.z()) & 0x1fffff));
+        if (seen.insert(key).second) points.vertices.push_back(world);
+      }
+  }
+  return points;
+}
+
+}  // namespace
+
+std::filesystem::path CellDir(const std::filesystem::path& results_dir, std::size_t index) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "cell_%04zu", index);
+  return results_dir / "cells" / name;
+}
+
+bool CellDone(const std::filesystem::path& results_dir, std::size_t index) {
+  return std::filesystem::exists(CellDir(results_dir, index) / "cell.json");
+}
+
+void RunCell(const Experiment& e, std::size_t index, const std::filesystem::path& results_dir) {
+  if (index >= e.num_cells())
+    throw InputError("--cell", 0, "",
+                     "cell " + std::to_string(index) + " does not exist (the experiment has " +
+                         std::to_string(e.num_cells()) + ")");
+  const std::filesystem::path dir = CellDir(results_dir, index);
+  std::filesystem::create_directories(dir);
+  json cell = {{"format", "aquatof-cell/1"}, {"experiment", e.name}, {"cell", index}};
+  json params = json::object();
+  for (const auto& [k, v] : e.CellParameters(index)) params[k] = v;
+  cell["parameters"] = params;
+  const std::vector<std::string> overrides = e.CellOverrides(index);
+  cell["overrides"] = overrides;
+  cell["seed"] = e.CellSeed(index);
+  cell["recon_overrides"] = e.CellReconOverrides(index);
+  json timing = json::object();
+
+  auto t0 = std::chrono::steady_clock::now();
+  RenderJob render;
+  render.scene_file = e.scene;
+  render.overrides = overrides;
+  render.out = dir / "dataset";
+  render.force = true;
+  render.ideal = e.ideal;
+  if (e.frames > 0) render.frames = e.frames;
+  RenderDataset(render);
+  timing["render"] = Seconds(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  const Dataset dataset = ReadDataset(render.out);
+  cell["frames"] = FrameStatistics(dataset, e.patch_px);
+  timing["measure"] = Seconds(t0);
+
+  json pipelines = json::object();
+  double t_recon = 0, t_score = 0;
+  if (!e.pipelines.empty()) {
+    const TriangleMesh truth = ReadPly(dataset.truth_ply);
+    const TriangleMesh observed = ObservedTruthPoints(dataset, 4, 0.002);
+    std::filesystem::path pinhole_calib;
+    for (const std::string& p : e.pipelines) {
+      ReconstructJob job;
+      job.dataset = render.out;
+      job.pipeline = p;
+      job.out = dir / ("recon_" + p);
+      job.force = true;
+      job.overrides = e.CellReconOverrides(index);
+      if (p == "calib" || p == "median" || p == "thesis") {
+        if (pinhole_calib.empty()) {
+          // The thesis's calibration: a pinhole fitted in the water to board corners at the
+          // working distance (exact corners through the dataset's own camera and housing).
+          const RefractiveCamera camera(dataset.intrinsics, dataset.MakePort());
+          const Calibration c = CalibratePinhole(
+              SyntheticBoardViews(camera, CheckerboardInnerCorners(),
+                                  CalibrationBoardPoses(e.pinhole_calibration_distance_m, 25, 20)),
+              dataset.intrinsics.width_px, dataset.intrinsics.height_px, {});
+          pinhole_calib = dir / "pinhole_calibration.json";
+          WriteCalibration(pinhole_calib, c, true);
+        }
+        job.calib = pinhole_calib;
+      }
+      auto tr = std::chrono::steady_clock::now();
+      const ReconstructSummary s = Reconstruct(job);
+      t_recon += Seconds(tr);
+      tr = std::chrono::steady_clock::now();
+      ScoreOptions so;
+      so.tau_m = e.score_tau_m;
+      so.align = e.score_align == "icp" ? ScoreOptions::Align::kIcp : ScoreOptions::Align::kNone;
+      const TriangleMesh recon_mesh = ReadPly(job.out / "mesh.ply");
+      const ScoreResult score = Score(recon_mesh, truth, so);
+      // With known poses the absolute error includes the bias; the thesis's protocol aligns
+      // first (CloudCompare ICP), which leaves the shape error: both are reported, and the
+      // aligned heat map is the analogue of the thesis's Fig. 4.12.
+      json aligned_json = nullptr;
+      if (so.align == ScoreOptions::Align::kNone && !recon_mesh.vertices.empty()) {
+        ScoreOptions ao = so;
+        ao.align = ScoreOptions::Align::kIcp;
+        const ScoreResult aligned = Score(recon_mesh, truth, ao);
+        aligned_json = json::parse(ScoreJson(aligned));
+        TriangleMesh moved = recon_mesh;
+        for (Eigen::Vector3d& v : moved.vertices)
+          v = aligned.transform.topLeftCorner<3, 3>() * v +
+              aligned.transform.topRightCorner<3, 1>();
+        WriteHeatmapPly(job.out / "heatmap_aligned.ply", moved, aligned.signed_distances);
+      }
+      WriteHistogramCsv(job.out / "histogram.csv", score.signed_distances, 0.0005, 0.15);
+      TriangleMesh mesh = recon_mesh;
+      for (Eigen::Vector3d& v : mesh.vertices)
+        v = score.transform.topLeftCorner<3, 3>() * v + score.transform.topRightCorner<3, 1>();
+      WriteHeatmapPly(job.out / "heatmap.ply", mesh, score.signed_distances);
+      // Completeness of what was in view: the observed truth points within tau of the (aligned)
+      // reconstruction, i.e. the precision of those points scored against the mesh.
+      json observed_json = nullptr;
+      if (!observed.vertices.empty() && !mesh.triangles.empty()) {
+        ScoreOptions oo = so;
+        oo.align = ScoreOptions::Align::kNone;
+        oo.truth_samples = 1;
+        const ScoreResult visible = Score(observed, mesh, oo);
+        const double c = visible.precision, pr = score.precision;
+        observed_json = {{"points", observed.vertices.size()},
+                         {"completeness", c},
+                         {"fscore", pr + c > 0 ? 2 * pr * c / (pr + c) : 0.0}};
+      }
+      t_score += Seconds(tr);
+      pipelines[p] = {{"score", json::parse(ScoreJson(score))},
+                      {"observed", observed_json},
+                      {"score_aligned", aligned_json},
+                      {"recon",
+                       {{"frames", s.frames},
+                        {"tracked", s.tracked},
+                        {"resets", s.resets},
+                        {"mesh_triangles", s.mesh_triangles},
+                        {"frames_per_s", s.frames_per_second}}}};
+    }
+  }
+  timing["reconstruct"] = t_recon;
+  timing["score"] = t_score;
+  cell["pipelines"] = pipelines;
+  cell["timing_s"] = timing;
+  cell["status"] = "ok";
+  if (!e.keep_datasets) std::filesystem::remove_all(render.out);
+  WriteFileAtomic(dir / "cell.json", cell.dump(2) + "\n", true);
+}
+
+}  // namespace aquatof

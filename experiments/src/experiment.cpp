@@ -1,0 +1,191 @@
+#include <aquatof_git_revision.h>
+
+#include <sstream>
+
+#include "aquatof/core/config.h"
+#include "aquatof/core/error.h"
+#include "aquatof/core/fs.h"
+#include "aquatof/core/rng.h"
+#include "aquatof/experiments/sweep.h"
+#include "aquatof/recon/pipeline.h"
+#include "aquatof/sim/snapshot.h"
+
+namespace aquatof {
+
+std::size_t Experiment::num_cells() const {
+  std::size_t n = 1;
+  for (const GridAxis& a : grid) n *= a.values.size();
+  return n;
+}
+
+std::vector<std::size_t> Experiment::CellPick(std::size_t index) const {
+  std::size_t rest = index;
+  std::vector<std::size_t> pick(grid.size());
+  for (std::size_t k = grid.size(); k-- > 0;) {
+    pick[k] = rest % grid[k].values.size();
+    rest /= grid[k].values.size();
+  }
+  return pick;
+}
+
+std::vector<std::string> Experiment::CellReconOverrides(std::size_t index) const {
+  std::vector<std::string> out = recon_set;
+  const std::vector<std::size_t> pick = CellPick(index);
+  for (std::size_t k = 0; k < grid.size(); ++k)
+    for (const std::string& key : grid[k].recon_keys)
+      out.push_back(key + "=" + grid[k].values[pick[k]]);
+  return out;
+}
+
+std::vector<std::string> Experiment::CellOverrides(std::size_t index) const {
+  std::vector<std::string> out = set;
+  const std::vector<std::size_t> pick = CellPick(index);
+  for (std::size_t k = 0; k < grid.size(); ++k)
+    out.push_back(grid[k].key + "=" + grid[k].values[pick[k]]);
+  out.push_back("render.seed=" + std::to_string(CellSeed(index)));
+  return out;
+}
+
+std::vector<std::pair<std::string, std::string>> Experiment::CellParameters(
+    std::size_t index) const {
+  std::vector<std::pair<std::string, std::string>> out;
+  const std::vector<std::size_t> pick = CellPick(index);
+  for (std::size_t k = 0; k < grid.size(); ++k)
+    out.emplace_back(grid[k].name, grid[k].labels[pick[k]]);
+  return out;
+}
+
+std::uint64_t Experiment::CellSeed(std::size_t index) const {
+  // In [0, 1e9) so it is a valid render.seed; distinct per cell and per experiment seed.
+  return HashCounters(seed, index, 0x5eedULL) % 1000000000ULL;
+}
+
+Experiment LoadExperiment(const std::filesystem::path& file,
+                          const std::vector<std::string>& overrides) {
+  if (!std::filesystem::exists(file))
+    throw InputError(file.string(), 0, "", "experiment file not found");
+  ConfigDocument doc = ConfigDocument::Load(file.string());
+  doc.ApplyOverrides(overrides);
+  ConfigNode root = doc.Root();
+  Experiment e;
+  e.file = file;
+  const ConfigNode format = root.Child("format");
+  if (format.AsString() != kExperimentFormat)
+    format.Fail(std::string("unsupported format (expected ") + kExperimentFormat + ")");
+  e.name = root.Child("name").AsString();
+  for (char c : e.name)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-'))
+      root.Child("name").Fail("use letters, digits, '_' and '-' only");
+  e.title = root.GetString("title", e.name);
+  e.description = root.GetString("description", "");
+  const ConfigNode scene = root.Child("scene");
+  std::filesystem::path sp = scene.AsString();
+  if (sp.is_relative()) sp = file.parent_path() / sp;
+  if (!std::filesystem::is_regular_file(sp)) scene.Fail("scene file not found: " + sp.string());
+  e.scene = std::filesystem::weakly_canonical(sp);
+  e.seed = static_cast<std::uint64_t>(root.GetIntIn("seed", 1, 0, 2147483647));
+  if (auto s = root.Optional("set")) {
+    for (const ConfigNode& item : s->Elements()) {
+      const std::string text = item.AsString();
+      if (text.find('=') == std::string::npos) item.Fail("expected key.path=value");
+      e.set.push_back(text);
+    }
+  }
+  if (auto r = root.Optional("render")) {
+    e.frames = static_cast<int>(r->GetIntIn("frames", 0, 0, 100000));
+    e.ideal = r->GetBool("ideal", false);
+  }
+  if (auto g = root.Optional("grid")) {
+    for (const ConfigNode& axis : g->Elements()) {
+      GridAxis a;
+      a.key = axis.Child("key").AsString();
+      a.name = axis.GetString("name", a.key);
+      const ConfigNode values = axis.Child("values");
+      for (const ConfigNode& v : values.Elements()) a.values.push_back(v.AsYamlFlow());
+      if (a.values.empty()) values.Fail("needs at least one value");
+      if (auto labels = axis.Optional("labels")) {
+        for (const ConfigNode& l : labels->Elements()) a.labels.push_back(l.AsYamlFlow());
+        if (a.labels.size() != a.values.size()) labels->Fail("needs one label per value");
+      } else {
+        a.labels = a.values;
+      }
+      if (auto rk = axis.Optional("recon_keys"))
+        for (const ConfigNode& k : rk->Elements()) a.recon_keys.push_back(k.AsString());
+      e.grid.push_back(a);
+    }
+  }
+  if (e.num_cells() > 100000) root.Child("grid").Fail("more than 100000 cells");
+  if (auto m = root.Optional("measure")) {
+    e.patch_px = static_cast<int>(m->GetIntIn("patch_px", e.patch_px, 1, 424));
+    if (auto r = m->Optional("reconstruct")) {
+      const ConfigNode p = r->Child("pipelines");
+      for (const ConfigNode& name : p.Elements()) {
+        const std::string n = name.AsString();
+        const auto& all = PipelineNames();
+        if (std::find(all.begin(), all.end(), n) == all.end())
+          name.Fail("unknown pipeline (raw, calib, median, thesis, exact)");
+        e.pipelines.push_back(n);
+      }
+      if (auto s = r->Optional("set"))
+        for (const ConfigNode& item : s->Elements()) e.recon_set.push_back(item.AsString());
+      e.pinhole_calibration_distance_m = r->GetDoubleIn("pinhole_calibration_distance_m",
+                                                        e.pinhole_calibration_distance_m, 0.1, 5.0);
+    }
+    if (auto s = m->Optional("score")) {
+      e.score_align = s->GetString("align", e.score_align);
+      if (e.score_align != "none" && e.score_align != "icp")
+        s->Child("align").Fail("expected none or icp");
+      e.score_tau_m = s->GetDoubleIn("tau_m", e.score_tau_m, 1e-5, 1.0);
+    }
+    e.keep_datasets = m->GetBool("keep_datasets", false);
+    e.heatmap_images = m->GetBool("heatmap_images", false);
+    if (m->Has("heatmap_view")) {
+      e.heatmap_view = m->GetString("heatmap_view", e.heatmap_view);
+      try {
+        ViewDirectionFromName(e.heatmap_view);
+      } catch (const InputError&) {
+        m->Child("heatmap_view").Fail("expected front, top, iso or DX,DY,DZ");
+      }
+    }
+  }
+  if (auto p = root.Optional("plots"))
+    for (const ConfigNode& item : p->Elements()) e.plots.push_back(item.AsString());
+  if (auto t = root.Optional("thesis")) {
+    e.thesis_source = t->GetString("source", "");
+    if (auto rows = t->Optional("rows")) {
+      for (const ConfigNode& row : rows->Elements()) {
+        std::vector<std::pair<std::string, std::string>> cells;
+        for (const ConfigNode& c : row.Elements()) {
+          const std::string text = c.AsString();
+          const auto colon = text.find(':');
+          if (colon == std::string::npos) c.Fail("expected 'column: value'");
+          std::string value = text.substr(colon + 1);
+          while (!value.empty() && value.front() == ' ') value.erase(0, 1);
+          cells.emplace_back(text.substr(0, colon), value);
+        }
+        e.thesis_rows.push_back(cells);
+      }
+    }
+  }
+  if (auto s = root.Optional("slurm")) {
+    e.slurm_time = s->GetString("time", e.slurm_time);
+    e.slurm_cpus = static_cast<int>(s->GetIntIn("cpus_per_task", e.slurm_cpus, 1, 256));
+    e.slurm_mem = s->GetString("mem", e.slurm_mem);
+  }
+  e.retries = static_cast<int>(root.GetIntIn("retries", e.retries, 0, 10));
+  doc.RequireAllKeysRead();
+  e.effective_yaml = doc.EffectiveYaml();
+  return e;
+}
+
+void WriteExperimentRecord(const Experiment& e, const std::filesystem::path& results_dir) {
+  std::filesystem::create_directories(results_dir);
+  std::ostringstream rec;
+  rec << "# The effective experiment of this results directory.\n"
+      << "# source: " << e.file.string() << "\n# git_revision: " << AQUATOF_GIT_REVISION
+      << "\n# seed: " << e.seed << "\n"
+      << e.effective_yaml;
+  WriteFileAtomic(results_dir / "experiment.yaml", rec.str(), true);
+}
+
+}  // namespace aquatof

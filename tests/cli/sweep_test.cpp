@@ -1,0 +1,191 @@
+// End-to-end tests of `aquatof sweep` (issue 4, experiments/README.md): cells as child processes,
+// summary.csv, resumption, a failing cell that does not stop the sweep, determinism across --jobs
+// and --threads, and the bad-input contract. Oracles: the experiment's own grid (the true
+// distance of each cell is the pose it sets), the group index of water (reported / true Z near
+// 1.34, physics.md), the bytes of another run, and the contracts of experiments/README.md.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/test_util.h"
+
+namespace aquatof {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::CommandResult;
+using testing::WriteText;
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream s(text);
+  for (std::string line; std::getline(s, line);) out.push_back(line);
+  return out;
+}
+
+// A bare wall facing the static camera under water, one frame per cell.
+constexpr const char* kScene =
+    "format: aquatof-scene/1\n"
+    "housing:\n"
+    "  air_gap_m: 0.002\n"
+    "  port: {material: pmma, thickness_m: 0.003}\n"
+    "medium: {kind: water, temperature_c: 20}\n"
+    "objects:\n"
+    "  - asset: builtin:pool_wall\n"
+    "    pose: {translation_m: [0, 0, 0.5]}\n"
+    "camera: {trajectory: static, frames: 1}\n";
+
+std::string Experiment(const std::string& grid_values, const std::string& extra = "") {
+  return "format: aquatof-experiment/1\n"
+         "name: tiny\n"
+         "scene: scene.yaml\n"
+         "seed: 7\n"
+         "render: {frames: 1, ideal: true}\n"
+         "grid:\n"
+         "  - key: objects.0.pose.translation_m\n"
+         "    name: distance_m\n"
+         "    values: " +
+         grid_values +
+         "\n"
+         "measure: {patch_px: 11}\n" +
+         extra;
+}
+
+class Sweep : public ::testing::Test {
+ protected:
+  void SetUp() override { WriteText(dir() / "scene.yaml", kScene); }
+  const fs::path& dir() const { return temp_.path(); }
+  fs::path WriteExperiment(const std::string& text) {
+    WriteText(dir() / "exp.yaml", text);
+    return dir() / "exp.yaml";
+  }
+  CommandResult Run(const std::string& args) {
+    return testing::RunCommand(std::string("'") + AQUATOF_BINARY + "' sweep '" +
+                                   (dir() / "exp.yaml").string() + "' " + args,
+                               dir() / "logs");
+  }
+  fs::path Results() const { return dir() / "results"; }
+  std::string ResultsArg() const { return "--out '" + Results().string() + "'"; }
+
+ private:
+  testing::TempDir temp_;
+};
+
+TEST_F(Sweep, RunsEveryCellAndCollectsTheSummary) {
+  WriteExperiment(Experiment("[[0, 0, 0.45], [0, 0, 0.55]]\n    labels: [0.45, 0.55]"));
+  const CommandResult r = Run(ResultsArg() + " --jobs 2");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.err.find("2/2 cells"), std::string::npos) << r.err;  // the progress line
+  const std::vector<std::string> rows = Lines(Slurp(Results() / "summary.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].rfind("cell,distance_m,valid_fraction,", 0), 0u) << rows[0];
+  for (std::size_t i = 0; i < 2; ++i) {
+    const nlohmann::json cell = nlohmann::json::parse(
+        Slurp(Results() / "cells" / ("cell_000" + std::to_string(i)) / "cell.json"));
+    const double truth = i == 0 ? 0.45 : 0.55;
+    const nlohmann::json& f = cell.at("frames");
+    EXPECT_NEAR(f.at("centre_true_z_m").get<double>(), truth, 1e-6);
+    // The Kinect reports the water path as if it were air: about 1.34 x (physics.md).
+    const double ratio = f.at("centre_reported_z_m").get<double>() / truth;
+    EXPECT_GT(ratio, 1.30);
+    EXPECT_LT(ratio, 1.38);
+    EXPECT_EQ(f.at("centre_valid_fraction").get<double>(), 1.0);
+    EXPECT_FALSE(fs::exists(Results() / "cells" / ("cell_000" + std::to_string(i)) / "dataset"))
+        << "datasets are removed unless measure.keep_datasets";
+  }
+  // The record of what ran.
+  const std::string record = Slurp(Results() / "experiment.yaml");
+  EXPECT_NE(record.find("git_revision"), std::string::npos);
+  EXPECT_NE(record.find("seed: 7"), std::string::npos);
+  EXPECT_NE(Slurp(Results() / "README.md").find("| cell | distance_m |"), std::string::npos);
+}
+
+TEST_F(Sweep, ResumesSkippingFinishedCells) {
+  WriteExperiment(Experiment("[[0, 0, 0.45], [0, 0, 0.5]]"));
+  ASSERT_EQ(Run(ResultsArg()).exit_code, 0);
+  const fs::path done = Results() / "cells" / "cell_0000" / "cell.json";
+  const auto stamp = fs::last_write_time(done);
+  CommandResult r = Run(ResultsArg());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("0 run, 2 finished before"), std::string::npos) << r.out;
+  EXPECT_EQ(fs::last_write_time(done), stamp);
+  fs::remove(Results() / "cells" / "cell_0001" / "cell.json");
+  r = Run(ResultsArg());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("1 run, 1 finished before"), std::string::npos) << r.out;
+  r = Run(ResultsArg() + " --force");
+  EXPECT_NE(r.out.find("2 run, 0 finished before"), std::string::npos) << r.out;
+}
+
+TEST_F(Sweep, AFailingCellIsReportedAndDoesNotStopTheOthers) {
+  // Cell 1 names an asset that does not exist: its child process exits 2.
+  WriteExperiment(
+      "format: aquatof-experiment/1\nname: tiny\nscene: scene.yaml\nretries: 0\n"
+      "render: {frames: 1, ideal: true}\n"
+      "grid:\n  - key: objects.0.asset\n    name: object\n"
+      "    values: [builtin:pool_wall, builtin:no_such_asset, builtin:pool_wall]\n");
+  const CommandResult r = Run(ResultsArg() + " --jobs 2");
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("2 run, 0 finished before, 1 failed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("failed: cell_0001: exit 2"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("no_such_asset"), std::string::npos) << "the log's last line";
+  const nlohmann::json failures = nlohmann::json::parse(Slurp(Results() / "failures.json"));
+  ASSERT_EQ(failures.size(), 1u);
+  const std::vector<std::string> rows = Lines(Slurp(Results() / "summary.csv"));
+  ASSERT_EQ(rows.size(), 3u);  // header, cells 0 and 2
+  EXPECT_EQ(rows[1].rfind("0,", 0), 0u);
+  EXPECT_EQ(rows[2].rfind("2,", 0), 0u);
+  EXPECT_NE(Slurp(Results() / "README.md").find("- cell_0001"), std::string::npos);
+}
+
+TEST_F(Sweep, SummaryBytesDoNotDependOnJobsOrThreads) {
+  // Noise on (not ideal): the cells' seeds decide the bytes, not the scheduling.
+  WriteExperiment(
+      "format: aquatof-experiment/1\nname: tiny\nscene: scene.yaml\nseed: 3\n"
+      "render: {frames: 2}\n"
+      "grid:\n  - key: objects.0.pose.translation_m\n    name: distance_m\n"
+      "    values: [[0, 0, 0.45], [0, 0, 0.6]]\n");
+  ASSERT_EQ(Run("--out '" + (dir() / "a").string() + "' --jobs 2").exit_code, 0);
+  ASSERT_EQ(Run("--out '" + (dir() / "b").string() + "' --jobs 1 --threads 1").exit_code, 0);
+  const std::string a = Slurp(dir() / "a" / "summary.csv");
+  EXPECT_EQ(Lines(a).size(), 3u);
+  EXPECT_EQ(a, Slurp(dir() / "b" / "summary.csv"));
+}
+
+// The bad-input contract: exit 2, one line naming file, line and key; nothing written.
+void ExpectBadInput(const CommandResult& r, const std::string& needle, const fs::path& results) {
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(results)) << "nothing is written on bad input";
+}
+
+TEST_F(Sweep, BadExperimentFilesNameTheKeyAndLine) {
+  WriteExperiment(Experiment("[[0, 0, 0.5]]", "colour: blue\n"));
+  ExpectBadInput(Run(ResultsArg()), "exp.yaml:11: colour: unknown key", Results());
+  WriteExperiment(Experiment("[]"));
+  ExpectBadInput(Run(ResultsArg()), "exp.yaml:9: grid.0.values", Results());
+  WriteExperiment(
+      "format: aquatof-experiment/1\nname: x\nscene: scene.yaml\n"
+      "measure:\n  reconstruct: {pipelines: [raw, magic]}\n");
+  ExpectBadInput(Run(ResultsArg()), "exp.yaml:5: measure.reconstruct.pipelines.1: unknown pipeline",
+                 Results());
+  WriteExperiment(Experiment("[[0, 0, 0.5]]"));
+  ExpectBadInput(Run(ResultsArg() + " --set seed=-4"), "seed", Results());
+  ExpectBadInput(Run(ResultsArg() + " --cell 5"), "cell 5 does not exist", Results());
+}
+
+}  // namespace
+}  // namespace aquatof

@@ -1,0 +1,109 @@
+// Unit tests of the experiment file (experiments/README.md): the grid's cell order, the cells'
+// overrides and seeds, and strict parsing. Oracles: the documented row-major order (last axis
+// fastest), the documented seed range of render.seed, and the file:line:key error contract.
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+
+#include "aquatof/experiments/sweep.h"
+#include "common/test_util.h"
+
+namespace aquatof {
+namespace {
+
+using testing::ErrorOf;
+using testing::WriteText;
+
+class ExperimentFile : public ::testing::Test {
+ protected:
+  void SetUp() override { WriteText(dir() / "scene.yaml", "format: aquatof-scene/1\n"); }
+  std::filesystem::path Write(const std::string& text) {
+    WriteText(dir() / "e.yaml", text);
+    return dir() / "e.yaml";
+  }
+  const std::filesystem::path& dir() const { return temp_.path(); }
+
+ private:
+  testing::TempDir temp_;
+};
+
+constexpr const char* kTwoAxes =
+    "format: aquatof-experiment/1\n"
+    "name: two_axes\n"
+    "scene: scene.yaml\n"
+    "seed: 11\n"
+    "set: [medium.salinity_psu=35]\n"
+    "grid:\n"
+    "  - {key: medium.scattering_per_m, name: b, values: [0, 0.5, 1]}\n"
+    "  - {key: housing.port.thickness_m, name: t, values: [0.002, 0.005], labels: [2, 5]}\n";
+
+TEST_F(ExperimentFile, CellsAreTheGridProductLastAxisFastest) {
+  const Experiment e = LoadExperiment(Write(kTwoAxes), {});
+  ASSERT_EQ(e.num_cells(), 6u);
+  // Cell 3 = (b index 1, t index 1).
+  const auto params = e.CellParameters(3);
+  ASSERT_EQ(params.size(), 2u);
+  EXPECT_EQ(params[0], (std::pair<std::string, std::string>("b", "0.5")));
+  EXPECT_EQ(params[1], (std::pair<std::string, std::string>("t", "5")));
+  const auto o = e.CellOverrides(3);
+  ASSERT_EQ(o.size(), 4u);  // the common set, two axes, the seed
+  EXPECT_EQ(o[0], "medium.salinity_psu=35");
+  EXPECT_EQ(o[1], "medium.scattering_per_m=0.5");
+  EXPECT_EQ(o[2], "housing.port.thickness_m=0.005");
+  EXPECT_EQ(o[3], "render.seed=" + std::to_string(e.CellSeed(3)));
+}
+
+TEST_F(ExperimentFile, CellSeedsAreDistinctDeterministicAndValid) {
+  const Experiment e = LoadExperiment(Write(kTwoAxes), {});
+  std::set<std::uint64_t> seeds;
+  for (std::size_t i = 0; i < e.num_cells(); ++i) {
+    seeds.insert(e.CellSeed(i));
+    EXPECT_LT(e.CellSeed(i), 1000000000u);  // render.seed's range (scenes/README.md)
+    EXPECT_EQ(e.CellSeed(i), LoadExperiment(dir() / "e.yaml", {}).CellSeed(i));
+  }
+  EXPECT_EQ(seeds.size(), e.num_cells());
+  const Experiment other = LoadExperiment(dir() / "e.yaml", {"seed=12"});
+  EXPECT_NE(other.CellSeed(0), e.CellSeed(0));
+}
+
+TEST_F(ExperimentFile, ListValuesReachTheSceneAsYamlFlow) {
+  const Experiment e = LoadExperiment(
+      Write("format: aquatof-experiment/1\nname: x\nscene: scene.yaml\n"
+            "grid:\n  - key: objects.0.pose.translation_m\n    values: [[0, 0, 0.5]]\n"),
+      {});
+  EXPECT_EQ(e.CellOverrides(0)[0], "objects.0.pose.translation_m=[0, 0, 0.5]");
+  EXPECT_EQ(e.CellParameters(0)[0].first, "objects.0.pose.translation_m");  // name defaults
+}
+
+TEST_F(ExperimentFile, StrictParsingNamesFileLineAndKey) {
+  const std::string base = "format: aquatof-experiment/1\nname: x\nscene: scene.yaml\n";
+  EXPECT_NE(ErrorOf([&] {
+              LoadExperiment(Write(base + "sede: 3\n"), {});
+            }).find("e.yaml:4: sede: unknown key"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] {
+              LoadExperiment(Write(base + "measure: {score: {align: best}}\n"), {});
+            }).find("measure.score.align"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] {
+              LoadExperiment(
+                  Write("format: aquatof-experiment/1\nname: 'a b'\nscene: scene.yaml\n"), {});
+            }).find("e.yaml:2: name"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] {
+              LoadExperiment(Write("format: aquatof-experiment/1\nname: x\nscene: missing.yaml\n"),
+                             {});
+            }).find("scene file not found"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] {
+              LoadExperiment(Write(base + "grid:\n  - {key: a, values: [1, 2], labels: [one]}\n"),
+                             {});
+            }).find("one label per value"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { LoadExperiment(dir() / "none.yaml", {}); }).find("not found"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace aquatof
