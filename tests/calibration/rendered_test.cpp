@@ -15,6 +15,7 @@
 
 #include "aquatof/calibration/detection.h"
 #include "aquatof/calibration/refractive.h"
+#include "aquatof/core/dataset.h"
 #include "calibration/calibration_test_util.h"
 
 namespace aquatof {
@@ -22,7 +23,8 @@ namespace {
 
 struct RenderedSet {
   RefractiveCalibrationInput input;  // with depth samples
-  double corner_error_rms_px = 0;    // detected vs true, the renderer's shift removed
+  FlatPort::Options true_port;
+  double corner_error_rms_px = 0;  // detected vs true, the renderer's shift removed
   Eigen::Vector3d true_normal;
   double true_air_gap_m = 0;
 };
@@ -72,12 +74,14 @@ std::unique_ptr<RenderedSet> RenderSet(int count, int spp, bool noise) {
   set->input.nominal.n_water = po.outside.n_phase;
   set->input.nominal.n_water_group = po.outside.n_group;
   set->true_normal = camera.port().normal();
+  set->true_port = po;
   set->true_air_gap_m = po.air_gap_m;
   return set;
 }
 
 struct Outcome {
   double normal_error_deg, normal_std_deg, air_gap_error_m, air_gap_std_m, rms_px;
+  Calibration calibration;
 };
 
 Outcome Calibrate(const RenderedSet& set, bool use_depth, const char* what) {
@@ -93,7 +97,8 @@ Outcome Calibrate(const RenderedSet& set, bool use_depth, const char* what) {
             r.calibration.std.count("normal_deg") ? r.calibration.std.at("normal_deg") : 0.0,
             h.air_gap_m - set.true_air_gap_m,
             r.calibration.std.count("air_gap_m") ? r.calibration.std.at("air_gap_m") : 0.0,
-            r.calibration.rms_px};
+            r.calibration.rms_px,
+            r.calibration};
   std::printf(
       "%s, %s: normal error %.4f deg (std %.4f), air gap error %+.3f mm (std %.3f), RMS "
       "%.4f px (corner error present %.4f px)%s\n",
@@ -145,6 +150,57 @@ TEST_F(RenderedBoards, DefaultNoise) {
       EXPECT_LT(std::abs(o.air_gap_error_m), 0.5e-3);
     } else {
       EXPECT_LT(std::abs(o.air_gap_error_m), 3.0 * o.air_gap_std_m);
+    }
+  }
+}
+
+// The exact correction (recon's per-pixel inverse, RefractiveCamera::PointFromReportedZ) with a
+// calibration: the mean distance of every 4th pixel's corrected point from the true point, for a
+// wall facing the camera at `z_m` whose reported Z comes from the true camera.
+double ExactCorrectionMae(const RefractiveCamera& truth, const Calibration& c, double z_m) {
+  FlatPort::Options o = truth.port().options();
+  o.air_gap_m = c.housing->air_gap_m;
+  o.thickness_m = c.housing->thickness_m;
+  o.tilt_rad = TiltFromNormal(c.housing->normal_in_camera);
+  o.outside.n_phase = c.housing->n_water;
+  o.outside.n_group = c.housing->n_water_group;
+  const RefractiveCamera estimated(c.intrinsics, FlatPort(o));
+  double sum = 0;
+  int n = 0;
+  for (int v = 2; v < truth.height(); v += 4)
+    for (int u = 2; u < truth.width(); u += 4) {
+      const RefractiveCamera::PixelRay& ray = truth.Pixel(u, v);
+      if (ray.trace.status != RayStatus::kOk) continue;
+      const double s = (z_m - ray.trace.exit_point.z()) / ray.trace.direction_out.z();
+      const Eigen::Vector3d p = ray.trace.exit_point + s * ray.trace.direction_out;
+      const double z = ReportedZFromPath(truth.port().PathAtOutsideLength(ray.trace, s), ray.xu);
+      Eigen::Vector3d q;
+      if (!estimated.PointFromReportedZ(u, v, z, &q)) continue;
+      sum += (q - p).norm();
+      ++n;
+    }
+  EXPECT_GT(n, 10000);
+  return sum / std::max(n, 1);
+}
+
+TEST_F(RenderedBoards, ExactCorrectionWithTheEstimatedCalibration) {
+  // Issue 5: the exact pipeline with the estimated calibration within 0.5 mm mean absolute error
+  // of the same pipeline with the true parameters. Here at its correction stage (every pixel's
+  // point from its reported Z; with the true parameters the error is 0 to rounding), over the
+  // working range, for the default-noise calibrations. The truth is the rendered images'
+  // effective camera (principal point moved by the renderer's sample offset, see
+  // calibration_test_util.h).
+  Intrinsics k = default_noise_->input.air_intrinsics;
+  const RefractiveCamera truth(k, FlatPort(default_noise_->true_port));
+  for (bool depth : {true, false}) {
+    const Outcome o = Calibrate(*default_noise_, depth, "default noise, 4 spp");
+    for (double z : {0.4, 0.5, 0.65}) {
+      const double mae = ExactCorrectionMae(truth, o.calibration, z);
+      if (depth) {
+        EXPECT_LT(mae, 0.5e-3) << "wall at " << z << " m";
+      }
+      std::printf("  exact correction, %s calibration, wall at %.2f m: MAE %.3f mm\n",
+                  depth ? "depth-aided" : "image-only", z, 1e3 * mae);
     }
   }
 }

@@ -1,0 +1,266 @@
+#include "aquatof/calibration/calibrate_job.h"
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <sstream>
+
+#include "aquatof/calibration/pinhole.h"
+#include "aquatof/core/dataset.h"
+#include "aquatof/core/error.h"
+
+namespace aquatof {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct InputImage {
+  std::string name;
+  fs::path ir;
+  fs::path depth;  // empty when there is none
+};
+
+// A 16-bit single-channel amplitude image from any PNG OpenCV reads: 16-bit as is, 8-bit scaled
+// by 257 (255 -> 65535), colour converted to grey first.
+ImageU16 ReadAmplitude(const fs::path& path) {
+  const cv::Mat m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  if (m.empty()) throw InputError(path.string(), 0, "", "not a readable image");
+  cv::Mat grey = m;
+  if (m.channels() == 3) cv::cvtColor(m, grey, cv::COLOR_BGR2GRAY);
+  if (m.channels() == 4) cv::cvtColor(m, grey, cv::COLOR_BGRA2GRAY);
+  cv::Mat u16;
+  if (grey.depth() == CV_16U) {
+    u16 = grey;
+  } else if (grey.depth() == CV_8U) {
+    grey.convertTo(u16, CV_16U, 257.0);
+  } else {
+    throw InputError(path.string(), 0, "", "expected an 8- or 16-bit image");
+  }
+  ImageU16 img;
+  img.width = u16.cols;
+  img.height = u16.rows;
+  img.pixels.resize(static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height));
+  for (int v = 0; v < img.height; ++v)
+    for (int u = 0; u < img.width; ++u) img.at(u, v) = u16.at<std::uint16_t>(v, u);
+  return img;
+}
+
+std::string ListFailures(const std::vector<CalibrateImageResult>& images, std::size_t max_listed) {
+  std::ostringstream msg;
+  std::size_t listed = 0, failed = 0;
+  for (const CalibrateImageResult& im : images)
+    if (!im.found) {
+      ++failed;
+      if (listed < max_listed) {
+        msg << (listed ? "; " : "") << im.name << ": " << im.message;
+        ++listed;
+      }
+    }
+  if (failed > listed) msg << "; and " << failed - listed << " more";
+  return msg.str();
+}
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+CalibrateSummary RunCalibration(const CalibrateJob& job) {
+  if (job.model != "pinhole" && job.model != "refractive")
+    throw InputError("", 0, "--model", "expected pinhole or refractive, got '" + job.model + "'");
+  const BoardSpec board = ParseBoardSpec(job.board);
+  job.detection.Check();
+  job.refractive.Check();
+  if (job.depth_stride_px < 1) throw InputError("", 0, "depth_stride_px", "must be >= 1");
+  if (job.out.empty()) throw InputError("", 0, "--out", "missing");
+  if (!job.force && fs::exists(job.out))
+    throw InputError(job.out.string(), 0, "", "already exists; use --force to overwrite");
+  if (!fs::is_directory(job.input))
+    throw InputError(job.input.string(), 0, "", "not a directory (a dataset or image folder)");
+
+  // The images, and what the input tells about the camera.
+  std::vector<InputImage> inputs;
+  std::optional<Dataset> dataset;
+  if (fs::exists(job.input / "dataset.json") || fs::exists(job.input / "sequence.json")) {
+    dataset = ReadDataset(job.input);
+    for (const DatasetFrame& f : dataset->frames) {
+      const fs::path ir = dataset->directory / "ir" / f.depth_png.filename();
+      if (!fs::exists(ir)) throw InputError(ir.string(), 0, "", "IR image missing");
+      inputs.push_back({f.depth_png.filename().string(), ir, f.depth_png});
+    }
+  } else {
+    if (job.use_depth)
+      throw InputError(job.input.string(), 0, "--use-depth",
+                       "needs a dataset directory (depth images and the device's intrinsics), "
+                       "not an image folder");
+    std::vector<fs::path> files;
+    for (const fs::directory_entry& e : fs::directory_iterator(job.input)) {
+      std::string ext = e.path().extension().string();
+      std::transform(ext.begin(), ext.end(), ext.begin(),
+                     [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+      if (e.is_regular_file() && ext == ".png") files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    for (const fs::path& f : files) inputs.push_back({f.filename().string(), f, {}});
+  }
+  if (inputs.empty()) throw InputError(job.input.string(), 0, "", "no PNG images");
+
+  // Detection, in parallel over the images (each is independent: the output does not depend on
+  // the thread count).
+  CalibrateSummary summary;
+  const auto t_detect = std::chrono::steady_clock::now();
+  summary.images.resize(inputs.size());
+  std::vector<BoardDetection> detections(inputs.size());
+  std::vector<ImageU16> amplitudes(inputs.size());
+  std::vector<std::string> errors(inputs.size());
+  auto detect = [&](std::size_t i) {
+    try {
+      amplitudes[i] = ReadAmplitude(inputs[i].ir);
+      detections[i] = DetectBoard(amplitudes[i], board, job.detection);
+    } catch (const InputError& e) {
+      errors[i] = e.what();
+    }
+  };
+  tbb::task_arena arena(job.threads > 0 ? job.threads : tbb::task_arena::automatic);
+  arena.execute(
+      [&] { tbb::parallel_for(std::size_t{0}, inputs.size(), [&](std::size_t i) { detect(i); }); });
+  for (const std::string& e : errors)
+    if (!e.empty()) throw InputError(e);
+  const int width = amplitudes.front().width, height = amplitudes.front().height;
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    if (amplitudes[i].width != width || amplitudes[i].height != height) {
+      std::ostringstream msg;
+      msg << "is " << amplitudes[i].width << "x" << amplitudes[i].height << ", the first image "
+          << width << "x" << height;
+      throw InputError(inputs[i].ir.string(), 0, "", msg.str());
+    }
+    CalibrateImageResult& r = summary.images[i];
+    r.name = inputs[i].name;
+    r.found = detections[i].found;
+    r.message = detections[i].message;
+    r.corners = r.found ? board.corner_count() : 0;
+  }
+  if (dataset && (dataset->intrinsics.width_px != width || dataset->intrinsics.height_px != height))
+    throw InputError((job.input / "dataset.json").string(), 0, "intrinsics",
+                     "the images are not the size of the dataset's sensor");
+  summary.seconds_detection = Seconds(t_detect);
+
+  std::vector<BoardView> views;
+  std::vector<std::size_t> view_image;  // index into inputs
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    if (!detections[i].found) continue;
+    views.push_back({inputs[i].name, board.InnerCorners(), detections[i].corners_px});
+    view_image.push_back(i);
+  }
+  summary.boards = static_cast<int>(views.size());
+  if (summary.boards < job.min_boards) {
+    std::ostringstream msg;
+    msg << (views.empty() ? "every board detection failed" : "too few boards") << ": "
+        << views.size() << " of " << inputs.size() << " images have a detected " << board.squares_x
+        << "x" << board.squares_y << " board, need at least " << job.min_boards << " ("
+        << ListFailures(summary.images, 3) << ")";
+    throw InputError(job.input.string(), 0, "", msg.str());
+  }
+
+  // The in-air intrinsics and the nominal housing.
+  std::optional<Calibration> air;
+  if (!job.air_intrinsics.empty()) {
+    air = ReadCalibration(job.air_intrinsics, width, height);
+    if (air->model != "pinhole")
+      throw InputError(job.air_intrinsics.string(), 0, "model",
+                       "--air-intrinsics needs a pinhole calibration (made in air)");
+  }
+  Intrinsics guess;
+  guess.width_px = width;
+  guess.height_px = height;
+  if (air) {
+    guess = air->intrinsics;
+  } else if (dataset) {
+    guess = dataset->intrinsics;
+  } else {
+    // A folder of images of an unknown camera: a 70-degree horizontal field of view.
+    guess.fx_px = guess.fy_px = 0.714 * width;
+    guess.cx_px = 0.5 * (width - 1);
+    guess.cy_px = 0.5 * (height - 1);
+    guess.k1 = guess.k2 = guess.k3 = guess.p1 = guess.p2 = 0;
+  }
+  CalibrationHousing nominal;
+  if (dataset && dataset->has_housing) {
+    nominal.thickness_m = dataset->housing.thickness_m;
+    nominal.n_port = dataset->housing.port.n_phase;
+    nominal.n_port_group = dataset->housing.port.n_group;
+    nominal.n_water = dataset->housing.outside.n_phase;
+    nominal.n_water_group = dataset->housing.outside.n_group;
+  }
+
+  const auto t_solve = std::chrono::steady_clock::now();
+  Calibration& c = summary.calibration;
+  if (job.model == "pinhole") {
+    // Zhang's method needs boards that are not all parallel.
+    const std::string degenerate =
+        DegeneratePoses(InitialBoardPoses(views, guess, 1.0), job.refractive.min_normal_spread_deg,
+                        job.refractive.min_distance_spread, true);
+    if (!degenerate.empty()) throw InputError(job.input.string(), 0, "", degenerate);
+    c = CalibratePinhole(views, width, height, {});
+    summary.intrinsics_source = "estimated (pinhole)";
+  } else {
+    if (dataset && !dataset->has_housing)
+      throw InputError((job.input / "dataset.json").string(), 0, "housing",
+                       "the dataset has no housing; use --model pinhole");
+    RefractiveCalibrationInput in;
+    in.views = views;
+    in.nominal = nominal;
+    RefractiveCalibrationOptions options = job.refractive;
+    if (air) {
+      in.air_intrinsics = air->intrinsics;
+      summary.intrinsics_source = "--air-intrinsics " + job.air_intrinsics.string();
+    } else if (dataset) {
+      in.air_intrinsics = dataset->intrinsics;
+      summary.intrinsics_source = "the dataset's (dataset.json)";
+    } else {
+      const Calibration pinhole = CalibratePinhole(views, width, height, {});
+      in.air_intrinsics = AirIntrinsicsFromUnderwaterPinhole(pinhole.intrinsics, nominal.n_water);
+      options.refine_intrinsics = true;
+      summary.intrinsics_source = "refined from the under-water pinhole solution";
+    }
+    if (job.use_depth) {
+      if (!dataset) throw InputError(job.input.string(), 0, "--use-depth", "needs a dataset");
+      for (std::size_t k = 0; k < views.size(); ++k) {
+        const ImageU16 depth = ReadDepthFrame(*dataset, dataset->frames[view_image[k]]);
+        in.depth.push_back(BoardDepthSamples(depth, dataset->depth_scale, amplitudes[view_image[k]],
+                                             views[k].image_points, board.inner_x(),
+                                             board.inner_y(), job.depth_stride_px));
+        summary.images[view_image[k]].depth_samples = static_cast<int>(in.depth.back().size());
+      }
+    }
+    summary.refractive = CalibrateRefractive(in, options);
+    c = summary.refractive.calibration;
+    summary.converged = summary.refractive.converged;
+    summary.solver_brief = summary.refractive.solver_brief;
+    summary.solver_report = summary.refractive.solver_report;
+    // The in-air intrinsics' uncertainties when they were given (and not refined here).
+    if (air && !options.refine_intrinsics)
+      for (const char* key : {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"})
+        if (air->std.count(key)) c.std[key] = air->std.at(key);
+  }
+  summary.seconds_solve = Seconds(t_solve);
+  c.intrinsics.width_px = width;
+  c.intrinsics.height_px = height;
+  for (const CalibrateImageResult& im : summary.images)
+    if (!im.found) c.failed_images.push_back(im.name);
+  std::map<std::string, double> rms;
+  for (const CalibrationImageReport& r : c.images) rms[r.name] = r.rms_px;
+  for (CalibrateImageResult& im : summary.images)
+    if (rms.count(im.name)) im.rms_px = rms[im.name];
+  if (summary.converged) WriteCalibration(job.out, c, job.force);
+  return summary;
+}
+
+}  // namespace aquatof

@@ -1,0 +1,250 @@
+// `aquatof calibrate` end to end: boards rendered by `aquatof render` (under water through a
+// tilted port, default noise; in air for the in-air calibration), calibrated, and the result read
+// by `aquatof reconstruct --calib`. Oracles: the scene's housing (air gap 2 mm, tilt (1.5, -0.8)
+// deg) with the tolerances the noise allows (depth-aided air gap 0.5 mm; the normal's 3-sigma of
+// 8 views is about 0.25 deg), the thesis's under-water pinhole effect (fx x 1.33), and the CLI
+// contract of design.md (exit 2 and one line for bad input, nothing written, --force).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "aquatof/core/constants.h"
+#include "aquatof/core/rigid.h"
+
+namespace aquatof {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void Write(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+struct Result {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+// A board view, camera_from_board: rotation_deg about x then y (fixed axes), translation in m.
+struct View {
+  double rx_deg, ry_deg, rz_deg, x_m, y_m, z_m;
+};
+
+// TUM lines (world_from_camera, qx qy qz qw) for builtin:checkerboard at the world origin.
+std::string PosesFile(const std::vector<View>& views) {
+  std::ostringstream s;
+  s.precision(12);
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const View& v = views[i];
+    Rigid3 camera_from_board;
+    camera_from_board.rotation = Eigen::Quaterniond(
+        RotationFromXyzFixed(Eigen::Vector3d(v.rx_deg, v.ry_deg, v.rz_deg) * kDegToRad));
+    camera_from_board.translation = Eigen::Vector3d(v.x_m, v.y_m, v.z_m);
+    const Rigid3 w = camera_from_board.Inverse();
+    s << i << " " << w.translation.x() << " " << w.translation.y() << " " << w.translation.z()
+      << " " << w.rotation.x() << " " << w.rotation.y() << " " << w.rotation.z() << " "
+      << w.rotation.w() << "\n";
+  }
+  return s.str();
+}
+
+std::string BoardScene(bool water, const std::string& asset = "builtin:checkerboard") {
+  return std::string("format: aquatof-scene/1\n") +
+         (water ? "housing: {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}, "
+                  "tilt_deg: [1.5, -0.8]}\nmedium: {kind: water}\n"
+                : "medium: {kind: air}\n") +
+         "objects:\n  - asset: " + asset + "\n    pose: {translation_m: [0, 0, " +
+         (asset == "builtin:checkerboard" ? "0" : "0.5") + "]}\n" +
+         "camera: {trajectory: file, path: poses.txt}\n";
+}
+
+// Tilted views of the whole board, under water at 0.44-0.54 m (the valid range is 0.39-0.65 m).
+const std::vector<View> kUnderwater = {
+    {25, 0, 0, 0.01, 0, 0.46},   {-25, 5, 10, -0.01, 0.01, 0.52}, {0, 25, -5, 0.02, 0, 0.48},
+    {5, -25, 0, -0.02, 0, 0.54}, {18, 18, 20, 0, -0.01, 0.47},    {-18, 18, 0, 0.01, 0.01, 0.51},
+    {18, -18, -15, 0, 0, 0.53},  {-18, -18, 5, -0.01, 0, 0.45}};
+// In air, 0.45-0.6 m, moved about the field of view so that the corners reach toward the image
+// edges (the lens distortion is determined there).
+const std::vector<View> kInAir = {{25, 0, 0, 0.12, 0, 0.5},        {-25, 5, 10, -0.12, 0.02, 0.55},
+                                  {0, 25, -5, 0.05, 0.08, 0.5},    {5, -25, 0, -0.05, -0.08, 0.6},
+                                  {18, 18, 20, 0.1, -0.07, 0.48},  {-18, 18, 0, -0.1, 0.07, 0.52},
+                                  {18, -18, -15, 0.1, 0.07, 0.58}, {-18, -18, 5, -0.1, -0.07, 0.46},
+                                  {0, 0, 30, 0, 0, 0.45},          {10, -10, -30, 0.13, 0.09, 0.6},
+                                  {-10, 10, 0, -0.13, -0.09, 0.6}, {20, 5, 0, 0, 0.1, 0.5}};
+
+class CalibrateCli : public ::testing::Test {
+ protected:
+  static fs::path root() {
+    static const fs::path r =
+        fs::temp_directory_path() / ("aquatof_CalibrateCli_" + std::to_string(::getpid()));
+    return r;
+  }
+
+  static Result Aquatof(const std::string& args) {
+    static int n = 0;
+    const fs::path out = root() / ("stdout" + std::to_string(n) + ".txt");
+    const fs::path err = root() / ("stderr" + std::to_string(n++) + ".txt");
+    const std::string command = std::string("'") + AQUATOF_BINARY + "' " + args + " >'" +
+                                out.string() + "' 2>'" + err.string() + "'";
+    const int status = std::system(command.c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, ReadText(out), ReadText(err)};
+  }
+
+  // Renders `views` of `scene` into root()/name (a dataset).
+  static void RenderSet(const std::string& name, const std::string& scene,
+                        const std::vector<View>& views) {
+    const fs::path dir = root() / (name + "_scene");
+    fs::create_directories(dir);
+    Write(dir / "scene.yaml", scene);
+    Write(dir / "poses.txt", PosesFile(views));
+    const Result r = Aquatof("render '" + (dir / "scene.yaml").string() + "' --out '" +
+                             (root() / name).string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+
+  static void SetUpTestSuite() {
+    fs::remove_all(root());
+    fs::create_directories(root());
+    RenderSet("boards", BoardScene(true), kUnderwater);
+    RenderSet("air", BoardScene(false), kInAir);
+    RenderSet("two", BoardScene(true), {kUnderwater[0], kUnderwater[1]});
+    RenderSet("wall", BoardScene(true, "builtin:pool_wall"),
+              {{0, 0, 0, 0, 0, 0}, {5, 0, 0, 0, 0, 0}, {0, 5, 0, 0, 0, 0}});
+    RenderSet("parallel", BoardScene(true),
+              {{0, 0, 0, 0, 0, 0.5},
+               {0, 0, 0, 0.01, 0, 0.5},
+               {0, 0, 0, 0, 0.01, 0.5},
+               {0, 0, 0, -0.01, -0.01, 0.5}});
+    // A folder of IR images (no dataset.json).
+    fs::create_directories(root() / "images");
+    for (const auto& e : fs::directory_iterator(root() / "boards" / "ir"))
+      fs::copy_file(e.path(), root() / "images" / e.path().filename());
+  }
+  static void TearDownTestSuite() { fs::remove_all(root()); }
+
+  static Json ReadJson(const fs::path& p) { return Json::parse(ReadText(p)); }
+
+  // Bad input: exit 2, one line on stderr starting "aquatof: error: ", no output file.
+  static void ExpectBadInput(const Result& r, const fs::path& out, const std::string& contains) {
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.err.rfind("aquatof: error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(contains), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << r.err;
+  }
+};
+
+TEST_F(CalibrateCli, DepthAidedRefractiveCalibrationIsReadByReconstruct) {
+  const fs::path out = root() / "calib_depth.json";
+  const Result r = Aquatof("calibrate '" + (root() / "boards").string() +
+                           "' --model refractive --use-depth --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const Json j = ReadJson(out);
+  EXPECT_EQ(j["format"], "aquatof-calibration/1");
+  EXPECT_EQ(j["model"], "refractive");
+  EXPECT_EQ(j["images"].size(), kUnderwater.size());
+  EXPECT_TRUE(j["failed_images"].empty());
+  const double gap = j["housing"]["air_gap_m"].get<double>();
+  EXPECT_NEAR(gap, 0.002, 0.5e-3);
+  const Eigen::Vector3d n(j["housing"]["normal_in_camera"][0].get<double>(),
+                          j["housing"]["normal_in_camera"][1].get<double>(),
+                          j["housing"]["normal_in_camera"][2].get<double>());
+  const Eigen::Vector3d truth(std::sin(-0.8 * kDegToRad) * std::cos(1.5 * kDegToRad),
+                              -std::sin(1.5 * kDegToRad),
+                              std::cos(-0.8 * kDegToRad) * std::cos(1.5 * kDegToRad));
+  const double normal_error_deg = std::atan2(n.cross(truth).norm(), n.dot(truth)) / kDegToRad;
+  EXPECT_LT(normal_error_deg, 0.3);
+  EXPECT_GT(j["std"]["air_gap_m"].get<double>(), 0.0);
+  EXPECT_GT(j["std"]["normal_deg"].get<double>(), 0.0);
+  EXPECT_LT(j["rms_px"].get<double>(), 0.2);
+  std::printf(
+      "CLI depth-aided: air gap %.3f mm (std %.3f), normal error %.3f deg (std %.3f), RMS "
+      "%.3f px\n",
+      1e3 * gap, 1e3 * j["std"]["air_gap_m"].get<double>(), normal_error_deg,
+      j["std"]["normal_deg"].get<double>(), j["rms_px"].get<double>());
+  // Existing output: refused without --force, replaced with it.
+  const Result again = Aquatof("calibrate '" + (root() / "boards").string() +
+                               "' --model refractive --out '" + out.string() + "'");
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.err.find("--force"), std::string::npos);
+  // `reconstruct --calib` reads it (the exact pipeline on the board frames, known poses).
+  const Result rec = Aquatof("reconstruct '" + (root() / "boards").string() +
+                             "' --pipeline exact --calib '" + out.string() + "' --out '" +
+                             (root() / "rec").string() + "' --set fusion.track=false");
+  EXPECT_EQ(rec.exit_code, 0) << rec.err;
+  const Json config = ReadJson(root() / "rec" / "config.json");
+  EXPECT_NE(config.dump().find("calib_depth.json"), std::string::npos);
+}
+
+TEST_F(CalibrateCli, InAirPinholeThenImageOnlyRefractiveFromAnImageFolder) {
+  // The thesis's pinhole under water: the focal length comes out about 1.33 x the in-air one.
+  const fs::path under = root() / "pinhole_under.json";
+  Result r = Aquatof("calibrate '" + (root() / "images").string() +
+                     "' --model pinhole --board 7x8:0.030 --out '" + under.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const double fx_water = ReadJson(under)["intrinsics"]["fx"].get<double>();
+  EXPECT_NEAR(fx_water / 365.4, 1.33, 0.04);
+  // In air: the device's own intrinsics (fx 365.4, the scene's).
+  const fs::path air = root() / "pinhole_air.json";
+  r = Aquatof("calibrate '" + (root() / "air").string() + "' --model pinhole --out '" +
+              air.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json ja = ReadJson(air);
+  EXPECT_NEAR(ja["intrinsics"]["fx"].get<double>(), 365.4, 1.0);
+  EXPECT_NEAR(ja["intrinsics"]["cx"].get<double>(), 260.4, 1.0);
+  // Image-only refractive from the folder with those in-air intrinsics.
+  const fs::path refr = root() / "refractive_images.json";
+  r = Aquatof("calibrate '" + (root() / "images").string() +
+              "' --model refractive --air-intrinsics '" + air.string() + "' --out '" +
+              refr.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json jr = ReadJson(refr);
+  EXPECT_EQ(jr["model"], "refractive");
+  EXPECT_DOUBLE_EQ(jr["intrinsics"]["fx"].get<double>(), ja["intrinsics"]["fx"].get<double>());
+  std::printf(
+      "CLI: under-water pinhole fx %.1f px (x%.3f), in-air fx %.2f px; image-only "
+      "refractive air gap %.2f mm\n",
+      fx_water, fx_water / 365.4, ja["intrinsics"]["fx"].get<double>(),
+      1e3 * jr["housing"]["air_gap_m"].get<double>());
+}
+
+TEST_F(CalibrateCli, BadInputIsOneLineAndExitCode2) {
+  const fs::path out = root() / "bad.json";
+  auto calibrate = [&](const std::string& input, const std::string& more) {
+    return Aquatof("calibrate '" + (root() / input).string() + "' --out '" + out.string() + "' " +
+                   more);
+  };
+  ExpectBadInput(calibrate("two", "--model refractive"), out, "too few boards: 2 of 2 images");
+  ExpectBadInput(calibrate("wall", "--model refractive"), out, "every board detection failed");
+  ExpectBadInput(calibrate("parallel", "--model refractive"), out, "degenerate board poses");
+  ExpectBadInput(calibrate("parallel", "--model pinhole"), out, "degenerate board poses");
+  ExpectBadInput(calibrate("images", "--model refractive --use-depth"), out, "--use-depth");
+  ExpectBadInput(calibrate("boards", "--model refractive --board 7x8"), out, "--board");
+  ExpectBadInput(calibrate("boards", "--model fisheye"), out, "--model");
+  ExpectBadInput(calibrate("missing", "--model pinhole"), out, "not a directory");
+  ExpectBadInput(calibrate("boards", "--model refractive --air-intrinsics '" +
+                                         (root() / "nothing.json").string() + "'"),
+                 out, "nothing.json");
+}
+
+}  // namespace
+}  // namespace aquatof
