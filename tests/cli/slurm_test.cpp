@@ -1,0 +1,224 @@
+// `aquatof sweep --backend slurm` (issue 6) against a real single-node Slurm cluster that
+// tests/slurm/start_cluster.sh starts from Debian's slurm-wlm and munge (configuration, keys,
+// state and logs under the build directory, this host only) and stop_cluster.sh stops again.
+// Oracles: the local backend's bytes (summary.csv of experiments/smoke.yaml from
+// `--backend local`, byte for byte: same cells, same seeds, so the same numbers), the backend's
+// own record of what it submitted (RESULTS/slurm/jobs.json: job id, cells, attempt) and the
+// contracts of experiments/README.md (a failing cell is retried `retries` times, then reported
+// with the last line of its log; a re-submission runs only missing or failed cells; no sbatch on
+// PATH is bad input: exit 2, one line, nothing written).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/test_util.h"
+
+namespace aquatof {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::CommandResult;
+using testing::WriteText;
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream s(text);
+  for (std::string line; std::getline(s, line);) out.push_back(line);
+  return out;
+}
+
+// 'PATH' for the shell (the test paths have no quotes).
+std::string Quote(const fs::path& p) {
+  std::string q(1, '\'');
+  q.append(p.string());
+  q.push_back('\'');
+  return q;
+}
+
+const fs::path kSmoke = fs::path(AQUATOF_SOURCE_DIR) / "experiments" / "smoke.yaml";
+
+CommandResult Sweep(const fs::path& experiment, const std::string& args, const fs::path& logs) {
+  return testing::RunCommand(
+      std::string("'") + AQUATOF_BINARY + "' sweep " + Quote(experiment) + " " + args, logs);
+}
+
+nlohmann::json Jobs(const fs::path& results) {
+  return nlohmann::json::parse(Slurp(results / "slurm" / "jobs.json"));
+}
+
+// A single-node cluster for the lifetime of the object, under the build directory (one per test
+// process, so ctest -j never shares one).
+class Cluster {
+ public:
+  Cluster()
+      : dir_(fs::path(AQUATOF_BINARY).parent_path() / "slurm_test" /
+             ("cluster_" + std::to_string(getpid()))),
+        logs_(dir_.string() + "_logs") {
+    const CommandResult r = testing::RunCommand(
+        Quote(fs::path(AQUATOF_SOURCE_DIR) / "tests" / "slurm" / "start_cluster.sh") + " " +
+            Quote(dir_),
+        logs_);
+    started_ = r.exit_code == 0;
+    if (!started_) {
+      reason_ = r.exit_code == 77 ? "Slurm is not installed (make deps installs slurm-wlm, munge): "
+                                  : "the single-node Slurm cluster did not start: ";
+      reason_ += r.err;
+      return;
+    }
+    conf_ = dir_ / "slurm.conf";
+    setenv("SLURM_CONF", conf_.c_str(), 1);
+  }
+  ~Cluster() {
+    testing::RunCommand(
+        Quote(fs::path(AQUATOF_SOURCE_DIR) / "tests" / "slurm" / "stop_cluster.sh") + " " +
+            Quote(dir_) + " --remove",
+        logs_);
+    std::error_code ignored;
+    fs::remove_all(logs_, ignored);
+    unsetenv("SLURM_CONF");
+  }
+  Cluster(const Cluster&) = delete;
+  Cluster& operator=(const Cluster&) = delete;
+
+  bool started() const { return started_; }
+  const std::string& reason() const { return reason_; }
+
+ private:
+  fs::path dir_, logs_, conf_;
+  bool started_ = false;
+  std::string reason_;
+};
+
+// A bare wall facing the static camera under water, one ideal frame per cell: cells that take a
+// fraction of a second, for the failure and re-submission paths.
+constexpr const char* kTinyScene =
+    "format: aquatof-scene/1\n"
+    "housing:\n"
+    "  air_gap_m: 0.002\n"
+    "  port: {material: pmma, thickness_m: 0.003}\n"
+    "medium: {kind: water, temperature_c: 20}\n"
+    "objects:\n"
+    "  - asset: builtin:pool_wall\n"
+    "    pose: {translation_m: [0, 0, 0.5]}\n"
+    "camera: {trajectory: static, frames: 1}\n";
+
+std::string TinyExperiment(const std::string& assets, int retries) {
+  return "format: aquatof-experiment/1\nname: tiny\nscene: scene.yaml\nseed: 5\n"
+         "retries: " +
+         std::to_string(retries) +
+         "\nrender: {frames: 1, ideal: true}\n"
+         "grid:\n  - key: objects.0.asset\n    name: object\n    values: " +
+         assets +
+         "\n"
+         "measure: {patch_px: 11}\n"
+         "slurm: {time: \"00:02:00\", cpus_per_task: 1, mem: \"500M\"}\n";
+}
+
+TEST(SlurmBackend, NoSbatchOnPathIsBadInput) {
+  testing::TempDir temp;
+  const fs::path results = temp.path() / "results";
+  // PATH without any Slurm command (an empty directory): the binary itself is named absolutely.
+  fs::create_directories(temp.path() / "empty_bin");
+  const CommandResult r = testing::RunCommand("PATH=" + Quote(temp.path() / "empty_bin") + " '" +
+                                                  AQUATOF_BINARY + "' sweep " + Quote(kSmoke) +
+                                                  " --backend slurm --out " + Quote(results),
+                                              temp.path() / "logs");
+  EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
+  EXPECT_EQ(Lines(r.err).size(), 1u) << r.err;
+  EXPECT_NE(r.err.find("sbatch not found on PATH"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(results)) << "nothing is written on bad input";
+}
+
+TEST(SlurmBackend, SmokeSweepMatchesLocalRetriesAndResubmitsOnlyMissingCells) {
+  Cluster cluster;
+  if (!cluster.started()) GTEST_SKIP() << cluster.reason();
+  testing::TempDir temp;
+  const fs::path logs = temp.path() / "logs";
+
+  // The smoke sweep on this machine and through Slurm: the same bytes.
+  const fs::path local = temp.path() / "local", slurm = temp.path() / "slurm";
+  CommandResult r = Sweep(kSmoke, "--jobs 2 --out " + Quote(local), logs);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  r = Sweep(kSmoke, "--backend slurm --out " + Quote(slurm), logs);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("8 run, 0 finished before, 0 failed"), std::string::npos) << r.out;
+  const std::string summary = Slurp(local / "summary.csv");
+  ASSERT_EQ(Lines(summary).size(), 9u) << summary;  // header + 8 cells x 1 pipeline
+  EXPECT_EQ(Slurp(slurm / "summary.csv"), summary);
+  nlohmann::json jobs = Jobs(slurm);
+  ASSERT_EQ(jobs.size(), 1u) << jobs.dump();
+  EXPECT_EQ(jobs[0].at("cells"), nlohmann::json({0, 1, 2, 3, 4, 5, 6, 7}));
+  EXPECT_NE(Slurp(slurm / jobs[0].at("script").get<std::string>()).find("'--array=0-7'"),
+            std::string::npos);
+  for (int c = 0; c < 8; ++c)
+    EXPECT_TRUE(fs::exists(slurm / "cells" / ("cell_000" + std::to_string(c)) / "log.txt")) << c;
+
+  // A re-submission runs only the missing cells (one array over those two), same bytes again.
+  for (const char* cell : {"cell_0002", "cell_0005"})
+    fs::remove(slurm / "cells" / cell / "cell.json");
+  r = Sweep(kSmoke, "--backend slurm --out " + Quote(slurm), logs);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("2 run, 6 finished before, 0 failed"), std::string::npos) << r.out;
+  jobs = Jobs(slurm);
+  ASSERT_EQ(jobs.size(), 2u) << jobs.dump();
+  EXPECT_EQ(jobs[1].at("cells"), nlohmann::json({2, 5}));
+  EXPECT_EQ(Slurp(slurm / "summary.csv"), summary);
+
+  // A failing cell (an asset that does not exist: the cell command exits 2) is submitted again
+  // `retries` times, alone, then reported with its log's last line; the other cell is collected.
+  WriteText(temp.path() / "scene.yaml", kTinyScene);
+  const fs::path failing = temp.path() / "failing.yaml", failed = temp.path() / "failed";
+  WriteText(failing, TinyExperiment("[builtin:pool_wall, builtin:no_such_asset]", 1));
+  r = Sweep(failing, "--backend slurm --out " + Quote(failed), logs);
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("1 run, 0 finished before, 1 failed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("failed: cell_0001: exit 2 after 2 attempt(s)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("no_such_asset"), std::string::npos) << "the log's last line: " << r.out;
+  jobs = Jobs(failed);
+  ASSERT_EQ(jobs.size(), 2u) << jobs.dump();
+  EXPECT_EQ(jobs[0].at("cells"), nlohmann::json({0, 1}));
+  EXPECT_EQ(jobs[1].at("cells"), nlohmann::json({1}));
+  EXPECT_EQ(jobs[1].at("attempt"), 2);
+  EXPECT_EQ(nlohmann::json::parse(Slurp(failed / "failures.json")).size(), 1u);
+  EXPECT_EQ(Lines(Slurp(failed / "summary.csv")).size(), 2u);  // header, cell 0
+
+  // --no-wait submits and returns; a second submission while those cells are still queued (held
+  // here, so they certainly are) submits nothing new and waits for them; --collect merges.
+  const fs::path tiny = temp.path() / "tiny.yaml", queued = temp.path() / "queued";
+  WriteText(tiny, TinyExperiment("[builtin:pool_wall, builtin:pool_wall]", 0));
+  r = Sweep(tiny, "--backend slurm --no-wait --sbatch-arg=--hold --out " + Quote(queued), logs);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("submitted to Slurm"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(queued / "summary.csv"));
+  r = Sweep(tiny, "--backend slurm --no-wait --out " + Quote(queued), logs);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.err.find("still queued or running in an earlier submission"), std::string::npos)
+      << r.err;
+  ASSERT_EQ(Jobs(queued).size(), 1u) << "nothing submitted twice";
+  const std::string job = Jobs(queued)[0].at("job_id").get<std::string>();
+  ASSERT_EQ(testing::RunCommand("scontrol release " + job, logs).exit_code, 0);
+  r = Sweep(tiny, "--backend slurm --out " + Quote(queued), logs);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("2 run, 0 finished before, 0 failed"), std::string::npos) << r.out;
+  EXPECT_EQ(Jobs(queued).size(), 1u);
+  r = Sweep(tiny, "--collect --out " + Quote(queued), logs);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_EQ(Lines(Slurp(queued / "summary.csv")).size(), 3u);
+}
+
+}  // namespace
+}  // namespace aquatof
