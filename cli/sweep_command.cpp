@@ -79,6 +79,7 @@ class SweepCommand : public Command {
         slurm_.wait = !no_wait_;
         r = RunSlurmSweep(e, slurm_, progress);
         if (no_wait_) {
+          if (tty) std::fprintf(stderr, "\n");
           std::printf("aquatof sweep: %s: submitted to Slurm; collect with --collect\n",
                       e.name.c_str());
           return kExitOk;
