@@ -10,3 +10,4 @@ foreach(src ${AQUATOF_BENCH_SOURCES})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
   aquatof_target_warnings(${name})
 endforeach()
+target_link_libraries(calibration_bench PRIVATE aquatof_calibration)  # issue 5: aquatof calibrate

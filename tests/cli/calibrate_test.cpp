@@ -221,9 +221,10 @@ TEST_F(CalibrateCli, InAirPinholeThenImageOnlyRefractiveFromAnImageFolder) {
   EXPECT_EQ(jr["model"], "refractive");
   EXPECT_DOUBLE_EQ(jr["intrinsics"]["fx"].get<double>(), ja["intrinsics"]["fx"].get<double>());
   std::printf(
-      "CLI: under-water pinhole fx %.1f px (x%.3f), in-air fx %.2f px; image-only "
-      "refractive air gap %.2f mm\n",
+      "CLI: under-water pinhole fx %.1f px (x%.3f), in-air fx %.2f cx %.2f cy %.2f px; "
+      "image-only refractive air gap %.2f mm\n",
       fx_water, fx_water / 365.4, ja["intrinsics"]["fx"].get<double>(),
+      ja["intrinsics"]["cx"].get<double>(), ja["intrinsics"]["cy"].get<double>(),
       1e3 * jr["housing"]["air_gap_m"].get<double>());
 }
 
