@@ -118,6 +118,8 @@ void RefractiveCalibrationOptions::Check() const {
     throw InputError("", 0, "refractive.loss",
                      "expected huber, cauchy or none, got '" + loss + "'");
   if (!(loss_scale > 0)) FailOption("loss_scale", loss_scale, "> 0 (sigmas)");
+  if (!std::isfinite(outlier_sigmas))
+    FailOption("outlier_sigmas", outlier_sigmas, "finite (<= 0 keeps every corner)");
   if (max_iterations < 1) FailOption("max_iterations", max_iterations, ">= 1");
   if (!(function_tolerance > 0 && parameter_tolerance > 0 && gradient_tolerance > 0))
     FailOption("tolerances",

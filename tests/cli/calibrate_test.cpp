@@ -181,6 +181,13 @@ TEST_F(CalibrateCli, DepthAidedRefractiveCalibrationIsReadByReconstruct) {
       "%.3f px\n",
       1e3 * gap, 1e3 * j["std"]["air_gap_m"].get<double>(), normal_error_deg,
       j["std"]["normal_deg"].get<double>(), j["rms_px"].get<double>());
+  // The same bytes on one thread (detection runs on all by default).
+  const fs::path one = root() / "calib_depth_1thread.json";
+  const Result r1 =
+      Aquatof("calibrate '" + (root() / "boards").string() +
+              "' --model refractive --use-depth --threads 1 --out '" + one.string() + "'");
+  ASSERT_EQ(r1.exit_code, 0) << r1.err;
+  EXPECT_EQ(ReadText(one), ReadText(out));
   // Existing output: refused without --force, replaced with it.
   const Result again = Aquatof("calibrate '" + (root() / "boards").string() +
                                "' --model refractive --out '" + out.string() + "'");
