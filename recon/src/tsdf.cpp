@@ -161,12 +161,14 @@ TsdfVolume::TsdfVolume(const TsdfOptions& options) : options_(options) {
   const std::size_t num_blocks = static_cast<std::size_t>(blocks_per_side_) * blocks_per_side_ *
                                  static_cast<std::size_t>(blocks_per_side_);
   blocks_.assign(num_blocks, nullptr);
+  observed_bricks_.assign(num_blocks, 0);
   empty_distance_.assign(num_blocks, 255);
 }
 
 void TsdfVolume::Reset() {
   storage_.clear();
   std::fill(blocks_.begin(), blocks_.end(), nullptr);
+  std::fill(observed_bricks_.begin(), observed_bricks_.end(), std::uint64_t{0});
   std::fill(empty_distance_.begin(), empty_distance_.end(), std::uint8_t{255});
   allocated_min_.setConstant(1 << 20);
   allocated_max_.setConstant(-1);
@@ -177,7 +179,6 @@ TsdfVolume::Block* TsdfVolume::AllocateBlock(std::size_t block_index) {
     auto block = std::make_unique<Block>();
     std::fill(std::begin(block->tsdf), std::end(block->tsdf), kNaN);
     std::fill(std::begin(block->weight), std::end(block->weight), 0.0f);
-    block->observed_bricks = 0;
     blocks_[block_index] = block.get();
     storage_.push_back(std::move(block));
     const std::size_t n = static_cast<std::size_t>(blocks_per_side_);
@@ -241,9 +242,9 @@ void TsdfVolume::SetVoxel(int x, int y, int z, const TsdfVoxel& voxel) {
   const int i = LocalIndex(x, y, z);
   block->tsdf[i] = voxel.weight > 0.0f ? voxel.tsdf : kNaN;
   block->weight[i] = voxel.weight;
-  // Observed octants stay observed (a weight never returns to 0 in integration); a weight set
-  // back to 0 here only makes the raycaster sample that octant instead of crossing it.
-  if (voxel.weight > 0.0f) block->observed_bricks |= std::uint64_t{1} << Brick(x, y, z);
+  // Observed bricks stay observed (a weight never returns to 0 in integration); a weight set
+  // back to 0 here only makes the raycaster sample that brick instead of crossing it.
+  if (voxel.weight > 0.0f) observed_bricks_[index] |= std::uint64_t{1} << Brick(x, y, z);
   if (is_new) UpdateEmptySpaceDistance({index});
 }
 
@@ -315,7 +316,7 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
                              Eigen::Vector3d::Constant(0.5));
         const Eigen::Vector3f first_centre_c = (camera_from_world * first_centre_w).cast<float>();
         Block& block = *blocks_[index];
-        std::uint64_t observed = block.observed_bricks;
+        std::uint64_t observed = observed_bricks_[index];
         for (int z = 0; z < kSide; ++z)
           for (int y = 0; y < kSide; ++y) {
             const Eigen::Vector3f row = first_centre_c + static_cast<float>(y) * step.col(1) +
@@ -341,7 +342,7 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
               observed |= std::uint64_t{1} << Brick(x, y, z);
             }
           }
-        block.observed_bricks = observed;
+        observed_bricks_[index] = observed;
       }
     });
   };
@@ -510,7 +511,6 @@ TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
     const int y = static_cast<int>(std::clamp(g.y(), 0.0f, last));
     const int z = static_cast<int>(std::clamp(g.z(), 0.0f, last));
     const std::size_t index = BlockIndex(x >> 3, y >> 3, z >> 3);
-    const Block* block = blocks_[index];
     // Leaves the cube [lo, hi) (voxel-centre coordinates, per axis) the ray is in.
     const auto leave = [&](const int lo[3], const int hi[3]) {
       float t_exit = kInf;
@@ -522,16 +522,15 @@ TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
       m.have_previous = false;
       return m.t <= m.t_far;
     };
-    if (block == nullptr) {
+    if (const int e = empty_distance_[index]; e != 0) {
       // Every block within Chebyshev distance e - 1 of this one is unallocated: leave that cube
       // of blocks, [8 (b - e + 1), 8 (b + e)).
-      const int e = empty_distance_[index];
       const int lo[3] = {kSide * ((x >> 3) - e + 1), kSide * ((y >> 3) - e + 1),
                          kSide * ((z >> 3) - e + 1)};
       const int hi[3] = {kSide * ((x >> 3) + e), kSide * ((y >> 3) + e), kSide * ((z >> 3) + e)};
       return leave(lo, hi);
     }
-    const std::uint64_t bricks = block->observed_bricks;
+    const std::uint64_t bricks = observed_bricks_[index];
     if (!(bricks & kOctantBricks[Octant(x, y, z)])) {
       // The sample's first voxel is in an octant without a single observed voxel: so is every
       // sample whose first voxel is there. Leave the octant, [4 o, 4 o + 4).
@@ -545,6 +544,7 @@ TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
       const int hi[3] = {lo[0] + 2, lo[1] + 2, lo[2] + 2};
       return leave(lo, hi);
     }
+    const Block* block = blocks_[index];
     float f;
     // An unobserved first voxel (NaN) makes the sample invalid: tested before the other seven.
     if (x > last_cell || y > last_cell || z > last_cell ||

@@ -29,7 +29,7 @@ struct FusionOptions {
   // The pyramid level (camera of ModelPyramid::level) the model is raycast at for tracking: 0 =
   // full resolution, 1 = half (a quarter of the rays; ICP then associates every frame vertex with
   // the nearest pixel of the half-resolution model map). In [0, pyramid.levels - 1].
-  int raycast_level = 0;
+  int raycast_level = 1;
   // Where the volume goes relative to the first camera: its centre this far along the optical
   // axis (0 = auto: the median measured distance of the first frame).
   double volume_centre_distance_m = 0.0;

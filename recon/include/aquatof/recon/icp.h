@@ -13,8 +13,8 @@
 namespace aquatof {
 
 struct IcpOptions {
-  int levels = 3;                              // pyramid levels used, [1, 3]
-  std::array<int, 3> iterations = {4, 5, 10};  // per level, finest first (KinectFusion); [0, 100]
+  int levels = 3;                             // pyramid levels used, [1, 3]
+  std::array<int, 3> iterations = {2, 4, 8};  // per level, finest first (KinectFusion); [0, 100]
   double max_distance_m = 0.05;      // correspondence rejection: |p_world - model point|, metres
   double max_angle_deg = 20.0;       // correspondence rejection: angle between normals, degrees
   double min_inlier_fraction = 0.1;  // inliers / valid frame vertices below this: lost; [0, 1]

@@ -133,10 +133,6 @@ class TsdfVolume {
   struct Block {
     float tsdf[kBlockVoxels];
     float weight[kBlockVoxels];
-    // Bit b set once a voxel of brick b (2^3 voxels; b = x / 2 + 4 (y / 2) + 16 (z / 2) in the
-    // block) has been observed: the raycaster crosses unobserved octants (4^3 voxels: 8 bricks)
-    // and bricks in one step.
-    std::uint64_t observed_bricks;
   };
   static int LocalIndex(int x, int y, int z) { return ((z & 7) * 8 + (y & 7)) * 8 + (x & 7); }
   static int Octant(int x, int y, int z) { return ((x >> 2) & 1) | ((y >> 1) & 2) | (z & 4); }
@@ -161,11 +157,16 @@ class TsdfVolume {
   double voxel_size_m_ = 0;
   double truncation_m_ = 0;
   int blocks_per_side_ = 0;
-  std::vector<Block*> blocks_;                   // per block of the grid, nullptr = unallocated
+  std::vector<Block*> blocks_;  // per block of the grid, nullptr = unallocated
+  // Per block of the grid: bit b set once a voxel of brick b (2^3 voxels; b = x / 2 + 4 (y / 2) +
+  // 16 (z / 2) in the block) has been observed. The raycaster crosses unobserved octants (4^3
+  // voxels: 8 bricks) and bricks in one step. Apart from the blocks: a step reads it without
+  // touching the block's voxels.
+  std::vector<std::uint64_t> observed_bricks_;
   std::vector<std::unique_ptr<Block>> storage_;  // owns the allocated blocks
   // Per block: Chebyshev distance, in blocks, to the nearest allocated block (0 = allocated, 255
   // = none allocated), kept exact by UpdateEmptySpaceDistance. The raycaster jumps over the empty
-  // cube this guarantees.
+  // cube this guarantees (and tests it first: 0 iff the block is allocated).
   std::vector<std::uint8_t> empty_distance_;
   // Bounding box of the allocated blocks, in block coordinates (empty: min > max). Rays are
   // clipped to it first.
