@@ -108,27 +108,57 @@ Outcome Calibrate(const RenderedSet& set, bool use_depth, const char* what) {
   return o;
 }
 
+// The exact correction (recon's per-pixel inverse, RefractiveCamera::PointFromReportedZ) with a
+// calibration: the mean distance of every 4th pixel's corrected point from the true point, for a
+// wall facing the camera at `z_m` whose reported Z comes from the true camera.
+std::vector<double> ExactCorrectionMae(const RefractiveCamera& truth, const Calibration& c,
+                                       const std::vector<double>& walls_z_m) {
+  FlatPort::Options o = truth.port().options();
+  o.air_gap_m = c.housing->air_gap_m;
+  o.thickness_m = c.housing->thickness_m;
+  o.tilt_rad = TiltFromNormal(c.housing->normal_in_camera);
+  o.outside.n_phase = c.housing->n_water;
+  o.outside.n_group = c.housing->n_water_group;
+  const RefractiveCamera estimated(c.intrinsics, FlatPort(o));
+  std::vector<double> out;
+  for (double z_m : walls_z_m) {
+    double sum = 0;
+    int n = 0;
+    for (int v = 2; v < truth.height(); v += 4)
+      for (int u = 2; u < truth.width(); u += 4) {
+        const RefractiveCamera::PixelRay& ray = truth.Pixel(u, v);
+        if (ray.trace.status != RayStatus::kOk) continue;
+        const double s = (z_m - ray.trace.exit_point.z()) / ray.trace.direction_out.z();
+        const Eigen::Vector3d p = ray.trace.exit_point + s * ray.trace.direction_out;
+        const double z = ReportedZFromPath(truth.port().PathAtOutsideLength(ray.trace, s), ray.xu);
+        Eigen::Vector3d q;
+        if (!estimated.PointFromReportedZ(u, v, z, &q)) continue;
+        sum += (q - p).norm();
+        ++n;
+      }
+    EXPECT_GT(n, 10000);
+    out.push_back(sum / std::max(n, 1));
+  }
+  return out;
+}
+
+// Each set is rendered when a test first needs it (ctest runs every test in its own process).
 class RenderedBoards : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    noise_free_ = RenderSet(10, 16, false).release();
-    default_noise_ = RenderSet(10, 4, true).release();
+  static const RenderedSet& NoiseFree() {
+    static const std::unique_ptr<RenderedSet> set = RenderSet(10, 16, false);
+    return *set;
   }
-  static void TearDownTestSuite() {
-    delete noise_free_;
-    delete default_noise_;
-    noise_free_ = default_noise_ = nullptr;
+  static const RenderedSet& DefaultNoise() {
+    static const std::unique_ptr<RenderedSet> set = RenderSet(10, 4, true);
+    return *set;
   }
-  static RenderedSet* noise_free_;
-  static RenderedSet* default_noise_;
 };
-RenderedSet* RenderedBoards::noise_free_ = nullptr;
-RenderedSet* RenderedBoards::default_noise_ = nullptr;
 
 TEST_F(RenderedBoards, NoiseFree) {
-  ASSERT_EQ(noise_free_->input.views.size(), 10u);
+  ASSERT_EQ(NoiseFree().input.views.size(), 10u);
   for (bool depth : {false, true}) {
-    const Outcome o = Calibrate(*noise_free_, depth, "noise-free, 16 spp");
+    const Outcome o = Calibrate(NoiseFree(), depth, "noise-free, 16 spp");
     EXPECT_LT(o.rms_px, 0.05);
     EXPECT_LT(o.normal_error_deg, 3.0 * o.normal_std_deg);
     EXPECT_LT(o.normal_std_deg, 0.06);
@@ -141,61 +171,26 @@ TEST_F(RenderedBoards, NoiseFree) {
 }
 
 TEST_F(RenderedBoards, DefaultNoise) {
-  ASSERT_EQ(default_noise_->input.views.size(), 10u);
+  // Also issue 5's "the exact pipeline with the estimated calibration within 0.5 mm mean
+  // absolute error of the same pipeline with the true parameters", at its correction stage
+  // (ExactCorrectionMae; with the true parameters the error is 0 to rounding). The truth is the
+  // rendered images' effective camera (principal point moved by the renderer's sample offset).
+  ASSERT_EQ(DefaultNoise().input.views.size(), 10u);
+  const RefractiveCamera truth(DefaultNoise().input.air_intrinsics,
+                               FlatPort(DefaultNoise().true_port));
   for (bool depth : {false, true}) {
-    const Outcome o = Calibrate(*default_noise_, depth, "default noise, 4 spp");
-    EXPECT_LT(o.rms_px, 1.5 * default_noise_->corner_error_rms_px);
+    const Outcome o = Calibrate(DefaultNoise(), depth, "default noise, 4 spp");
+    EXPECT_LT(o.rms_px, 1.5 * DefaultNoise().corner_error_rms_px);
     EXPECT_LT(o.normal_error_deg, 3.0 * o.normal_std_deg);
     if (depth) {
       EXPECT_LT(std::abs(o.air_gap_error_m), 0.5e-3);
     } else {
       EXPECT_LT(std::abs(o.air_gap_error_m), 3.0 * o.air_gap_std_m);
     }
-  }
-}
-
-// The exact correction (recon's per-pixel inverse, RefractiveCamera::PointFromReportedZ) with a
-// calibration: the mean distance of every 4th pixel's corrected point from the true point, for a
-// wall facing the camera at `z_m` whose reported Z comes from the true camera.
-double ExactCorrectionMae(const RefractiveCamera& truth, const Calibration& c, double z_m) {
-  FlatPort::Options o = truth.port().options();
-  o.air_gap_m = c.housing->air_gap_m;
-  o.thickness_m = c.housing->thickness_m;
-  o.tilt_rad = TiltFromNormal(c.housing->normal_in_camera);
-  o.outside.n_phase = c.housing->n_water;
-  o.outside.n_group = c.housing->n_water_group;
-  const RefractiveCamera estimated(c.intrinsics, FlatPort(o));
-  double sum = 0;
-  int n = 0;
-  for (int v = 2; v < truth.height(); v += 4)
-    for (int u = 2; u < truth.width(); u += 4) {
-      const RefractiveCamera::PixelRay& ray = truth.Pixel(u, v);
-      if (ray.trace.status != RayStatus::kOk) continue;
-      const double s = (z_m - ray.trace.exit_point.z()) / ray.trace.direction_out.z();
-      const Eigen::Vector3d p = ray.trace.exit_point + s * ray.trace.direction_out;
-      const double z = ReportedZFromPath(truth.port().PathAtOutsideLength(ray.trace, s), ray.xu);
-      Eigen::Vector3d q;
-      if (!estimated.PointFromReportedZ(u, v, z, &q)) continue;
-      sum += (q - p).norm();
-      ++n;
-    }
-  EXPECT_GT(n, 10000);
-  return sum / std::max(n, 1);
-}
-
-TEST_F(RenderedBoards, ExactCorrectionWithTheEstimatedCalibration) {
-  // Issue 5: the exact pipeline with the estimated calibration within 0.5 mm mean absolute error
-  // of the same pipeline with the true parameters. Here at its correction stage (every pixel's
-  // point from its reported Z; with the true parameters the error is 0 to rounding), over the
-  // working range, for the default-noise calibrations. The truth is the rendered images'
-  // effective camera (principal point moved by the renderer's sample offset, see
-  // calibration_test_util.h).
-  Intrinsics k = default_noise_->input.air_intrinsics;
-  const RefractiveCamera truth(k, FlatPort(default_noise_->true_port));
-  for (bool depth : {true, false}) {
-    const Outcome o = Calibrate(*default_noise_, depth, "default noise, 4 spp");
-    for (double z : {0.4, 0.5, 0.65}) {
-      const double mae = ExactCorrectionMae(truth, o.calibration, z);
+    const std::vector<double> walls = {0.4, 0.5, 0.65};
+    const std::vector<double> maes = ExactCorrectionMae(truth, o.calibration, walls);
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+      const double z = walls[w], mae = maes[w];
       if (depth) {
         EXPECT_LT(mae, 0.5e-3) << "wall at " << z << " m";
       }
