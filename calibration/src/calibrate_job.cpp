@@ -84,6 +84,13 @@ CalibrateSummary RunCalibration(const CalibrateJob& job) {
     throw InputError(job.out.string(), 0, "", "already exists; use --force to overwrite");
   if (!fs::is_directory(job.input))
     throw InputError(job.input.string(), 0, "", "not a directory (a dataset or image folder)");
+  std::optional<Calibration> air;
+  if (!job.air_intrinsics.empty()) {
+    air = ReadCalibration(job.air_intrinsics);
+    if (air->model != "pinhole")
+      throw InputError(job.air_intrinsics.string(), 0, "model",
+                       "--air-intrinsics needs a pinhole calibration (made in air)");
+  }
 
   // The images, and what the input tells about the camera.
   std::vector<InputImage> inputs;
@@ -164,19 +171,17 @@ CalibrateSummary RunCalibration(const CalibrateJob& job) {
     std::ostringstream msg;
     msg << (views.empty() ? "every board detection failed" : "too few boards") << ": "
         << views.size() << " of " << inputs.size() << " images have a detected " << board.squares_x
-        << "x" << board.squares_y << " board, need at least " << job.min_boards << " ("
-        << ListFailures(summary.images, 3) << ")";
+        << "x" << board.squares_y << " board, need at least " << job.min_boards;
+    if (summary.boards < static_cast<int>(inputs.size()))
+      msg << " (" << ListFailures(summary.images, 3) << ")";
     throw InputError(job.input.string(), 0, "", msg.str());
   }
 
-  // The in-air intrinsics and the nominal housing.
-  std::optional<Calibration> air;
-  if (!job.air_intrinsics.empty()) {
-    air = ReadCalibration(job.air_intrinsics, width, height);
-    if (air->model != "pinhole")
-      throw InputError(job.air_intrinsics.string(), 0, "model",
-                       "--air-intrinsics needs a pinhole calibration (made in air)");
-  }
+  // The in-air intrinsics (read before the detection, checked against the images after it) and
+  // the nominal housing.
+  if (air && (air->intrinsics.width_px != width || air->intrinsics.height_px != height))
+    throw InputError(job.air_intrinsics.string(), 0, "sensor",
+                     "the in-air calibration is for another image size");
   Intrinsics guess;
   guess.width_px = width;
   guess.height_px = height;

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -121,23 +122,37 @@ class CalibrateCli : public ::testing::Test {
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
 
-  static void SetUpTestSuite() {
-    fs::remove_all(root());
-    fs::create_directories(root());
-    RenderSet("boards", BoardScene(true), kUnderwater);
-    RenderSet("air", BoardScene(false), kInAir);
-    RenderSet("two", BoardScene(true), {kUnderwater[0], kUnderwater[1]});
-    RenderSet("wall", BoardScene(true, "builtin:pool_wall"),
-              {{0, 0, 0, 0, 0, 0}, {5, 0, 0, 0, 0, 0}, {0, 5, 0, 0, 0, 0}});
-    RenderSet("parallel", BoardScene(true),
-              {{0, 0, 0, 0, 0, 0.5},
-               {0, 0, 0, 0.01, 0, 0.5},
-               {0, 0, 0, 0, 0.01, 0.5},
-               {0, 0, 0, -0.01, -0.01, 0.5}});
-    // A folder of IR images (no dataset.json).
-    fs::create_directories(root() / "images");
-    for (const auto& e : fs::directory_iterator(root() / "boards" / "ir"))
-      fs::copy_file(e.path(), root() / "images" / e.path().filename());
+  // The datasets, each rendered when a test first needs it (ctest runs every test in its own
+  // process): under water "boards" (8 tilted views), "two" (2 of them), "wall" (no board),
+  // "parallel" (4 parallel boards at one distance); "air" (12 views in air); "images" and
+  // "two_images" (the IR images of "boards" and "two" in plain folders).
+  static fs::path Set(const std::string& name) {
+    static std::set<std::string> made;
+    if (made.insert(name).second) {
+      if (made.size() == 1) {
+        fs::remove_all(root());
+        fs::create_directories(root());
+      }
+      if (name == "boards") RenderSet(name, BoardScene(true), kUnderwater);
+      if (name == "air") RenderSet(name, BoardScene(false), kInAir);
+      if (name == "two") RenderSet(name, BoardScene(true), {kUnderwater[0], kUnderwater[1]});
+      if (name == "wall")
+        RenderSet(name, BoardScene(true, "builtin:pool_wall"),
+                  {{0, 0, 0, 0, 0, 0}, {5, 0, 0, 0, 0, 0}, {0, 5, 0, 0, 0, 0}});
+      if (name == "parallel")
+        RenderSet(name, BoardScene(true),
+                  {{0, 0, 0, 0, 0, 0.5},
+                   {0, 0, 0, 0.01, 0, 0.5},
+                   {0, 0, 0, 0, 0.01, 0.5},
+                   {0, 0, 0, -0.01, -0.01, 0.5}});
+      if (name == "images" || name == "two_images") {
+        fs::create_directories(root() / name);
+        for (const auto& e :
+             fs::directory_iterator(Set(name == "images" ? "boards" : "two") / "ir"))
+          fs::copy_file(e.path(), root() / name / e.path().filename());
+      }
+    }
+    return root() / name;
   }
   static void TearDownTestSuite() { fs::remove_all(root()); }
 
@@ -155,7 +170,7 @@ class CalibrateCli : public ::testing::Test {
 
 TEST_F(CalibrateCli, DepthAidedRefractiveCalibrationIsReadByReconstruct) {
   const fs::path out = root() / "calib_depth.json";
-  const Result r = Aquatof("calibrate '" + (root() / "boards").string() +
+  const Result r = Aquatof("calibrate '" + Set("boards").string() +
                            "' --model refractive --use-depth --out '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const Json j = ReadJson(out);
@@ -184,17 +199,17 @@ TEST_F(CalibrateCli, DepthAidedRefractiveCalibrationIsReadByReconstruct) {
   // The same bytes on one thread (detection runs on all by default).
   const fs::path one = root() / "calib_depth_1thread.json";
   const Result r1 =
-      Aquatof("calibrate '" + (root() / "boards").string() +
+      Aquatof("calibrate '" + Set("boards").string() +
               "' --model refractive --use-depth --threads 1 --out '" + one.string() + "'");
   ASSERT_EQ(r1.exit_code, 0) << r1.err;
   EXPECT_EQ(ReadText(one), ReadText(out));
   // Existing output: refused without --force, replaced with it.
-  const Result again = Aquatof("calibrate '" + (root() / "boards").string() +
+  const Result again = Aquatof("calibrate '" + Set("boards").string() +
                                "' --model refractive --out '" + out.string() + "'");
   EXPECT_EQ(again.exit_code, 2);
   EXPECT_NE(again.err.find("--force"), std::string::npos);
   // `reconstruct --calib` reads it (the exact pipeline on the board frames, known poses).
-  const Result rec = Aquatof("reconstruct '" + (root() / "boards").string() +
+  const Result rec = Aquatof("reconstruct '" + Set("boards").string() +
                              "' --pipeline exact --calib '" + out.string() + "' --out '" +
                              (root() / "rec").string() + "' --set fusion.track=false");
   EXPECT_EQ(rec.exit_code, 0) << rec.err;
@@ -205,24 +220,23 @@ TEST_F(CalibrateCli, DepthAidedRefractiveCalibrationIsReadByReconstruct) {
 TEST_F(CalibrateCli, InAirPinholeThenImageOnlyRefractiveFromAnImageFolder) {
   // The thesis's pinhole under water: the focal length comes out about 1.33 x the in-air one.
   const fs::path under = root() / "pinhole_under.json";
-  Result r = Aquatof("calibrate '" + (root() / "images").string() +
+  Result r = Aquatof("calibrate '" + Set("images").string() +
                      "' --model pinhole --board 7x8:0.030 --out '" + under.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const double fx_water = ReadJson(under)["intrinsics"]["fx"].get<double>();
   EXPECT_NEAR(fx_water / 365.4, 1.33, 0.04);
   // In air: the device's own intrinsics (fx 365.4, the scene's).
   const fs::path air = root() / "pinhole_air.json";
-  r = Aquatof("calibrate '" + (root() / "air").string() + "' --model pinhole --out '" +
-              air.string() + "'");
+  r = Aquatof("calibrate '" + Set("air").string() + "' --model pinhole --out '" + air.string() +
+              "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Json ja = ReadJson(air);
   EXPECT_NEAR(ja["intrinsics"]["fx"].get<double>(), 365.4, 1.0);
   EXPECT_NEAR(ja["intrinsics"]["cx"].get<double>(), 260.4, 1.0);
   // Image-only refractive from the folder with those in-air intrinsics.
   const fs::path refr = root() / "refractive_images.json";
-  r = Aquatof("calibrate '" + (root() / "images").string() +
-              "' --model refractive --air-intrinsics '" + air.string() + "' --out '" +
-              refr.string() + "'");
+  r = Aquatof("calibrate '" + Set("images").string() + "' --model refractive --air-intrinsics '" +
+              air.string() + "' --out '" + refr.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Json jr = ReadJson(refr);
   EXPECT_EQ(jr["model"], "refractive");
@@ -238,19 +252,19 @@ TEST_F(CalibrateCli, InAirPinholeThenImageOnlyRefractiveFromAnImageFolder) {
 TEST_F(CalibrateCli, BadInputIsOneLineAndExitCode2) {
   const fs::path out = root() / "bad.json";
   auto calibrate = [&](const std::string& input, const std::string& more) {
-    return Aquatof("calibrate '" + (root() / input).string() + "' --out '" + out.string() + "' " +
-                   more);
+    return Aquatof("calibrate '" + (input == "missing" ? root() / input : Set(input)).string() +
+                   "' --out '" + out.string() + "' " + more);
   };
   ExpectBadInput(calibrate("two", "--model refractive"), out, "too few boards: 2 of 2 images");
   ExpectBadInput(calibrate("wall", "--model refractive"), out, "every board detection failed");
   ExpectBadInput(calibrate("parallel", "--model refractive"), out, "degenerate board poses");
   ExpectBadInput(calibrate("parallel", "--model pinhole"), out, "degenerate board poses");
-  ExpectBadInput(calibrate("images", "--model refractive --use-depth"), out, "--use-depth");
-  ExpectBadInput(calibrate("boards", "--model refractive --board 7x8"), out, "--board");
-  ExpectBadInput(calibrate("boards", "--model fisheye"), out, "--model");
+  ExpectBadInput(calibrate("two_images", "--model refractive --use-depth"), out, "--use-depth");
+  ExpectBadInput(calibrate("two", "--model refractive --board 7x8"), out, "--board");
+  ExpectBadInput(calibrate("two", "--model fisheye"), out, "--model");
   ExpectBadInput(calibrate("missing", "--model pinhole"), out, "not a directory");
-  ExpectBadInput(calibrate("boards", "--model refractive --air-intrinsics '" +
-                                         (root() / "nothing.json").string() + "'"),
+  ExpectBadInput(calibrate("two", "--model refractive --air-intrinsics '" +
+                                      (root() / "nothing.json").string() + "'"),
                  out, "nothing.json");
 }
 
