@@ -30,6 +30,7 @@ def main():
     ax[0].bar([i + 0.27 for i in x], flat, 0.27, label="flatness (RMS to own plane)")
     ax[0].axhline(1.3, color="tab:red", ls="--", lw=1, label="thesis: mean error 1.3 mm")
     ax[0].set_yscale("log")
+    ax[0].set_ylim(0.5, 1000)  # room for the legend above the bars
     ax[0].set_xticks(list(x))
     ax[0].set_xticklabels(names)
     ax[0].set_ylabel("mm")

@@ -26,11 +26,10 @@ def main():
     grid_cols = header[1:header.index("pipeline")] if "pipeline" in header else []
     label_of = {int(r["cell"]): ", ".join(r[c] for c in grid_cols) for r in rows}
     cells = sorted({int(re.match(r".*cell_(\d+)_", f).group(1)) for f in files})
-    pipelines = []
-    for f in files:
-        p = re.match(r".*cell_\d+_(.+)_heatmap", f).group(1)
-        if p not in pipelines:
-            pipelines.append(p)
+    found = {re.match(r".*cell_\d+_(.+)_heatmap", f).group(1) for f in files}
+    # The experiment's pipeline order (summary.csv), not the file names' alphabetical one.
+    pipelines = [p for p in dict.fromkeys(r.get("pipeline", "") for r in rows) if p in found]
+    pipelines += sorted(found - set(pipelines))
     fig, axes = plt.subplots(len(cells), len(pipelines),
                              figsize=(2.8 * len(pipelines), 2.5 * len(cells) + 0.8), squeeze=False)
     for i, c in enumerate(cells):
