@@ -3,7 +3,9 @@
 // touched blocks; ICP: every frame vertex at every iteration): 8 camera-frame points at a time,
 // laid out so that the arithmetic vectorises. Internal to recon/.
 //
-// Each projector evaluates its model's Project() (projective_model.h) in float:
+// Each projector evaluates its model's Project() (projective_model.h) in float, with exactly
+// rounded IEEE operations (no approximate square roots), vectorised with SSE2 or AVX2 (the same
+// bits: projector_kernels.inc):
 //  - PinholeProjector: PinholeModel::Project (DistortNormalized, the same image bounds);
 //  - RefractiveProjector: RefractiveModel::Project: the same table over the housing's axial
 //    symmetry (in float), one Newton step of the air-angle equation in float (the double path
@@ -35,69 +37,56 @@ struct Projection8 {
   bool ok[kLanes];
 };
 
-// Brown-Conrady distortion of normalised coordinates, term by term as DistortNormalized.
-struct Distortion {
-  float fx, fy, cx, cy, u_end, v_end, k1, k2, k3, p1, p2;
-  explicit Distortion(const Intrinsics& k)
-      : fx(static_cast<float>(k.fx_px)),
-        fy(static_cast<float>(k.fy_px)),
-        cx(static_cast<float>(k.cx_px)),
-        cy(static_cast<float>(k.cy_px)),
-        u_end(static_cast<float>(k.width_px) - 0.5f),
-        v_end(static_cast<float>(k.height_px) - 0.5f),
-        k1(static_cast<float>(k.k1)),
-        k2(static_cast<float>(k.k2)),
-        k3(static_cast<float>(k.k3)),
-        p1(static_cast<float>(k.p1)),
-        p2(static_cast<float>(k.p2)) {}
-  // Pixel position of normalised (x, y); in_image: within [-0.5, size - 0.5).
-  void Pixel(const Lane& x, const Lane& y, Lane* pu, Lane* pv) const {
-    const Lane r2 = x * x + y * y;
-    const Lane radial = 1.0f + r2 * (k1 + r2 * (k2 + r2 * k3));
-    const Lane xd = x * radial + (2.0f * p1) * x * y + p2 * (r2 + 2.0f * x * x);
-    const Lane yd = y * radial + p1 * (r2 + 2.0f * y * y) + (2.0f * p2) * x * y;
-    *pu = fx * xd + cx;
-    *pv = fy * yd + cy;
-  }
-  bool InImage(float pu, float pv) const {
-    return pu >= -0.5f && pu < u_end && pv >= -0.5f && pv < v_end;
-  }
+// The pinhole's constants in float (Intrinsics, DistortNormalized's coefficients).
+struct PinholeParams {
+  float fx, fy, cx, cy, u_end, v_end, k1, k2, k3, p1, p2;  // u_end = width - 0.5, ...
+  explicit PinholeParams(const Intrinsics& k);
 };
+
+// The refractive model's constants and table in float (RefractiveModel::Project).
+struct RefractiveParams {
+  explicit RefractiveParams(const RefractiveModel& model);
+  PinholeParams camera;
+  bool tilted = false;
+  float r[3][3] = {};  // camera_from_port
+  float gap = 0, thickness = 0, gt = 0, n_port2 = 1, n_out2 = 1, s_max = 1;
+  float half_window_w = 0, half_window_h = 0;  // 0 = unlimited
+  int nx = 0, nq = 0;
+  const float* q_max = nullptr;  // the model's table, rounded to float
+  const float* sine = nullptr;
+};
+
+// The kernels (projectors.cpp): SSE2, or AVX2 where the CPU has it, with the same bits.
+void ProjectPinhole8(const PinholeParams& k, const float* px, const float* py, const float* pz,
+                     Projection8* out);
+void ProjectRefractive8(const RefractiveParams& m, const float* px, const float* py,
+                        const float* pz, Projection8* out);
+// The SSE2 kernels whatever the CPU has (for tests: the dispatching ones must equal them).
+void ProjectPinhole8Sse2(const PinholeParams& k, const float* px, const float* py, const float* pz,
+                         Projection8* out);
+void ProjectRefractive8Sse2(const RefractiveParams& m, const float* px, const float* py,
+                            const float* pz, Projection8* out);
 
 class PinholeProjector {
  public:
-  explicit PinholeProjector(const Intrinsics& k) : distortion_(k) {}
+  explicit PinholeProjector(const Intrinsics& k) : params_(k) {}
   void Project(const Lane& px, const Lane& py, const Lane& pz, Projection8* out) const {
-    const Lane inv_z = pz.inverse();
-    Lane pu, pv;
-    distortion_.Pixel(px * inv_z, py * inv_z, &pu, &pv);
-    const Lane distance = (px * px + py * py + pz * pz).sqrt();
-    for (int k = 0; k < kLanes; ++k) {
-      out->ok[k] = pz[k] > 1e-6f && distortion_.InImage(pu[k], pv[k]);
-      out->u[k] = pu[k];
-      out->v[k] = pv[k];
-      out->distance[k] = distance[k];
-    }
+    ProjectPinhole8(params_, px.data(), py.data(), pz.data(), out);
   }
 
  private:
-  Distortion distortion_;
+  PinholeParams params_;
 };
 
 class RefractiveProjector {
  public:
-  explicit RefractiveProjector(const RefractiveModel& model);
-  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection8* out) const;
+  explicit RefractiveProjector(const RefractiveModel& model) : params_(model) {}
+  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection8* out) const {
+    ProjectRefractive8(params_, px.data(), py.data(), pz.data(), out);
+  }
 
  private:
-  Distortion distortion_;
-  bool tilted_ = false;
-  float r_[3][3] = {};  // camera_from_port
-  float gap_ = 0, thickness_ = 0, gt_ = 0, n_port2_ = 1, n_out2_ = 1, s_max_ = 1;
-  float half_window_w_ = 0, half_window_h_ = 0;  // 0 = unlimited
-  int nx_ = 0, nq_ = 0;
-  const float* q_max_ = nullptr;  // the model's table, rounded to float
-  const float* sine_ = nullptr;
+  RefractiveParams params_;
 };
 
 class ModelProjector {

@@ -120,120 +120,24 @@ bool RefractiveModel::Project(const Eigen::Vector3f& p_cam, float* u, float* v,
 
 namespace fusion_detail {
 
-RefractiveProjector::RefractiveProjector(const RefractiveModel& m)
-    : distortion_(m.camera_.intrinsics()),
-      gap_(static_cast<float>(m.gap_)),
-      thickness_(static_cast<float>(m.thickness_)),
-      gt_(static_cast<float>(m.gap_ + m.thickness_)),
-      n_port2_(static_cast<float>(m.n_port_ * m.n_port_)),
-      n_out2_(static_cast<float>(m.n_out_ * m.n_out_)),
-      s_max_(static_cast<float>(std::min({1.0, m.n_port_, m.n_out_}))),
-      nx_(m.nx_),
-      nq_(m.nq_),
-      q_max_(m.q_max_f_.data()),
-      sine_(m.sine_f_.data()) {
+RefractiveParams::RefractiveParams(const RefractiveModel& m)
+    : camera(m.camera_.intrinsics()),
+      gap(static_cast<float>(m.gap_)),
+      thickness(static_cast<float>(m.thickness_)),
+      gt(static_cast<float>(m.gap_ + m.thickness_)),
+      n_port2(static_cast<float>(m.n_port_ * m.n_port_)),
+      n_out2(static_cast<float>(m.n_out_ * m.n_out_)),
+      s_max(static_cast<float>(std::min({1.0, m.n_port_, m.n_out_}))),
+      nx(m.nx_),
+      nq(m.nq_),
+      q_max(m.q_max_f_.data()),
+      sine(m.sine_f_.data()) {
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r_[i][j] = static_cast<float>(m.camera_from_port_(i, j));
-  tilted_ = !m.camera_from_port_.isIdentity(0.0);
+    for (int j = 0; j < 3; ++j) r[i][j] = static_cast<float>(m.camera_from_port_(i, j));
+  tilted = !m.camera_from_port_.isIdentity(0.0);
   const FlatPort::Options& po = m.camera_.port().options();
-  half_window_w_ = po.window_width_m > 0 ? static_cast<float>(0.5 * po.window_width_m) : 0.0f;
-  half_window_h_ = po.window_height_m > 0 ? static_cast<float>(0.5 * po.window_height_m) : 0.0f;
-}
-
-// RefractiveModel::Project, step by step, in float on 8 points (divisions shared where the
-// double path divides twice by the same value).
-void RefractiveProjector::Project(const Lane& px, const Lane& py, const Lane& pz,
-                                  Projection8* out) const {
-  // The port frame: q = camera_from_port^T p.
-  Lane qx = px, qy = py, qz = pz;
-  if (tilted_) {
-    qx = r_[0][0] * px + r_[1][0] * py + r_[2][0] * pz;
-    qy = r_[0][1] * px + r_[1][1] * py + r_[2][1] * pz;
-    qz = r_[0][2] * px + r_[1][2] * py + r_[2][2] * pz;
-  }
-  const Lane water = qz - gt_;
-  const Lane rho = (qx * qx + qy * qy).sqrt();
-  // Table coordinates: x = gt / (w + gt) in (0, 1], q = rho / w (for w > 0).
-  const Lane fx = (gt_ / (water + gt_)) * static_cast<float>(nx_ - 1);
-  const Lane q = rho / water;
-  // The table's first guess, lane by lane (a gather); lanes that fail stay invalid.
-  bool ok[kLanes];
-  Lane s = Lane::Zero();
-  const float last_q = static_cast<float>(nq_ - 1);
-  for (int k = 0; k < kLanes; ++k) {
-    ok[k] = water[k] > 1e-6f;  // false for NaN
-    if (!ok[k] || !(rho[k] > 0.0f)) continue;
-    const int i = std::min(static_cast<int>(fx[k]), nx_ - 2);
-    const float a = fx[k] - static_cast<float>(i);
-    const float q_max = q_max_[i] + a * (q_max_[i + 1] - q_max_[i]);
-    const float q_norm = q[k] / q_max;
-    if (!(q_norm <= 1.0f)) {  // beyond the field of view (or NaN)
-      ok[k] = false;
-      continue;
-    }
-    const float fq = q_norm * last_q;
-    const int j = std::min(static_cast<int>(fq), nq_ - 2);
-    const float b = fq - static_cast<float>(j);
-    const float* row0 = sine_ + static_cast<std::size_t>(i) * nq_;
-    const float* row1 = row0 + nq_;
-    s[k] =
-        (1 - a) * ((1 - b) * row0[j] + b * row0[j + 1]) + a * ((1 - b) * row1[j] + b * row1[j + 1]);
-  }
-  // One Newton step of F(s) = g tan(a) + t tan(p) + w tan(o) - rho (FlatPort::SolveAirSine):
-  // tan = s / r and dtan/ds = n^2 / r^3 with r = sqrt(n^2 - s^2).
-  {
-    const Lane s2 = s * s;
-    const Lane ia = (1.0f - s2).sqrt().inverse(), ip = (n_port2_ - s2).sqrt().inverse(),
-               io = (n_out2_ - s2).sqrt().inverse();
-    const Lane df = gap_ * ia * ia * ia + (thickness_ * n_port2_) * ip * ip * ip +
-                    water * n_out2_ * io * io * io;
-    const Lane f = s * (gap_ * ia + thickness_ * ip + water * io) - rho;
-    Lane next = s - f / df;
-    next = (next >= s_max_).select(0.5f * (s + s_max_), next);
-    next = (next < 0.0f).select(0.5f * s, next);
-    s = (rho > 0.0f).select(next, Lane::Zero());
-  }
-  const Lane s2 = s * s;
-  const Lane c = (1.0f - s2).sqrt();
-  const Lane inv_c = c.inverse();
-  const Lane inv_rho = (rho > 0.0f).select(rho.inverse(), Lane::Zero());
-  // tan(air) / rho: the direction's lateral part per unit of q, and the window's scale.
-  const Lane tan_per_rho = s * inv_c * inv_rho;
-  Lane xn, yn;
-  Lane dz;
-  if (tilted_) {
-    const Lane radial = s * inv_rho;
-    const Lane cx = radial * qx, cy = radial * qy;
-    const Lane dx = r_[0][0] * cx + r_[0][1] * cy + r_[0][2] * c;
-    const Lane dy = r_[1][0] * cx + r_[1][1] * cy + r_[1][2] * c;
-    dz = r_[2][0] * cx + r_[2][1] * cy + r_[2][2] * c;
-    const Lane inv_dz = dz.inverse();
-    xn = dx * inv_dz;
-    yn = dy * inv_dz;
-  } else {
-    dz = c;
-    xn = tan_per_rho * qx;
-    yn = tan_per_rho * qy;
-  }
-  Lane pu, pv;
-  distortion_.Pixel(xn, yn, &pu, &pv);
-  // Distance along the water ray from its exit point.
-  const Lane exit_rho = gap_ * s * inv_c + thickness_ * s / (n_port2_ - s2).sqrt();
-  const Lane along = rho - exit_rho;
-  const Lane distance = (along * along + water * water).sqrt();
-  // The housing frame: the ray must cross the inner face inside the window.
-  const Lane r_inner = gap_ * tan_per_rho;
-  for (int k = 0; k < kLanes; ++k) {
-    bool good = ok[k] && dz[k] > 1e-9f && distortion_.InImage(pu[k], pv[k]);
-    if (good && half_window_w_ > 0.0f && std::abs(qx[k] * r_inner[k]) > half_window_w_)
-      good = false;
-    if (good && half_window_h_ > 0.0f && std::abs(qy[k] * r_inner[k]) > half_window_h_)
-      good = false;
-    out->ok[k] = good;
-    out->u[k] = pu[k];
-    out->v[k] = pv[k];
-    out->distance[k] = distance[k];
-  }
+  half_window_w = po.window_width_m > 0 ? static_cast<float>(0.5 * po.window_width_m) : 0.0f;
+  half_window_h = po.window_height_m > 0 ? static_cast<float>(0.5 * po.window_height_m) : 0.0f;
 }
 
 }  // namespace fusion_detail

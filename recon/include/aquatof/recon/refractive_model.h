@@ -13,7 +13,7 @@
 
 namespace aquatof {
 namespace fusion_detail {
-class RefractiveProjector;  // recon/src/projectors.h: the same projection in float, 8 at a time
+struct RefractiveParams;  // recon/src/projectors.h: the same projection in float, 8 at a time
 }
 
 class RefractiveModel final : public ProjectiveModel {
@@ -28,7 +28,7 @@ class RefractiveModel final : public ProjectiveModel {
   const RefractiveCamera& camera() const { return camera_; }
 
  private:
-  friend class fusion_detail::RefractiveProjector;
+  friend struct fusion_detail::RefractiveParams;
   double TableSine(double x, double q_norm) const;
 
   const RefractiveCamera& camera_;

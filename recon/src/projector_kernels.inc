@@ -1,0 +1,123 @@
+// The projection kernels of projectors.cpp, written once against an 8-lane float vector type V
+// (Load, Store, Set, Sqrt, Gt, Ge, Lt, And, Select and the arithmetic operators) and compiled
+// twice: with SSE2 (two 4-lane halves) and, in a region compiled for AVX2, with one 8-lane
+// register. Every operation is an IEEE-754 basic operation in the same order in both (no fused
+// multiply-add: AVX2 is enabled without FMA, so nothing is contracted), so the two give the same
+// bits. Included by projectors.cpp only, inside a namespace that defines V.
+
+// PinholeModel::Project: DistortNormalized term by term, the same image bounds.
+inline void PixelOf(const PinholeParams& k, V x, V y, float* pu, float* pv) {
+  const V r2 = x * x + y * y;
+  const V radial = 1.0f + r2 * (k.k1 + r2 * (k.k2 + r2 * k.k3));
+  const V xd = x * radial + (2.0f * k.p1) * x * y + k.p2 * (r2 + 2.0f * x * x);
+  const V yd = y * radial + k.p1 * (r2 + 2.0f * y * y) + (2.0f * k.p2) * x * y;
+  Store(pu, k.fx * xd + k.cx);
+  Store(pv, k.fy * yd + k.cy);
+}
+
+inline bool InImage(const PinholeParams& k, float pu, float pv) {
+  return pu >= -0.5f && pu < k.u_end && pv >= -0.5f && pv < k.v_end;
+}
+
+void Pinhole(const PinholeParams& k, const float* px, const float* py, const float* pz,
+             Projection8* out) {
+  const V x = Load(px), y = Load(py), z = Load(pz);
+  const V inv_z = 1.0f / z;
+  PixelOf(k, x * inv_z, y * inv_z, out->u, out->v);
+  Store(out->distance, Sqrt(x * x + y * y + z * z));
+  for (int i = 0; i < kLanes; ++i) out->ok[i] = pz[i] > 1e-6f && InImage(k, out->u[i], out->v[i]);
+}
+
+// RefractiveModel::Project step by step (divisions shared where the double path divides twice by
+// the same value).
+void Refractive(const RefractiveParams& m, const float* px, const float* py, const float* pz,
+                Projection8* out) {
+  // The port frame: q = camera_from_port^T p.
+  V qx = Load(px), qy = Load(py), qz = Load(pz);
+  if (m.tilted) {
+    const V x = qx, y = qy, z = qz;
+    qx = m.r[0][0] * x + m.r[1][0] * y + m.r[2][0] * z;
+    qy = m.r[0][1] * x + m.r[1][1] * y + m.r[2][1] * z;
+    qz = m.r[0][2] * x + m.r[1][2] * y + m.r[2][2] * z;
+  }
+  const V water = qz - m.gt;
+  const V rho = Sqrt(qx * qx + qy * qy);
+  // Table coordinates: x = gt / (w + gt) in (0, 1], q = rho / w (for w > 0).
+  float fx[kLanes], q[kLanes], w[kLanes], r[kLanes], s0[kLanes];
+  Store(fx, (m.gt / (water + m.gt)) * static_cast<float>(m.nx - 1));
+  Store(q, rho / water);
+  Store(w, water);
+  Store(r, rho);
+  // The table's first guess, lane by lane (a gather); lanes that fail stay invalid.
+  bool ok[kLanes];
+  const float last_q = static_cast<float>(m.nq - 1);
+  for (int k = 0; k < kLanes; ++k) {
+    s0[k] = 0.0f;
+    ok[k] = w[k] > 1e-6f;  // false for NaN
+    if (!ok[k] || !(r[k] > 0.0f)) continue;
+    const int i = std::min(static_cast<int>(fx[k]), m.nx - 2);
+    const float a = fx[k] - static_cast<float>(i);
+    const float q_max = m.q_max[i] + a * (m.q_max[i + 1] - m.q_max[i]);
+    const float q_norm = q[k] / q_max;
+    if (!(q_norm <= 1.0f)) {  // beyond the field of view (or NaN)
+      ok[k] = false;
+      continue;
+    }
+    const float fq = q_norm * last_q;
+    const int j = std::min(static_cast<int>(fq), m.nq - 2);
+    const float b = fq - static_cast<float>(j);
+    const float* row0 = m.sine + static_cast<std::size_t>(i) * m.nq;
+    const float* row1 = row0 + m.nq;
+    s0[k] =
+        (1 - a) * ((1 - b) * row0[j] + b * row0[j + 1]) + a * ((1 - b) * row1[j] + b * row1[j + 1]);
+  }
+  // One Newton step of F(s) = g tan(a) + t tan(p) + w tan(o) - rho (FlatPort::SolveAirSine):
+  // tan = s / r and dtan/ds = n^2 / r^3 with r = sqrt(n^2 - s^2).
+  V s = Load(s0);
+  {
+    const V s2 = s * s;
+    const V ia = 1.0f / Sqrt(1.0f - s2), ip = 1.0f / Sqrt(m.n_port2 - s2),
+            io = 1.0f / Sqrt(m.n_out2 - s2);
+    const V df = m.gap * ia * ia * ia + (m.thickness * m.n_port2) * ip * ip * ip +
+                 water * m.n_out2 * io * io * io;
+    const V f = s * (m.gap * ia + m.thickness * ip + water * io) - rho;
+    V next = s - f / df;
+    next = Select(Ge(next, Set(m.s_max)), 0.5f * (s + m.s_max), next);
+    next = Select(Lt(next, Set(0.0f)), 0.5f * s, next);
+    s = Select(Gt(rho, Set(0.0f)), next, Set(0.0f));
+  }
+  const V s2 = s * s;
+  const V c = Sqrt(1.0f - s2);
+  const V inv_c = 1.0f / c;
+  const V inv_rho = Select(Gt(rho, Set(0.0f)), 1.0f / rho, Set(0.0f));
+  // tan(air) / rho: the direction's lateral part per unit of q, and the window's scale.
+  const V tan_per_rho = s * inv_c * inv_rho;
+  V xn = tan_per_rho * qx, yn = tan_per_rho * qy, dz = c;
+  if (m.tilted) {
+    const V radial = s * inv_rho;
+    const V cx = radial * qx, cy = radial * qy;
+    const V dx = m.r[0][0] * cx + m.r[0][1] * cy + m.r[0][2] * c;
+    const V dy = m.r[1][0] * cx + m.r[1][1] * cy + m.r[1][2] * c;
+    dz = m.r[2][0] * cx + m.r[2][1] * cy + m.r[2][2] * c;
+    const V inv_dz = 1.0f / dz;
+    xn = dx * inv_dz;
+    yn = dy * inv_dz;
+  }
+  PixelOf(m.camera, xn, yn, out->u, out->v);
+  // Distance along the water ray from its exit point.
+  const V exit_rho = m.gap * s * inv_c + m.thickness * s / Sqrt(m.n_port2 - s2);
+  const V along = rho - exit_rho;
+  Store(out->distance, Sqrt(along * along + water * water));
+  // The housing frame: the ray must cross the inner face inside the window.
+  float dzs[kLanes], lateral_x[kLanes], lateral_y[kLanes];
+  const V r_inner = m.gap * tan_per_rho;
+  Store(dzs, dz);
+  Store(lateral_x, qx * r_inner);
+  Store(lateral_y, qy * r_inner);
+  for (int k = 0; k < kLanes; ++k) {
+    bool good = ok[k] && dzs[k] > 1e-9f && InImage(m.camera, out->u[k], out->v[k]);
+    if (good && m.half_window_w > 0.0f && std::abs(lateral_x[k]) > m.half_window_w) good = false;
+    if (good && m.half_window_h > 0.0f && std::abs(lateral_y[k]) > m.half_window_h) good = false;
+    out->ok[k] = good;
+  }
+}
