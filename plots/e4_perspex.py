@@ -20,12 +20,12 @@ def main():
         line, = ax[0].plot(t, [number(r, "median_abs_m", 1e3) for r in sel], "o-", label=p + ", median")
         ax[0].plot(t, [number(r, "mean_abs_m", 1e3) for r in sel], "s--", color=line.get_color(),
                    mfc="none", label=p + ", mean")
-        ax[1].plot(t, [number(r, "completeness") for r in sel], "o-", label=p)
+        ax[1].plot(t, [number(r, "completeness_observed") for r in sel], "o-", label=p)
     ax[0].set_xlabel("Perspex thickness (mm)")
     ax[0].set_ylabel("|distance| of the mesh to the scene (mm)")
     ax[0].set_title("in air through a sheet touching the face")
     ax[1].set_xlabel("Perspex thickness (mm)")
-    ax[1].set_ylabel("completeness at tau")
+    ax[1].set_ylabel("completeness at tau (of the scene in view)")
     ax[1].set_ylim(0, 1)
     for a in ax:
         a.legend(fontsize=8)

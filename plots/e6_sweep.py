@@ -23,12 +23,12 @@ def main():
             label = "%s, %s mm port" % (p, port)
             ls = styles.get(p, "-.")
             ax[0].plot(b, [number(r, "mean_abs_m", 1e3) for r in sel], "o" + ls, label=label)
-            ax[1].plot(b, [number(r, "completeness") for r in sel], "o" + ls, label=label)
+            ax[1].plot(b, [number(r, "completeness_observed") for r in sel], "o" + ls, label=label)
             if p == pipelines[0]:
                 ax[2].plot(b, [number(r, "valid_fraction") for r in sel], "o-", label="%s mm port" % port)
     ax[0].set_ylabel("mean |error| to the wall (mm)")
     ax[0].set_yscale("log")
-    ax[1].set_ylabel("completeness at 5 mm")
+    ax[1].set_ylabel("completeness at 5 mm (of the wall in view)")
     ax[2].set_ylabel("valid fraction of the frames")
     for a in ax:
         a.set_xlabel("scattering coefficient b (1/m)")
