@@ -33,8 +33,9 @@ void CheckImage(const RayDistanceImage& image, const char* what) {
                          " x " + Str(image.height) + " pixels");
 }
 
+// x - x is 0 for a finite value and NaN for NaN or an infinity: one test for all three.
 bool AllFinite(const Eigen::Vector3f& x) {
-  return std::isfinite(x.x()) && std::isfinite(x.y()) && std::isfinite(x.z());
+  return (x.x() - x.x()) + (x.y() - x.y()) + (x.z() - x.z()) == 0.0f;
 }
 
 }  // namespace

@@ -25,8 +25,9 @@ std::string Str(T value) {
   return s.str();
 }
 
+// x - x is 0 for a finite value and NaN for NaN or an infinity: one test for all three.
 bool AllFinite(const Eigen::Vector3f& x) {
-  return std::isfinite(x.x()) && std::isfinite(x.y()) && std::isfinite(x.z());
+  return (x.x() - x.x()) + (x.y() - x.y()) + (x.z() - x.z()) == 0.0f;
 }
 
 void CheckMap(const VertexNormalMap& map, const std::string& what) {
@@ -109,20 +110,41 @@ struct Association {
 
 // One image row. The frame vertices are moved into the model camera and projected 8 at a time
 // (projectors.h: the model's projection in float, vectorised); the rest is per vertex.
+// Sum of x[i] y[i] over i < n in double: four interleaved partial sums (vectorised), added in a
+// fixed order, then the tail; the result depends on the data only.
+double Dot(const double* x, const double* y, int n) {
+  double acc[4] = {0.0, 0.0, 0.0, 0.0};
+  int i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (int l = 0; l < 4; ++l) acc[l] += x[i + l] * y[i + l];
+  double sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+  for (; i < n; ++i) sum += x[i] * y[i];
+  return sum;
+}
+
+// One image row. The frame vertices are moved into the model camera and projected 8 at a time
+// (projectors.h: the model's projection in float, vectorised); association is per vertex. The
+// inliers' Jacobian rows, residuals and lever arms (float, as computed) are kept as columns in
+// double and summed afterwards (Dot: exact products, double sums), which keeps the 6 x 6 system
+// out of the association loop's registers.
 template <typename Projector>
 RowSums AccumulateRow(const Association& a, const Projector& projector, int v) {
   using fusion_detail::kLanes;
   using fusion_detail::Lane;
   RowSums s;
-  // Full 6x6 outer products in registers-sized fixed Eigen blocks (unrolled and vectorised);
-  // the row's upper triangle goes to the row sums at the end.
-  Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> atr = Eigen::Matrix<double, 6, 1>::Zero();
   const VertexNormalMap& frame = *a.frame;
   const VertexNormalMap& world = *a.model_world;
   const int mw = world.width, mh = world.height;
   const Eigen::Matrix3f& r = a.model_rotation;
   const Eigen::Vector3f& t = a.model_translation;
+  // Columns: c = arm x n (3), n (3), residual, arm (3); at most one entry per pixel of the row.
+  constexpr int kColumns = 10;
+  thread_local std::vector<double> buffer;
+  const std::size_t stride = static_cast<std::size_t>(frame.width);
+  buffer.resize(kColumns * stride);
+  double* col[kColumns];
+  for (int c = 0; c < kColumns; ++c) col[c] = buffer.data() + static_cast<std::size_t>(c) * stride;
+  int count = 0;
   for (int u0 = 0; u0 < frame.width; u0 += kLanes) {
     const int lanes = std::min(kLanes, frame.width - u0);
     Lane px = Lane::Zero(), py = Lane::Zero(), pz = Lane::Zero();
@@ -153,27 +175,28 @@ RowSums AccumulateRow(const Association& a, const Projector& projector, int v) {
       const Eigen::Vector3f diff = p - m;
       if (diff.squaredNorm() > a.max_distance2) continue;
       if ((a.rotation * frame.normals[i]).dot(n) < a.min_cos_angle) continue;
-      const double res = static_cast<double>(n.dot(diff));
       const Eigen::Vector3f arm = p - a.centroid;
       const Eigen::Vector3f c = arm.cross(n);
-      Eigen::Matrix<double, 6, 1> jac;
-      jac << static_cast<double>(c.x()), static_cast<double>(c.y()), static_cast<double>(c.z()),
-          static_cast<double>(n.x()), static_cast<double>(n.y()), static_cast<double>(n.z());
-      ata.noalias() += jac * jac.transpose();
-      atr.noalias() += res * jac;
-      s.r2 += res * res;
-      s.radius2 += static_cast<double>(arm.squaredNorm());
-      s.arm[0] += static_cast<double>(arm.x());
-      s.arm[1] += static_cast<double>(arm.y());
-      s.arm[2] += static_cast<double>(arm.z());
-      ++s.count;
+      const float values[kColumns] = {c.x(), c.y(),       c.z(),   n.x(),   n.y(),
+                                      n.z(), n.dot(diff), arm.x(), arm.y(), arm.z()};
+      for (int e = 0; e < kColumns; ++e) col[e][count] = static_cast<double>(values[e]);
+      ++count;
     }
   }
+  // J^T J (upper triangle, row-major), J^T r with J = (c, n), and the residual and arm sums.
   std::size_t k = 0;
   for (int row = 0; row < 6; ++row) {
-    for (int col = row; col < 6; ++col) s.ata[k++] = ata(row, col);
-    s.atr[static_cast<std::size_t>(row)] = atr(row);
+    for (int c = row; c < 6; ++c) s.ata[k++] = Dot(col[row], col[c], count);
+    s.atr[static_cast<std::size_t>(row)] = Dot(col[row], col[6], count);
   }
+  s.r2 = Dot(col[6], col[6], count);
+  s.radius2 = Dot(col[7], col[7], count) + Dot(col[8], col[8], count) + Dot(col[9], col[9], count);
+  for (int e = 0; e < 3; ++e) {
+    double sum = 0;
+    for (int i = 0; i < count; ++i) sum += col[7 + e][i];
+    s.arm[static_cast<std::size_t>(e)] = sum;
+  }
+  s.count = count;
   return s;
 }
 
