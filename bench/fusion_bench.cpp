@@ -11,7 +11,9 @@
 //    per-pixel affine table): ms and the ratio thesis / exact (target >= 20);
 //  - Fusion: the whole KinectFusion loop (bilateral, pyramid, ICP, integrate, raycast) over the
 //    scan, ms per frame, frames/s (target >= 30 for track + integrate + raycast) and counters
-//    for each stage;
+//    for each stage, on 1 thread (its CPU time per stage: the work, unaffected by other load)
+//    and on all (2 here: the wall clock the target is about);
+//  - Raycast, Integrate: those two stages alone with the ground-truth poses, 1 and 2 threads;
 //  - Open3D 0.16 (Debian's python3-open3d, bench/open3d_peer.py) on the same frames and poses:
 //    its TSDF integration (VoxelBlockGrid) and point-to-plane ICP, ms per frame, and the
 //    ratios of Open3D's to ours, printed at the end (skipped with a message when python3-open3d
@@ -19,6 +21,7 @@
 #include <benchmark/benchmark.h>
 #include <malloc.h>
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <unistd.h>
 
@@ -30,6 +33,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "aquatof/core/dataset.h"
@@ -197,9 +201,17 @@ void BM_ExactCorrection(benchmark::State& state) {
   timer.Stop(state);
 }
 
+// The whole KinectFusion loop over the scan, on `threads` TBB threads (1 or all). Counters: wall
+// ms per stage and frame (FrameStats), frames/s, and for threads = 1 the CPU ms per stage of the
+// one thread (FrameStats::cpu_ms_*): the work per frame, which other load on this shared machine
+// does not inflate as it does the wall clock; cpu_track_integrate_raycast_fps = 1000 / that sum.
 void BM_Fusion(benchmark::State& state, Scan* scan) {
+  const int threads = static_cast<int>(state.range(0));
+  std::optional<tbb::global_control> control;
+  if (threads == 1) control.emplace(tbb::global_control::max_allowed_parallelism, 1);
   const Scan& s = *scan;
-  std::array<double, 6> ms{};  // bilateral, pyramid, track, integrate, raycast, total
+  std::array<double, 6> ms{};   // bilateral, pyramid, track, integrate, raycast, total
+  std::array<double, 5> cpu{};  // the same, CPU of the calling thread
   std::size_t frames = 0, tracked = 0;
   for (auto _ : state) {
     KinectFusion fusion(*s.model, FusionOptions{},
@@ -214,6 +226,11 @@ void BM_Fusion(benchmark::State& state, Scan* scan) {
       ms[2] += f.ms_track;
       ms[3] += f.ms_integrate;
       ms[4] += f.ms_raycast;
+      cpu[0] += f.cpu_ms_bilateral;
+      cpu[1] += f.cpu_ms_pyramid;
+      cpu[2] += f.cpu_ms_track;
+      cpu[3] += f.cpu_ms_integrate;
+      cpu[4] += f.cpu_ms_raycast;
       tracked += f.tracked;
       ++frames;
     }
@@ -227,9 +244,17 @@ void BM_Fusion(benchmark::State& state, Scan* scan) {
   state.counters["ms_per_frame"] = ms[5] / n;
   state.counters["frames_per_s"] = 1e3 * n / ms[5];
   state.counters["track_integrate_raycast_fps"] = 1e3 * n / (ms[2] + ms[3] + ms[4]);
+  if (threads == 1) {
+    state.counters["cpu_ms_bilateral"] = cpu[0] / n;
+    state.counters["cpu_ms_pyramid"] = cpu[1] / n;
+    state.counters["cpu_ms_track"] = cpu[2] / n;
+    state.counters["cpu_ms_integrate"] = cpu[3] / n;
+    state.counters["cpu_ms_raycast"] = cpu[4] / n;
+    state.counters["cpu_track_integrate_raycast_fps"] = 1e3 * n / (cpu[2] + cpu[3] + cpu[4]);
+  }
   state.counters["tracked_fraction"] =
       static_cast<double>(tracked) / (n - static_cast<double>(state.iterations()));
-  if (scan == g_air.get()) {
+  if (scan == g_air.get() && threads != 1) {
     g_ours_integrate_ms = ms[3] / n;
     g_ours_track_ms = ms[2] / n;
   }
@@ -239,8 +264,11 @@ void BM_Fusion(benchmark::State& state, Scan* scan) {
 // (integrated once, tracking off), then each iteration raycasts it from the next frame's pose,
 // or integrates the next frame into it again (the steady state of fusion: blocks allocated).
 // Isolates the two stages from tracking, so that their figures do not depend on ICP.
+// The raycast is fusion's: at FusionOptions::raycast_level of the model's pyramid. Both on 1 and on
+// all threads (threads:1: the CPU column is the whole work).
 struct StageSetup {
   std::unique_ptr<KinectFusion> fusion;
+  std::unique_ptr<ModelPyramid> pyramid;
   std::vector<Rigid3> poses;
 };
 
@@ -252,6 +280,7 @@ StageSetup& Stages(Scan* scan) {
   options.track = false;
   const Rigid3 first = scan->dataset.frames[0].world_from_camera.value_or(Rigid3{});
   setup.fusion = std::make_unique<KinectFusion>(*scan->model, options, first);
+  setup.pyramid = std::make_unique<ModelPyramid>(*scan->model, options.pyramid.levels);
   for (std::size_t i = 0; i < scan->distance.size(); ++i) {
     setup.poses.push_back(scan->dataset.frames[i].world_from_camera.value_or(first));
     setup.fusion->ProcessFrame(scan->distance[i], static_cast<int>(i), setup.poses.back());
@@ -259,21 +288,31 @@ StageSetup& Stages(Scan* scan) {
   return setup;
 }
 
+std::optional<tbb::global_control> Threads(const benchmark::State& state) {
+  std::optional<tbb::global_control> control;
+  if (state.range(0) == 1) control.emplace(tbb::global_control::max_allowed_parallelism, 1);
+  return control;
+}
+
 void BM_Raycast(benchmark::State& state, Scan* scan) {
+  const auto control = Threads(state);
   StageSetup& setup = Stages(scan);
+  const ProjectiveModel& model = setup.pyramid->level(FusionOptions{}.raycast_level);
   std::size_t i = 0, hits = 0;
   for (auto _ : state) {
     const TsdfVolume::RaycastResult r =
-        setup.fusion->volume().Raycast(*scan->model, setup.poses[i++ % setup.poses.size()]);
+        setup.fusion->volume().Raycast(model, setup.poses[i++ % setup.poses.size()]);
     for (float d : r.distance) hits += d > 0.0f;
     benchmark::DoNotOptimize(r.distance.data());
   }
-  state.counters["hit_fraction"] =
-      static_cast<double>(hits) / static_cast<double>(state.iterations()) /
-      static_cast<double>(scan->model->width() * scan->model->height());
+  state.counters["hit_fraction"] = static_cast<double>(hits) /
+                                   static_cast<double>(state.iterations()) /
+                                   static_cast<double>(model.width() * model.height());
+  state.SetLabel(std::to_string(model.width()) + " x " + std::to_string(model.height()) + " rays");
 }
 
 void BM_Integrate(benchmark::State& state, Scan* scan) {
+  const auto control = Threads(state);
   StageSetup& setup = Stages(scan);
   // A second volume with the whole scan in it (KinectFusion with tracking off only integrates).
   FusionOptions options;
@@ -359,23 +398,31 @@ int main(int argc, char** argv) {
         std::pair<const char*, Scan*>{"in_air_pinhole", g_air.get()}}) {
     benchmark::RegisterBenchmark((std::string("Raycast/") + name).c_str(),
                                  [scan = scan](benchmark::State& s) { BM_Raycast(s, scan); })
+        ->ArgName("threads")
+        ->Arg(1)
+        ->Arg(2)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
     benchmark::RegisterBenchmark((std::string("Integrate/") + name).c_str(),
                                  [scan = scan](benchmark::State& s) { BM_Integrate(s, scan); })
+        ->ArgName("threads")
+        ->Arg(1)
+        ->Arg(2)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
   }
-  benchmark::RegisterBenchmark("Fusion/underwater_refractive",
-                               [](benchmark::State& s) { BM_Fusion(s, g_water.get()); })
-      ->Unit(benchmark::kMillisecond)
-      ->UseRealTime()
-      ->Iterations(2);
-  benchmark::RegisterBenchmark("Fusion/in_air_pinhole",
-                               [](benchmark::State& s) { BM_Fusion(s, g_air.get()); })
-      ->Unit(benchmark::kMillisecond)
-      ->UseRealTime()
-      ->Iterations(2);
+  for (const auto& [name, scan] :
+       {std::pair<const char*, Scan*>{"underwater_refractive", g_water.get()},
+        std::pair<const char*, Scan*>{"in_air_pinhole", g_air.get()}}) {
+    benchmark::RegisterBenchmark((std::string("Fusion/") + name).c_str(),
+                                 [scan = scan](benchmark::State& s) { BM_Fusion(s, scan); })
+        ->ArgName("threads")
+        ->Arg(1)
+        ->Arg(2)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime()
+        ->Iterations(2);
+  }
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   if (g_thesis_ms > 0 && g_exact_ms > 0) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <string>
 
 #include "aquatof/core/error.h"
@@ -12,6 +13,27 @@ namespace {
 double Ms(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
+
+// CPU time of the calling thread, milliseconds.
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
+// Wall clock and thread CPU time of one stage.
+class StageTimer {
+ public:
+  StageTimer() : wall_(std::chrono::steady_clock::now()), cpu_(ThreadCpuMs()) {}
+  void Stop(double* ms, double* cpu_ms) const {
+    *ms = Ms(wall_);
+    *cpu_ms = ThreadCpuMs() - cpu_;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point wall_;
+  double cpu_;
+};
 }  // namespace
 
 void FusionOptions::Check() const {
@@ -72,18 +94,18 @@ FrameStats KinectFusion::ProcessFrame(const RayDistanceImage& frame, int index,
       throw InputError("", 0, "fusion.track", "tracking is off but the frame has no pose");
     pose_ = *known_pose;
   } else if (has_model_) {
-    auto t0 = std::chrono::steady_clock::now();
+    const StageTimer bilateral;
     const RayDistanceImage filtered =
         options_.bilateral_filter ? BilateralFilter(frame, options_.bilateral) : frame;
-    s.ms_bilateral = Ms(t0);
-    t0 = std::chrono::steady_clock::now();
+    bilateral.Stop(&s.ms_bilateral, &s.cpu_ms_bilateral);
+    const StageTimer pyramid;
     const std::vector<VertexNormalMap> maps =
         pyramid_.ComputeVertexNormals(filtered, options_.pyramid);
-    s.ms_pyramid = Ms(t0);
-    t0 = std::chrono::steady_clock::now();
+    pyramid.Stop(&s.ms_pyramid, &s.cpu_ms_pyramid);
+    const StageTimer track;
     const IcpResult r = TrackFrameToModel(pyramid_.level(options_.raycast_level), maps,
                                           model_world_, pose_, pose_, options_.icp);
-    s.ms_track = Ms(t0);
+    track.Stop(&s.ms_track, &s.cpu_ms_track);
     s.icp_rms_m = r.rms_residual_m;
     s.icp_inliers = r.inliers;
     s.icp_inlier_fraction = r.inlier_fraction;
@@ -102,14 +124,14 @@ FrameStats KinectFusion::ProcessFrame(const RayDistanceImage& frame, int index,
   }
   s.world_from_camera = pose_;
 
-  auto t0 = std::chrono::steady_clock::now();
+  const StageTimer integrate;
   volume_->Integrate(model_, frame.distance, pose_);
-  s.ms_integrate = Ms(t0);
+  integrate.Stop(&s.ms_integrate, &s.cpu_ms_integrate);
   if (options_.track) {
-    t0 = std::chrono::steady_clock::now();
+    const StageTimer raycast;
     const TsdfVolume::RaycastResult ray =
         volume_->Raycast(pyramid_.level(options_.raycast_level), pose_);
-    s.ms_raycast = Ms(t0);
+    raycast.Stop(&s.ms_raycast, &s.cpu_ms_raycast);
     model_world_.width = ray.width;
     model_world_.height = ray.height;
     model_world_.vertices = ray.points;

@@ -49,6 +49,10 @@ struct FrameStats {
   Rigid3 world_from_camera;
   // Wall-clock milliseconds per stage.
   double ms_bilateral = 0, ms_pyramid = 0, ms_track = 0, ms_integrate = 0, ms_raycast = 0;
+  // CPU milliseconds of the calling thread per stage: the stage's whole work when TBB runs on
+  // one thread (tbb::global_control), whatever else the machine is doing; less otherwise.
+  double cpu_ms_bilateral = 0, cpu_ms_pyramid = 0, cpu_ms_track = 0, cpu_ms_integrate = 0,
+         cpu_ms_raycast = 0;
 };
 
 struct FusionEvent {
