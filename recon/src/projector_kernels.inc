@@ -1,5 +1,6 @@
 // The projection kernels of projectors.cpp, written once against an 8-lane float vector type V
-// (Load, Store, Set, Sqrt, Gt, Ge, Lt, And, Select and the arithmetic operators) and compiled
+// (Load, Store, Set, Sqrt, Min, comparisons, And, Or, Not, Select, the arithmetic operators, and
+// for the table an index type I with Truncate, ToFloat and Gather) and compiled
 // twice: with SSE2 (two 4-lane halves) and, in a region compiled for AVX2, with one 8-lane
 // register. Every operation is an IEEE-754 basic operation in the same order in both (no fused
 // multiply-add: AVX2 is enabled without FMA, so nothing is contracted), so the two give the same
@@ -42,38 +43,39 @@ void Refractive(const RefractiveParams& m, const float* px, const float* py, con
   }
   const V water = qz - m.gt;
   const V rho = Sqrt(qx * qx + qy * qy);
-  // Table coordinates: x = gt / (w + gt) in (0, 1], q = rho / w (for w > 0).
-  float fx[kLanes], q[kLanes], w[kLanes], r[kLanes], s0[kLanes];
-  Store(fx, (m.gt / (water + m.gt)) * static_cast<float>(m.nx - 1));
-  Store(q, rho / water);
-  Store(w, water);
-  Store(r, rho);
-  // The table's first guess, lane by lane (a gather); lanes that fail stay invalid.
+  // Table coordinates: x = gt / (w + gt) in (0, 1], q = rho / w (for w > 0); the first guess is
+  // the bilinear interpolation of the table (gathers), 0 on the axis. Lanes that fail (behind
+  // the port, beyond the field of view, NaN) take index 0 and stay invalid.
+  const V in_water = Gt(water, Set(1e-6f));  // false for NaN
+  const V off_axis = Gt(rho, Set(0.0f));
+  const V fx = (m.gt / (water + m.gt)) * static_cast<float>(m.nx - 1);
+  const V q = rho / water;
+  const V fxc = Select(And(in_water, off_axis), fx, Set(0.0f));
+  const V fi = ToFloat(Truncate(Min(fxc, Set(static_cast<float>(m.nx - 2)))));  // i = floor
+  const V a = fxc - fi;
+  const I i0 = Truncate(fi), i1 = Truncate(fi + 1.0f);
+  const V q_max0 = Gather(m.q_max, i0);
+  const V q_max = q_max0 + a * (Gather(m.q_max, i1) - q_max0);
+  const V q_norm = q / q_max;
+  const V in_view = Le(q_norm, Set(1.0f));  // false for NaN
+  const V guess = And(And(in_water, off_axis), in_view);
+  const V fq = Select(guess, q_norm, Set(0.0f)) * static_cast<float>(m.nq - 1);
+  const V fj = ToFloat(Truncate(Min(fq, Set(static_cast<float>(m.nq - 2)))));
+  const V b = fq - fj;
+  // Row-major index i nq + j, exact in float (< 2^24).
+  const V index = fi * static_cast<float>(m.nq) + fj;
+  const V r00 = Gather(m.sine, Truncate(index)), r01 = Gather(m.sine, Truncate(index + 1.0f));
+  const V r10 = Gather(m.sine, Truncate(index + static_cast<float>(m.nq)));
+  const V r11 = Gather(m.sine, Truncate(index + static_cast<float>(m.nq + 1)));
+  const V interpolated =
+      (1.0f - a) * ((1.0f - b) * r00 + b * r01) + a * ((1.0f - b) * r10 + b * r11);
+  float valid[kLanes];
+  Store(valid, Select(And(in_water, Or(in_view, Not(off_axis))), Set(1.0f), Set(0.0f)));
   bool ok[kLanes];
-  const float last_q = static_cast<float>(m.nq - 1);
-  for (int k = 0; k < kLanes; ++k) {
-    s0[k] = 0.0f;
-    ok[k] = w[k] > 1e-6f;  // false for NaN
-    if (!ok[k] || !(r[k] > 0.0f)) continue;
-    const int i = std::min(static_cast<int>(fx[k]), m.nx - 2);
-    const float a = fx[k] - static_cast<float>(i);
-    const float q_max = m.q_max[i] + a * (m.q_max[i + 1] - m.q_max[i]);
-    const float q_norm = q[k] / q_max;
-    if (!(q_norm <= 1.0f)) {  // beyond the field of view (or NaN)
-      ok[k] = false;
-      continue;
-    }
-    const float fq = q_norm * last_q;
-    const int j = std::min(static_cast<int>(fq), m.nq - 2);
-    const float b = fq - static_cast<float>(j);
-    const float* row0 = m.sine + static_cast<std::size_t>(i) * m.nq;
-    const float* row1 = row0 + m.nq;
-    s0[k] =
-        (1 - a) * ((1 - b) * row0[j] + b * row0[j + 1]) + a * ((1 - b) * row1[j] + b * row1[j + 1]);
-  }
+  for (int k = 0; k < kLanes; ++k) ok[k] = valid[k] != 0.0f;
   // One Newton step of F(s) = g tan(a) + t tan(p) + w tan(o) - rho (FlatPort::SolveAirSine):
   // tan = s / r and dtan/ds = n^2 / r^3 with r = sqrt(n^2 - s^2).
-  V s = Load(s0);
+  V s = Select(guess, interpolated, Set(0.0f));
   {
     const V s2 = s * s;
     const V ia = 1.0f / Sqrt(1.0f - s2), ip = 1.0f / Sqrt(m.n_port2 - s2),

@@ -82,6 +82,40 @@ inline V operator/(float s, V a) {
   return Set(s) / a;
 }
 
+inline V Le(V a, V b) {
+  return {_mm_cmple_ps(a.lo, b.lo), _mm_cmple_ps(a.hi, b.hi)};
+}
+inline V Min(V a, V b) {
+  return {_mm_min_ps(a.lo, b.lo), _mm_min_ps(a.hi, b.hi)};
+}
+inline V And(V a, V b) {
+  return {_mm_and_ps(a.lo, b.lo), _mm_and_ps(a.hi, b.hi)};
+}
+inline V Or(V a, V b) {
+  return {_mm_or_ps(a.lo, b.lo), _mm_or_ps(a.hi, b.hi)};
+}
+inline V Not(V a) {
+  const __m128 ones = _mm_castsi128_ps(_mm_set1_epi32(-1));
+  return {_mm_xor_ps(a.lo, ones), _mm_xor_ps(a.hi, ones)};
+}
+// Table indices (int32 lanes).
+struct I {
+  __m128i lo, hi;
+};
+inline I Truncate(V a) {
+  return {_mm_cvttps_epi32(a.lo), _mm_cvttps_epi32(a.hi)};
+}
+inline V ToFloat(I a) {
+  return {_mm_cvtepi32_ps(a.lo), _mm_cvtepi32_ps(a.hi)};
+}
+inline V Gather(const float* table, I index) {
+  alignas(16) int k[8];
+  _mm_store_si128(reinterpret_cast<__m128i*>(k), index.lo);
+  _mm_store_si128(reinterpret_cast<__m128i*>(k + 4), index.hi);
+  return {_mm_setr_ps(table[k[0]], table[k[1]], table[k[2]], table[k[3]]),
+          _mm_setr_ps(table[k[4]], table[k[5]], table[k[6]], table[k[7]])};
+}
+
 #include "projector_kernels.inc"
 
 }  // namespace sse2
@@ -155,6 +189,34 @@ inline V operator*(float s, V a) {
 }
 inline V operator/(float s, V a) {
   return Set(s) / a;
+}
+
+inline V Le(V a, V b) {
+  return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)};
+}
+inline V Min(V a, V b) {
+  return {_mm256_min_ps(a.v, b.v)};
+}
+inline V And(V a, V b) {
+  return {_mm256_and_ps(a.v, b.v)};
+}
+inline V Or(V a, V b) {
+  return {_mm256_or_ps(a.v, b.v)};
+}
+inline V Not(V a) {
+  return {_mm256_xor_ps(a.v, _mm256_castsi256_ps(_mm256_set1_epi32(-1)))};
+}
+struct I {
+  __m256i v;
+};
+inline I Truncate(V a) {
+  return {_mm256_cvttps_epi32(a.v)};
+}
+inline V ToFloat(I a) {
+  return {_mm256_cvtepi32_ps(a.v)};
+}
+inline V Gather(const float* table, I index) {
+  return {_mm256_i32gather_ps(table, index.v, 4)};
 }
 
 #include "projector_kernels.inc"
