@@ -148,30 +148,9 @@ FlatPort::Connection FlatPort::Connect(const Eigen::Vector3d& origin, const Eige
 
 double FlatPort::SolveAirSine(double g, double w, double rho, double initial_sine,
                               int max_iterations) const {
-  if (!(rho > 0)) return 0.0;
-  const double t = options_.thickness_m;
-  const double n_p = options_.port.n_phase;
-  const double n_w = options_.outside.n_phase;
-  // F(s) = g tan(a) + t tan(p) + w tan(o) - rho with Snell's invariant sin(a) = n sin(x):
-  // tan = s / sqrt(n^2 - s^2). F is increasing and convex on [0, s_max), so Newton iterates
-  // land right of the root after one step and then decrease to it monotonically.
-  const double s_max = std::min({1.0, n_p, n_w});
-  double s = initial_sine >= 0 && initial_sine < s_max
-                 ? initial_sine
-                 : std::min(rho / (g + t / n_p + w / n_w), 0.5 * s_max);
-  for (int it = 0; it < max_iterations; ++it) {
-    const double ca = 1.0 - s * s, cp = n_p * n_p - s * s, co = n_w * n_w - s * s;
-    const double sa = std::sqrt(ca), sp = std::sqrt(cp), so = std::sqrt(co);
-    const double df = g / (ca * sa) + t * n_p * n_p / (cp * sp) + w * n_w * n_w / (co * so);
-    const double f = g * s / sa + t * s / sp + w * s / so - rho;
-    double next = s - f / df;
-    if (next >= s_max) next = 0.5 * (s + s_max);
-    if (next < 0) next = 0.5 * s;
-    const double step = std::abs(next - s);
-    s = next;
-    if (step < 1e-16) break;
-  }
-  return s;
+  // The one air-angle solver of core/ (port.h), with this port's thickness and indices.
+  return SolveAirSineStack(g, options_.thickness_m, w, rho, options_.port.n_phase,
+                           options_.outside.n_phase, initial_sine, max_iterations);
 }
 
 double FlatPort::Spreading(const Trace& tr, double s) const {

@@ -171,8 +171,10 @@ T AirSineNewtonStep(const T& g, const T& t, const T& w, const T& rho, const T& n
   return s - f / df;
 }
 
-// FlatPort::SolveAirSine with the thickness and indices as arguments: the same safeguarded
-// Newton iteration (F is increasing and convex on [0, s_max)), from the same paraxial start.
+// The air-angle solve with the thickness and indices as arguments (FlatPort::SolveAirSine calls
+// it with its own): a safeguarded Newton iteration (F is increasing and convex on [0, s_max), so
+// the iterates land right of the root after one step and then decrease to it), from the
+// paraxial start.
 inline double SolveAirSineStack(double g, double t, double w, double rho, double n_port,
                                 double n_out, double initial_sine, int max_iterations) {
   if (!(rho > 0)) return 0.0;
