@@ -5,12 +5,10 @@
 // 8 views is about 0.25 deg), the thesis's under-water pinhole effect (fx x 1.33), and the CLI
 // contract of design.md (exit 2 and one line for bad input, nothing written, --force).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -21,29 +19,21 @@
 
 #include "aquatof/core/constants.h"
 #include "aquatof/core/rigid.h"
+#include "common/test_util.h"
 
 namespace aquatof {
 namespace {
 
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::ReadText;
 
 void Write(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
 }
 
-struct Result {
-  int exit_code = -1;
-  std::string out, err;
-};
+using Result = testing::CommandResult;
 
 // A board view, camera_from_board: rotation_deg about x then y (fixed axes), translation in m.
 struct View {
@@ -101,13 +91,7 @@ class CalibrateCli : public ::testing::Test {
   }
 
   static Result Aquatof(const std::string& args) {
-    static int n = 0;
-    const fs::path out = root() / ("stdout" + std::to_string(n) + ".txt");
-    const fs::path err = root() / ("stderr" + std::to_string(n++) + ".txt");
-    const std::string command = std::string("'") + AQUATOF_BINARY + "' " + args + " >'" +
-                                out.string() + "' 2>'" + err.string() + "'";
-    const int status = std::system(command.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, ReadText(out), ReadText(err)};
+    return testing::RunAquatof(args, root() / "logs");
   }
 
   // Renders `views` of `scene` into root()/name (a dataset).

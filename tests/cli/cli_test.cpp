@@ -28,14 +28,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
+using testing::ReadText;
 using testing::WriteText;
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // Every file and directory below `root`, as paths relative to it.
 std::set<std::string> Listing(const fs::path& root) {
@@ -54,11 +48,7 @@ std::vector<std::string> DataLines(const std::string& text) {
   return out;
 }
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using RunResult = testing::CommandResult;
 
 // A wall facing the camera 0.5 m away under water, behind the default housing (2 mm air gap,
 // 3 mm PMMA), bare of everything else.
@@ -87,18 +77,7 @@ class Cli : public ::testing::Test {
   }
 
   // Runs the binary with `args` (already quoted where needed), capturing stdout and stderr.
-  RunResult Aquatof(const std::string& args) {
-    const fs::path out_file = dir() / "logs" / "stdout.txt";
-    const fs::path err_file = dir() / "logs" / "stderr.txt";
-    const std::string command = std::string("'") + AQUATOF_BINARY + "' " + args + " >'" +
-                                out_file.string() + "' 2>'" + err_file.string() + "'";
-    const int status = std::system(command.c_str());
-    RunResult r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = ReadText(out_file);
-    r.err = ReadText(err_file);
-    return r;
-  }
+  RunResult Aquatof(const std::string& args) { return testing::RunAquatof(args, dir() / "logs"); }
 
   RunResult Render(const fs::path& scene, const std::string& more) {
     return Aquatof("render '" + scene.string() + "' --out '" + out().string() + "' " + more);

@@ -21,18 +21,9 @@ namespace aquatof {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::ReadText;
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-struct RunResult {
-  int exit_code = -1;
-  std::string out, err;
-};
+using RunResult = testing::CommandResult;
 
 class ScoreCli : public ::testing::Test {
  protected:
@@ -57,18 +48,7 @@ class ScoreCli : public ::testing::Test {
   fs::path truth_ply() const { return dir() / "truth.ply"; }
   fs::path recon_ply() const { return dir() / "recon.ply"; }
 
-  RunResult Aquatof(const std::string& args) {
-    const fs::path out_file = dir() / "logs" / "stdout.txt";
-    const fs::path err_file = dir() / "logs" / "stderr.txt";
-    const std::string command = std::string("'") + AQUATOF_BINARY + "' " + args + " >'" +
-                                out_file.string() + "' 2>'" + err_file.string() + "'";
-    const int status = std::system(command.c_str());
-    RunResult r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = ReadText(out_file);
-    r.err = ReadText(err_file);
-    return r;
-  }
+  RunResult Aquatof(const std::string& args) { return testing::RunAquatof(args, dir() / "logs"); }
 
   RunResult Score(const std::string& recon, const std::string& more = "") {
     return Aquatof("score '" + recon + "' --truth '" + truth_ply().string() + "' --out '" +

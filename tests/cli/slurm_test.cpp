@@ -25,21 +25,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::CommandResult;
+using testing::Lines;
+using testing::ReadText;
 using testing::WriteText;
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream s(text);
-  for (std::string line; std::getline(s, line);) out.push_back(line);
-  return out;
-}
 
 // 'PATH' for the shell (the test paths have no quotes).
 std::string Quote(const fs::path& p) {
@@ -57,7 +45,7 @@ CommandResult Sweep(const fs::path& experiment, const std::string& args, const f
 }
 
 nlohmann::json Jobs(const fs::path& results) {
-  return nlohmann::json::parse(Slurp(results / "slurm" / "jobs.json"));
+  return nlohmann::json::parse(ReadText(results / "slurm" / "jobs.json"));
 }
 
 // A single-node cluster for the lifetime of the object, under the build directory (one per test
@@ -156,13 +144,13 @@ TEST(SlurmBackend, SmokeSweepMatchesLocalRetriesAndResubmitsOnlyMissingCells) {
   r = Sweep(kSmoke, "--backend slurm --out " + Quote(slurm), logs);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("8 run, 0 finished before, 0 failed"), std::string::npos) << r.out;
-  const std::string summary = Slurp(local / "summary.csv");
+  const std::string summary = ReadText(local / "summary.csv");
   ASSERT_EQ(Lines(summary).size(), 9u) << summary;  // header + 8 cells x 1 pipeline
-  EXPECT_EQ(Slurp(slurm / "summary.csv"), summary);
+  EXPECT_EQ(ReadText(slurm / "summary.csv"), summary);
   nlohmann::json jobs = Jobs(slurm);
   ASSERT_EQ(jobs.size(), 1u) << jobs.dump();
   EXPECT_EQ(jobs[0].at("cells"), nlohmann::json({0, 1, 2, 3, 4, 5, 6, 7}));
-  EXPECT_NE(Slurp(slurm / jobs[0].at("script").get<std::string>()).find("'--array=0-7'"),
+  EXPECT_NE(ReadText(slurm / jobs[0].at("script").get<std::string>()).find("'--array=0-7'"),
             std::string::npos);
   for (int c = 0; c < 8; ++c)
     EXPECT_TRUE(fs::exists(slurm / "cells" / ("cell_000" + std::to_string(c)) / "log.txt")) << c;
@@ -176,7 +164,7 @@ TEST(SlurmBackend, SmokeSweepMatchesLocalRetriesAndResubmitsOnlyMissingCells) {
   jobs = Jobs(slurm);
   ASSERT_EQ(jobs.size(), 2u) << jobs.dump();
   EXPECT_EQ(jobs[1].at("cells"), nlohmann::json({2, 5}));
-  EXPECT_EQ(Slurp(slurm / "summary.csv"), summary);
+  EXPECT_EQ(ReadText(slurm / "summary.csv"), summary);
 
   // A failing cell (an asset that does not exist: the cell command exits 2) is submitted again
   // `retries` times, alone, then reported with its log's last line; the other cell is collected.
@@ -193,8 +181,8 @@ TEST(SlurmBackend, SmokeSweepMatchesLocalRetriesAndResubmitsOnlyMissingCells) {
   EXPECT_EQ(jobs[0].at("cells"), nlohmann::json({0, 1}));
   EXPECT_EQ(jobs[1].at("cells"), nlohmann::json({1}));
   EXPECT_EQ(jobs[1].at("attempt"), 2);
-  EXPECT_EQ(nlohmann::json::parse(Slurp(failed / "failures.json")).size(), 1u);
-  EXPECT_EQ(Lines(Slurp(failed / "summary.csv")).size(), 2u);  // header, cell 0
+  EXPECT_EQ(nlohmann::json::parse(ReadText(failed / "failures.json")).size(), 1u);
+  EXPECT_EQ(Lines(ReadText(failed / "summary.csv")).size(), 2u);  // header, cell 0
 
   // --no-wait submits and returns; a second submission while those cells are still queued (held
   // here, so they certainly are) submits nothing new and waits for them; --collect merges.
@@ -217,7 +205,7 @@ TEST(SlurmBackend, SmokeSweepMatchesLocalRetriesAndResubmitsOnlyMissingCells) {
   EXPECT_EQ(Jobs(queued).size(), 1u);
   r = Sweep(tiny, "--collect --out " + Quote(queued), logs);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
-  EXPECT_EQ(Lines(Slurp(queued / "summary.csv")).size(), 3u);
+  EXPECT_EQ(Lines(ReadText(queued / "summary.csv")).size(), 3u);
 }
 
 }  // namespace

@@ -19,21 +19,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::CommandResult;
+using testing::Lines;
+using testing::ReadText;
 using testing::WriteText;
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream s(text);
-  for (std::string line; std::getline(s, line);) out.push_back(line);
-  return out;
-}
 
 // A bare wall facing the static camera under water, one frame per cell.
 constexpr const char* kScene =
@@ -72,8 +60,7 @@ class Sweep : public ::testing::Test {
     return dir() / "exp.yaml";
   }
   CommandResult Run(const std::string& args) {
-    return testing::RunCommand(std::string("'") + AQUATOF_BINARY + "' sweep '" +
-                                   (dir() / "exp.yaml").string() + "' " + args,
+    return testing::RunAquatof("sweep '" + (dir() / "exp.yaml").string() + "' " + args,
                                dir() / "logs");
   }
   fs::path Results() const { return dir() / "results"; }
@@ -88,12 +75,12 @@ TEST_F(Sweep, RunsEveryCellAndCollectsTheSummary) {
   const CommandResult r = Run(ResultsArg() + " --jobs 2");
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.err.find("2/2 cells"), std::string::npos) << r.err;  // the progress line
-  const std::vector<std::string> rows = Lines(Slurp(Results() / "summary.csv"));
+  const std::vector<std::string> rows = Lines(ReadText(Results() / "summary.csv"));
   ASSERT_EQ(rows.size(), 3u);
   EXPECT_EQ(rows[0].rfind("cell,distance_m,valid_fraction,", 0), 0u) << rows[0];
   for (std::size_t i = 0; i < 2; ++i) {
     const nlohmann::json cell = nlohmann::json::parse(
-        Slurp(Results() / "cells" / ("cell_000" + std::to_string(i)) / "cell.json"));
+        ReadText(Results() / "cells" / ("cell_000" + std::to_string(i)) / "cell.json"));
     const double truth = i == 0 ? 0.45 : 0.55;
     const nlohmann::json& f = cell.at("frames");
     EXPECT_NEAR(f.at("centre_true_z_m").get<double>(), truth, 1e-6);
@@ -106,10 +93,10 @@ TEST_F(Sweep, RunsEveryCellAndCollectsTheSummary) {
         << "datasets are removed unless measure.keep_datasets";
   }
   // The record of what ran.
-  const std::string record = Slurp(Results() / "experiment.yaml");
+  const std::string record = ReadText(Results() / "experiment.yaml");
   EXPECT_NE(record.find("git_revision"), std::string::npos);
   EXPECT_NE(record.find("seed: 7"), std::string::npos);
-  EXPECT_NE(Slurp(Results() / "README.md").find("| cell | distance_m |"), std::string::npos);
+  EXPECT_NE(ReadText(Results() / "README.md").find("| cell | distance_m |"), std::string::npos);
 }
 
 TEST_F(Sweep, ResumesSkippingFinishedCells) {
@@ -141,13 +128,13 @@ TEST_F(Sweep, AFailingCellIsReportedAndDoesNotStopTheOthers) {
   EXPECT_NE(r.out.find("2 run, 0 finished before, 1 failed"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("failed: cell_0001: exit 2"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("no_such_asset"), std::string::npos) << "the log's last line";
-  const nlohmann::json failures = nlohmann::json::parse(Slurp(Results() / "failures.json"));
+  const nlohmann::json failures = nlohmann::json::parse(ReadText(Results() / "failures.json"));
   ASSERT_EQ(failures.size(), 1u);
-  const std::vector<std::string> rows = Lines(Slurp(Results() / "summary.csv"));
+  const std::vector<std::string> rows = Lines(ReadText(Results() / "summary.csv"));
   ASSERT_EQ(rows.size(), 3u);  // header, cells 0 and 2
   EXPECT_EQ(rows[1].rfind("0,", 0), 0u);
   EXPECT_EQ(rows[2].rfind("2,", 0), 0u);
-  EXPECT_NE(Slurp(Results() / "README.md").find("- cell_0001"), std::string::npos);
+  EXPECT_NE(ReadText(Results() / "README.md").find("- cell_0001"), std::string::npos);
 }
 
 TEST_F(Sweep, SummaryBytesDoNotDependOnJobsOrThreads) {
@@ -159,9 +146,9 @@ TEST_F(Sweep, SummaryBytesDoNotDependOnJobsOrThreads) {
       "    values: [[0, 0, 0.45], [0, 0, 0.6]]\n");
   ASSERT_EQ(Run("--out '" + (dir() / "a").string() + "' --jobs 2").exit_code, 0);
   ASSERT_EQ(Run("--out '" + (dir() / "b").string() + "' --jobs 1 --threads 1").exit_code, 0);
-  const std::string a = Slurp(dir() / "a" / "summary.csv");
+  const std::string a = ReadText(dir() / "a" / "summary.csv");
   EXPECT_EQ(Lines(a).size(), 3u);
-  EXPECT_EQ(a, Slurp(dir() / "b" / "summary.csv"));
+  EXPECT_EQ(a, ReadText(dir() / "b" / "summary.csv"));
 }
 
 // The bad-input contract: exit 2, one line naming file, line and key; nothing written.

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <sstream>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -85,6 +86,20 @@ inline std::string ErrorOf(const std::function<void()>& f) {
   return "no error";
 }
 
+// The whole content of a file ("" if it cannot be read).
+inline std::string ReadText(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// The lines of `text`, without their line ends.
+inline std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream s(text);
+  for (std::string line; std::getline(s, line);) out.push_back(line);
+  return out;
+}
+
 // The result of a shell command: its exit code (-1 if it did not exit normally) and output.
 struct CommandResult {
   int exit_code = -1;
@@ -100,13 +115,17 @@ inline CommandResult RunCommand(const std::string& command, const std::filesyste
   const int status = std::system(full.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  auto slurp = [](const std::filesystem::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  };
-  r.out = slurp(out_file);
-  r.err = slurp(err_file);
+  r.out = ReadText(out_file);
+  r.err = ReadText(err_file);
   return r;
 }
+
+#ifdef AQUATOF_BINARY
+// The aquatof binary (the test modules' AQUATOF_BINARY) run with `args`, already quoted where
+// needed; output captured under `log_dir`.
+inline CommandResult RunAquatof(const std::string& args, const std::filesystem::path& log_dir) {
+  return RunCommand(std::string("'") + AQUATOF_BINARY + "' " + args, log_dir);
+}
+#endif
 
 }  // namespace aquatof::testing

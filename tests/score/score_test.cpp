@@ -33,13 +33,7 @@ using score_test::SampleBoxSurface;
 using score_test::UnitFromUniforms;
 using score_test::Wedge;
 using testing::ErrorOf;
-
-std::string ReadText(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::ReadText;
 
 ScoreOptions FewSamples() {
   ScoreOptions options;
