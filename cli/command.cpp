@@ -4,6 +4,8 @@
 
 #include <cstdio>
 
+#include "aquatof/core/error.h"
+
 namespace aquatof::cli {
 
 std::vector<CommandEntry>& CommandRegistry() {
@@ -31,6 +33,22 @@ std::function<void(int, int)> ProgressPrinter(const char* what) {
       std::fprintf(stderr, "%s: frame %d/%d\n", what, done, total);
     }
   };
+}
+
+void PrintStatusLine(const std::string& line) {
+  std::fprintf(stderr, isatty(fileno(stderr)) ? "\r%s\033[K" : "%s\n", line.c_str());
+}
+
+void EndStatusLine() {
+  if (isatty(fileno(stderr))) std::fprintf(stderr, "\n");
+}
+
+std::filesystem::path SelfExecutable() {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec)
+    throw RuntimeError("cannot find this executable's path (/proc/self/exe): " + ec.message());
+  return self;
 }
 
 std::string OneLine(std::string s) {

@@ -3,6 +3,7 @@
 // errors and the exit codes: 0 success, 1 runtime failure, 2 bad input (aquatof::InputError).
 #pragma once
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
@@ -36,6 +37,14 @@ void AddThreadsOption(CLI::App* sub, int* threads);
 
 // A per-frame progress line on stderr ("\r" updates on a terminal, every 10th line otherwise).
 std::function<void(int, int)> ProgressPrinter(const char* what);
+
+// A status line on stderr (a sweep's progress bar): rewritten in place on a terminal, one line
+// per update otherwise. EndStatusLine() ends the line on a terminal (a no-op otherwise).
+void PrintStatusLine(const std::string& line);
+void EndStatusLine();
+
+// This binary's absolute path (for the child processes of a sweep).
+std::filesystem::path SelfExecutable();
 
 // Newlines replaced by spaces: every error is one line.
 std::string OneLine(std::string s);

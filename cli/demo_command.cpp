@@ -2,7 +2,6 @@
 // demo size: the hand-held pool-wall scan under water through raw, calib, median, thesis and
 // exact; prints the stage table and says where the figures are.
 #include <aquatof_demo_scene.h>
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -55,13 +54,10 @@ class DemoCommand : public Command {
     SweepOptions o;
     o.results_dir = out;
     o.threads_per_cell = *threads_;
-    o.executable = std::filesystem::read_symlink("/proc/self/exe");
+    o.executable = SelfExecutable();
     o.overrides = overrides;
-    const bool tty = isatty(fileno(stderr));
-    const SweepReport r = RunLocalSweep(e, o, [tty](const std::string& line) {
-      std::fprintf(stderr, tty ? "\r%s\033[K" : "%s\n", line.c_str());
-    });
-    if (tty) std::fprintf(stderr, "\n");
+    const SweepReport r = RunLocalSweep(e, o, PrintStatusLine);
+    EndStatusLine();
     for (const std::string& f : r.failures) std::printf("  failed: %s\n", f.c_str());
     const std::filesystem::path source = kSourceDir;
     const bool have_plots = std::filesystem::is_directory(source / "plots");

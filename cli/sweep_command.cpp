@@ -1,7 +1,5 @@
 // aquatof sweep EXPERIMENT.yaml: run an experiment's cells (local backend), or one cell (--cell),
 // or only collect the finished cells (--collect). experiments/README.md documents the format.
-#include <unistd.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -13,12 +11,6 @@
 
 namespace aquatof::cli {
 namespace {
-
-std::filesystem::path SelfExecutable(const char* fallback) {
-  std::error_code ec;
-  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? std::filesystem::absolute(fallback) : self;
-}
 
 class SweepCommand : public Command {
  public:
@@ -66,20 +58,17 @@ class SweepCommand : public Command {
       o.results_dir = results;
       o.jobs = jobs_;
       o.threads_per_cell = *threads_;
-      o.executable = SelfExecutable("aquatof");
+      o.executable = SelfExecutable();
       o.overrides = overrides_;
       o.force = force_;
-      const bool tty = isatty(fileno(stderr));
-      auto progress = [tty](const std::string& line) {
-        std::fprintf(stderr, tty ? "\r%s\033[K" : "%s\n", line.c_str());
-      };
+      const auto progress = PrintStatusLine;
       SweepReport r;
       if (backend_ == "slurm") {
         slurm_.sweep = o;
         slurm_.wait = !no_wait_;
         r = RunSlurmSweep(e, slurm_, progress);
         if (no_wait_) {
-          if (tty) std::fprintf(stderr, "\n");
+          EndStatusLine();
           std::printf("aquatof sweep: %s: submitted to Slurm; collect with --collect\n",
                       e.name.c_str());
           return kExitOk;
@@ -87,7 +76,7 @@ class SweepCommand : public Command {
       } else {
         r = RunLocalSweep(e, o, progress);
       }
-      if (tty) std::fprintf(stderr, "\n");
+      EndStatusLine();
       std::printf(
           "aquatof sweep: %s: %zu cells: %zu run, %zu finished before, %zu failed (%.1f s)\n",
           e.name.c_str(), r.cells, r.done, r.skipped, r.failed, r.seconds);
