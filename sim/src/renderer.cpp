@@ -14,6 +14,7 @@
 #include "aquatof/core/constants.h"
 #include "aquatof/core/error.h"
 #include "aquatof/core/rng.h"
+#include "embree_errors.h"
 
 namespace aquatof {
 namespace {
@@ -34,19 +35,8 @@ double RadicalInverse2(std::uint32_t i) {
   return static_cast<double>(i) * (1.0 / 4294967296.0);
 }
 
-// Embree device errors are surfaced, never swallowed (conventions.md section 11): the callback
-// records the first error and the code that triggered it throws.
-struct DeviceErrors {
-  std::mutex mutex;
-  std::string first;
-};
-void ErrorCallback(void* user, RTCError code, const char* message) {
-  if (code == RTC_ERROR_NONE) return;
-  auto* errors = static_cast<DeviceErrors*>(user);
-  std::lock_guard<std::mutex> lock(errors->mutex);
-  if (errors->first.empty())
-    errors->first = std::string("Embree error: ") + (message ? message : "");
-}
+using embree::DeviceErrors;
+using embree::ErrorCallback;
 
 struct Hit {
   bool hit = false;
@@ -483,7 +473,8 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
               const double radiance_y = rho_y * e.irradiance * cos_y / kPi;
               const double strength_mp = cam_factor * std::exp(-c_att * s) * rho * radiance_y *
                                          std::exp(-c_att * static_cast<double>(y.t));
-              const double round_trip = e.path_m + port.OutsidePath(static_cast<double>(y.t)) + path;
+              const double round_trip =
+                  e.path_m + port.OutsidePath(static_cast<double>(y.t)) + path;
               const PhasorTriple pm = (*phasors)(0.5 * round_trip, strength_mp);
               for (int f = 0; f < kNumFrequencies; ++f) sum[f] += pm[f];
               dc += strength_mp;

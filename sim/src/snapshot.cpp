@@ -16,6 +16,7 @@
 
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
+#include "embree_errors.h"
 
 namespace aquatof {
 
@@ -31,18 +32,8 @@ std::string Str(double value) {
   return buffer;
 }
 
-struct DeviceErrors {
-  std::mutex mutex;
-  std::string first;
-};
-
-void ErrorCallback(void* user, RTCError code, const char* message) {
-  if (code == RTC_ERROR_NONE) return;
-  auto* errors = static_cast<DeviceErrors*>(user);
-  std::lock_guard<std::mutex> lock(errors->mutex);
-  if (errors->first.empty())
-    errors->first = std::string("Embree error: ") + (message ? message : "");
-}
+using embree::DeviceErrors;
+using embree::ErrorCallback;
 
 // The Embree device and scene of one snapshot, released on every path.
 struct EmbreeScene {
