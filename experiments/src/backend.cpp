@@ -18,6 +18,7 @@
 #include "aquatof/experiments/sweep.h"
 #include "aquatof/score/coloured_ply.h"
 #include "aquatof/sim/snapshot.h"
+#include "runner_util.h"
 
 extern char** environ;
 
@@ -25,26 +26,8 @@ namespace aquatof {
 namespace {
 
 using nlohmann::json;
-
-std::string LastLine(const std::filesystem::path& log) {
-  std::ifstream in(log);
-  std::string line, last;
-  while (std::getline(in, line))
-    if (!line.empty()) last = line;
-  return last;
-}
-
-std::string Duration(double s) {
-  char buf[32];
-  if (s < 60)
-    std::snprintf(buf, sizeof buf, "%.0fs", s);
-  else if (s < 3600)
-    std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
-  else
-    std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s) / 3600,
-                  (static_cast<int>(s) / 60) % 60);
-  return buf;
-}
+using runner::Duration;
+using runner::LastLine;
 
 pid_t Spawn(const std::vector<std::string>& args, const std::filesystem::path& log) {
   posix_spawn_file_actions_t fa;
@@ -74,14 +57,14 @@ SweepReport RunLocalSweep(const Experiment& e, const SweepOptions& o,
   SweepReport report;
   report.cells = e.num_cells();
   WriteExperimentRecord(e, o.results_dir);
-  std::vector<std::size_t> todo;
+  std::vector<std::size_t> pending;
   for (std::size_t i = 0; i < report.cells; ++i) {
     if (!o.force && CellDone(o.results_dir, i)) {
       ++report.skipped;
       continue;
     }
     if (o.force) std::filesystem::remove(CellDir(o.results_dir, i) / "cell.json");
-    todo.push_back(i);
+    pending.push_back(i);
   }
   const int jobs = std::max(1, o.jobs);
   const long cores = std::max(1L, sysconf(_SC_NPROCESSORS_ONLN));
@@ -90,13 +73,13 @@ SweepReport RunLocalSweep(const Experiment& e, const SweepOptions& o,
   const auto t0 = std::chrono::steady_clock::now();
   std::map<pid_t, std::pair<std::size_t, int>> running;  // pid -> (cell, attempt)
   std::vector<std::pair<std::size_t, int>> queue;
-  for (std::size_t i : todo) queue.emplace_back(i, 0);
+  for (std::size_t i : pending) queue.emplace_back(i, 0);
   std::size_t next = 0, finished = 0;
   auto report_progress = [&] {
     if (!progress) return;
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const std::size_t total = todo.size();
+    const std::size_t total = pending.size();
     const int width = 30;
     const int filled =
         total ? static_cast<int>(width * static_cast<double>(finished) / static_cast<double>(total))

@@ -27,8 +27,41 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Frame statistics over the dataset: the whole image and a centre patch.
-json FrameStatistics(const Dataset& d, int patch) {
+// The truth surface the camera saw: the true hit point of every `stride`-th pixel of every
+// frame (EXR true_x/y/z, whether or not the sensor returned depth there), in the world frame,
+// one point per `voxel_m` cube (the first in frame and pixel order), so that overlapping frames do
+// not weigh more. Completeness against these points measures what was reconstructed of what
+// was in view, not of a truth mesh that may extend far beyond it. Filled frame by frame from the
+// EXRs FrameStatistics reads anyway.
+struct ObservedTruth {
+  int stride = 4;
+  double voxel_m = 0.002;
+  TriangleMesh points;
+  std::unordered_set<std::uint64_t> seen;
+
+  void Add(const DatasetFrame& f, int w, int h, const ExrChannel& tx, const ExrChannel& ty,
+           const ExrChannel& tz) {
+    if (!f.world_from_camera) return;
+    for (int v = stride / 2; v < h; v += stride)
+      for (int u = stride / 2; u < w; u += stride) {
+        const std::size_t p =
+            static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+        if (!(tz.pixels[p] > 0)) continue;
+        const Eigen::Vector3d world =
+            *f.world_from_camera * Eigen::Vector3d(tx.pixels[p], ty.pixels[p], tz.pixels[p]);
+        const Eigen::Vector3d cell = (world / voxel_m).array().floor();
+        const auto key =
+            (static_cast<std::uint64_t>(static_cast<std::int64_t>(cell.x()) & 0x1fffff) << 42) |
+            (static_cast<std::uint64_t>(static_cast<std::int64_t>(cell.y()) & 0x1fffff) << 21) |
+            (static_cast<std::uint64_t>(static_cast<std::int64_t>(cell.z()) & 0x1fffff));
+        if (seen.insert(key).second) points.vertices.push_back(world);
+      }
+  }
+};
+
+// Frame statistics over the dataset: the whole image and a centre patch. With `observed`, the
+// same pass over the EXRs also collects the observed truth points.
+json FrameStatistics(const Dataset& d, int patch, ObservedTruth* observed) {
   const int w = d.intrinsics.width_px, h = d.intrinsics.height_px;
   const int u0 = w / 2 - patch / 2, v0 = h / 2 - patch / 2;
   std::vector<double> sum(static_cast<std::size_t>(patch) * patch), sum2(sum.size());
@@ -42,6 +75,7 @@ json FrameStatistics(const Dataset& d, int patch) {
     const ExrChannel* ty = exr.Find("true_y");
     const ExrChannel* tzc = exr.Find("true_z");
     if (!depth || !tx || !ty || !tzc) throw InputError(f.exr.string(), 0, "", "missing channels");
+    if (observed) observed->Add(f, w, h, *tx, *ty, *tzc);
     for (std::size_t i = 0; i < depth->pixels.size(); ++i) valid += depth->pixels[i] > 0;
     total += static_cast<double>(depth->pixels.size());
     for (int j = 0; j < patch; ++j)
@@ -83,42 +117,7 @@ json FrameStatistics(const Dataset& d, int patch) {
             {"centre_true_z_m", truth_count ? tz / truth_count : 0.0},
             {"centre_true_range_m", truth_count ? tr / truth_count : 0.0}};
   j["centre_temporal_std_m"] = sd_n ? sd / sd_n : 0.0;
-  (void)h;
   return j;
-}
-
-// The truth surface the camera saw: the true hit point of every `stride`-th pixel of every
-// frame (EXR true_x/y/z, whether or not the sensor returned depth there), in the world frame,
-// one point per `voxel_m` cube (the first in frame and pixel order), so that overlapping frames do
-// not weigh more. Completeness against these points measures what was reconstructed of what
-// was in view, not of a truth mesh that may extend far beyond it.
-TriangleMesh ObservedTruthPoints(const Dataset& d, int stride, double voxel_m) {
-  TriangleMesh points;
-  std::unordered_set<std::uint64_t> seen;
-  for (const DatasetFrame& f : d.frames) {
-    if (!f.world_from_camera) continue;
-    const ExrImage exr = ReadExr(f.exr);
-    const ExrChannel* tx = exr.Find("true_x");
-    const ExrChannel* ty = exr.Find("true_y");
-    const ExrChannel* tz = exr.Find("true_z");
-    if (!tx || !ty || !tz) throw InputError(f.exr.string(), 0, "", "missing true_x/y/z channels");
-    const int w = d.intrinsics.width_px, h = d.intrinsics.height_px;
-    for (int v = stride / 2; v < h; v += stride)
-      for (int u = stride / 2; u < w; u += stride) {
-        const std::size_t p =
-            static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
-        if (!(tz->pixels[p] > 0)) continue;
-        const Eigen::Vector3d world =
-            *f.world_from_camera * Eigen::Vector3d(tx->pixels[p], ty->pixels[p], tz->pixels[p]);
-        const Eigen::Vector3d cell = (world / voxel_m).array().floor();
-        const auto key =
-            (static_cast<std::uint64_t>(static_cast<std::int64_t>(cell.x()) & 0x1fffff) << 42) |
-            (static_cast<std::uint64_t>(static_cast<std::int64_t>(cell.y()) & 0x1fffff) << 21) |
-            (static_cast<std::uint64_t>(static_cast<std::int64_t>(cell.z()) & 0x1fffff));
-        if (seen.insert(key).second) points.vertices.push_back(world);
-      }
-  }
-  return points;
 }
 
 }  // namespace
@@ -163,14 +162,14 @@ void RunCell(const Experiment& e, std::size_t index, const std::filesystem::path
 
   t0 = std::chrono::steady_clock::now();
   const Dataset dataset = ReadDataset(render.out);
-  cell["frames"] = FrameStatistics(dataset, e.patch_px);
+  ObservedTruth observed;
+  cell["frames"] = FrameStatistics(dataset, e.patch_px, e.pipelines.empty() ? nullptr : &observed);
   timing["measure"] = Seconds(t0);
 
   json pipelines = json::object();
   double t_recon = 0, t_score = 0;
   if (!e.pipelines.empty()) {
     const TriangleMesh truth = ReadPly(dataset.truth_ply);
-    const TriangleMesh observed = ObservedTruthPoints(dataset, 4, 0.002);
     std::filesystem::path pinhole_calib;
     for (const std::string& p : e.pipelines) {
       ReconstructJob job;
@@ -225,13 +224,13 @@ void RunCell(const Experiment& e, std::size_t index, const std::filesystem::path
       // Completeness of what was in view: the observed truth points within tau of the (aligned)
       // reconstruction, i.e. the precision of those points scored against the mesh.
       json observed_json = nullptr;
-      if (!observed.vertices.empty() && !mesh.triangles.empty()) {
+      if (!observed.points.vertices.empty() && !mesh.triangles.empty()) {
         ScoreOptions oo = so;
         oo.align = ScoreOptions::Align::kNone;
         oo.truth_samples = 1;
-        const ScoreResult visible = Score(observed, mesh, oo);
+        const ScoreResult visible = Score(observed.points, mesh, oo);
         const double c = visible.precision, pr = score.precision;
-        observed_json = {{"points", observed.vertices.size()},
+        observed_json = {{"points", observed.points.vertices.size()},
                          {"completeness", c},
                          {"fscore", pr + c > 0 ? 2 * pr * c / (pr + c) : 0.0}};
       }

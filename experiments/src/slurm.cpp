@@ -29,11 +29,16 @@
 
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
+#include "runner_util.h"
 
 extern char** environ;
 
 namespace aquatof {
 namespace {
+
+using runner::Duration;
+using runner::LastLine;
+using runner::Trim;
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -106,22 +111,8 @@ Output Capture(const std::vector<std::string>& args) {
   return out;
 }
 
-std::string Trim(std::string s) {
-  while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
-  while (!s.empty() && (s.front() == '\n' || s.front() == ' ')) s.erase(0, 1);
-  return s;
-}
-
 std::string FirstLine(const std::string& s) {
   return Trim(s.substr(0, s.find('\n')));
-}
-
-std::string LastLine(const fs::path& log) {
-  std::ifstream in(log);
-  std::string line, last;
-  while (std::getline(in, line))
-    if (!Trim(line).empty()) last = Trim(line);
-  return last;
 }
 
 std::string ShellQuote(const std::string& s) {
@@ -142,18 +133,6 @@ std::string RangeList(const std::vector<std::size_t>& ids) {
     k = end + 1;
   }
   return s.str();
-}
-
-std::string Duration(double s) {
-  char buf[32];
-  if (s < 60)
-    std::snprintf(buf, sizeof buf, "%.0fs", s);
-  else if (s < 3600)
-    std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
-  else
-    std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s) / 3600,
-                  (static_cast<int>(s) / 60) % 60);
-  return buf;
 }
 
 // Job states that will not change any more (squeue --states=all, sacct).
@@ -198,7 +177,7 @@ class SlurmRun {
     std::vector<Task> current = ActiveTasksOfEarlierJobs();
     std::set<std::size_t> active;
     for (const Task& t : current) active.insert(t.cell);
-    std::vector<std::size_t> todo;
+    std::vector<std::size_t> pending;
     for (std::size_t i = 0; i < report.cells; ++i) {
       if (active.count(i)) continue;
       if (!o_.sweep.force && CellDone(results_, i)) {
@@ -206,9 +185,9 @@ class SlurmRun {
         continue;
       }
       if (o_.sweep.force) fs::remove(CellDir(results_, i) / "cell.json");
-      todo.push_back(i);
+      pending.push_back(i);
     }
-    total_ = todo.size() + active.size();
+    total_ = pending.size() + active.size();
     skipped_ = report.skipped;
     if (!current.empty())
       Say("sweep " + e_.name + ": " + std::to_string(current.size()) +
@@ -217,7 +196,7 @@ class SlurmRun {
 
     std::map<std::size_t, int> attempts;  // cell -> attempts so far
     for (std::size_t cell : active) attempts[cell] = 1;
-    std::vector<std::size_t> submit = todo;
+    std::vector<std::size_t> submit = pending;
     int round = 0;
     for (;;) {
       for (std::size_t cell : submit) ++attempts[cell];
