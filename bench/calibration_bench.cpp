@@ -106,15 +106,11 @@ void BM_Calibrate30(benchmark::State& state) {
 }
 BENCHMARK(BM_Calibrate30)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3);
 
-// The accuracy of 30-view calibrations, once. The renderer's sample set shifts its images by
-// 1/(2 spp) px (calibration_test_util.h), so the in-air intrinsics given are the dataset's with
-// that principal-point shift, as an in-air calibration of rendered boards would find them.
-void ReportAccuracy(const std::string& what, const fs::path& input, int spp) {
+// The accuracy of 30-view calibrations, once, given the dataset's true in-air intrinsics.
+void ReportAccuracy(const std::string& what, const fs::path& input) {
   const Dataset ds = ReadDataset(input);
   Calibration air;
   air.intrinsics = ds.intrinsics;
-  air.intrinsics.cx_px += testing::RenderedPrincipalPointShiftPx(spp);
-  air.intrinsics.cy_px += testing::RenderedPrincipalPointShiftPx(spp);
   const fs::path air_file = Root() / (what + "_air.json");
   WriteCalibration(air_file, air, true);
   const Eigen::Vector3d normal = ds.MakePort().normal();
@@ -137,8 +133,8 @@ void ReportAccuracy(const std::string& what, const fs::path& input, int spp) {
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   std::filesystem::create_directories(aquatof::Root());
-  aquatof::ReportAccuracy("default noise (4 spp)", aquatof::NoisyViews(), 4);
-  aquatof::ReportAccuracy("noise-free (16 spp)", aquatof::RenderViews("clean", 16, false), 16);
+  aquatof::ReportAccuracy("default noise (4 spp)", aquatof::NoisyViews());
+  aquatof::ReportAccuracy("noise-free (16 spp)", aquatof::RenderViews("clean", 16, false));
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   std::filesystem::remove_all(aquatof::Root());

@@ -352,11 +352,19 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
   const RandomStream sample_rng(seed, kStreamSamples, pixel_key);
   // Samples: a Hammersley set over the pixel's footprint (box filter), toroidally shifted per
   // pixel so that one randomly chosen sample lands exactly on the pixel centre; that sample
-  // reuses the pixel-centre ray already traced for the ground truth.
+  // reuses the pixel-centre ray already traced for the ground truth. Wrapped into the footprint
+  // [-1/2, 1/2)^2, such a set is not centred: for spp a power of two its mean offset is
+  // -1/(2 spp) px in u and v (one sample sits on the footprint's lower edge), which would
+  // translate every image by +1/(2 spp) px. Pixels therefore alternate, in a checkerboard,
+  // between the set and its point reflection through the centre: any two neighbours together
+  // are centred for any spp, and the centre sample stays on the centre. (A random choice per
+  // pixel is centred too, but adds more corner-detection noise: 0.11-0.12 px against 0.08-0.11
+  // px for 3 noisy board views.)
   const int centre_sample =
       std::min(spp - 1, static_cast<int>(sample_rng.Uniform(0) * static_cast<double>(spp)));
   const double rot_u = 0.5 - (centre_sample + 0.5) / spp;
   const double rot_v = 0.5 - RadicalInverse2(static_cast<std::uint32_t>(centre_sample));
+  const double reflect = ((u + v) & 1) != 0 ? -1.0 : 1.0;
   const double cam_factor = static_cast<double>(camera_factor[idx]);
   const double emit_factor = static_cast<double>(emitter_factor[idx]);
   const double c_att = port.outside().attenuation_per_m();
@@ -375,8 +383,8 @@ void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose&
     if (spp > 1) {
       du = (i + 0.5) / spp + rot_u;
       dv = RadicalInverse2(static_cast<std::uint32_t>(i)) + rot_v;
-      du -= std::floor(du) + 0.5;
-      dv -= std::floor(dv) + 0.5;
+      du = reflect * (du - std::floor(du) - 0.5);
+      dv = reflect * (dv - std::floor(dv) - 0.5);
     }
     RefractiveCamera::SampleRay tr;
     const bool at_centre = i == centre_sample;

@@ -101,16 +101,6 @@ inline BoardRenderer MakeBoardRenderer(const BoardSceneOptions& o,
   return out;
 }
 
-// The renderer's sub-pixel sample set (sim/src/renderer.cpp: a Hammersley set shifted so that
-// one sample falls on the pixel centre) has its mean at -1/(2 spp) px in u and v for spp a power
-// of two, so a rendered image is the exact image translated by +1/(2 spp) px: to the
-// calibration that is a principal point moved by this much. The tests give the calibrator the
-// true in-air intrinsics with this shift (what an in-air calibration of rendered boards would
-// find); when the renderer's set is centred this becomes 0.
-inline double RenderedPrincipalPointShiftPx(int samples_per_pixel) {
-  return samples_per_pixel > 1 ? 0.5 / samples_per_pixel : 0.0;
-}
-
 // The IR amplitude and depth as the dataset writer stores them (ir/NNNNNN.png: DN rounded to
 // uint16; depth/NNNNNN.png: reported Z in mm).
 inline ImageU16 AmplitudeImage(const RenderedFrame& f) {

@@ -130,18 +130,21 @@ TEST(Detection, ImagesWithoutABoardAreReportedNotThrown) {
 
 TEST(Detection, RenderedUnderwaterBoards) {
   // Rendered IR amplitude under water through a tilted port, against core's projection of the
-  // true corners. The renderer's sub-pixel sample set is not centred on the pixel centre (a
-  // Hammersley set shifted so that one sample falls on the centre: its mean is -1/(2 spp) px in
-  // u and v for spp a power of two), which shifts the whole image by that much; the spread
-  // about the mean error is the detector's. Tolerances: noise-free at 16 spp, 0.075 px RMS about
-  // the mean (measured 0.035 at 64 spp); default noise (4 spp, shot and read noise), 0.2 px.
+  // true corners. Tolerances: the spread about the mean error is the detector's: noise-free at
+  // 16 spp, 0.075 px RMS (measured 0.035 at 64 spp); default noise (4 spp, shot and read noise),
+  // 0.2 px. The mean over a view's 42 corners is the image's translation, which the renderer's
+  // centred sample set makes zero: bounded by 3 standard errors of the mean of 42 corners at the
+  // measured spread (0.05 px noise-free: 0.025 px; 0.12 px with noise: 0.06 px). A sample set
+  // with its mean at -1/(2 spp) px (a Hammersley set wrapped so that one sample is the pixel
+  // centre) translates the image by 0.044 px at 16 spp and 0.18 px at 4 spp (norms) and fails.
   const std::vector<Rigid3> poses = testing::UnderwaterBoardPoses(3);
   struct Case {
     int spp;
     bool noise;
     double tolerance_px;
+    double mean_tolerance_px;
   };
-  for (const Case& c : {Case{16, false, 0.075}, Case{4, true, 0.2}}) {
+  for (const Case& c : {Case{16, false, 0.075, 0.025}, Case{4, true, 0.2, 0.06}}) {
     testing::BoardSceneOptions o;
     o.samples_per_pixel = c.spp;
     o.noise = c.noise;
@@ -158,7 +161,7 @@ TEST(Detection, RenderedUnderwaterBoards) {
       const double rms = RmsError(d.corners_px, truth, &mean);
       const double spread = std::sqrt(std::max(0.0, rms * rms - mean.squaredNorm()));
       EXPECT_LT(spread, c.tolerance_px) << "view " << v;
-      EXPECT_LT(mean.norm(), 0.25) << "view " << v;
+      EXPECT_LT(mean.norm(), c.mean_tolerance_px) << "view " << v;
       std::printf(
           "rendered, %d spp, noise %s, view %zu: corner RMS %.3f px, mean (%.3f, %.3f), "
           "spread %.3f px\n",

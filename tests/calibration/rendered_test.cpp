@@ -24,7 +24,7 @@ namespace {
 struct RenderedSet {
   RefractiveCalibrationInput input;  // with depth samples
   FlatPort::Options true_port;
-  double corner_error_rms_px = 0;  // detected vs true, the renderer's shift removed
+  double corner_error_rms_px = 0;  // detected vs true
   Eigen::Vector3d true_normal;
   double true_air_gap_m = 0;
 };
@@ -39,7 +39,6 @@ std::unique_ptr<RenderedSet> RenderSet(int count, int spp, bool noise) {
   const RefractiveCamera& camera = r.camera();
   const std::vector<Rigid3> poses = testing::BoardPoses(camera, count, 0.42, 0.58);
   const BoardSpec board;
-  const double shift = testing::RenderedPrincipalPointShiftPx(spp);
   double ss = 0;
   int n = 0;
   for (int v = 0; v < count; ++v) {
@@ -55,7 +54,7 @@ std::unique_ptr<RenderedSet> RenderSet(int count, int spp, bool noise) {
     for (std::size_t i = 0; i < view.object_points.size(); ++i) {
       const Eigen::Vector2d truth =
           camera.Project(poses[static_cast<std::size_t>(v)] * view.object_points[i]).pixel;
-      ss += (d.corners_px[i] - truth - Eigen::Vector2d(shift, shift)).squaredNorm();
+      ss += (d.corners_px[i] - truth).squaredNorm();
       ++n;
     }
     set->input.views.push_back(view);
@@ -66,8 +65,6 @@ std::unique_ptr<RenderedSet> RenderSet(int count, int spp, bool noise) {
   set->corner_error_rms_px = std::sqrt(ss / std::max(n, 1));
   const FlatPort::Options& po = camera.port().options();
   set->input.air_intrinsics = camera.intrinsics();
-  set->input.air_intrinsics.cx_px += shift;
-  set->input.air_intrinsics.cy_px += shift;
   set->input.nominal.thickness_m = po.thickness_m;
   set->input.nominal.n_port = po.port.n_phase;
   set->input.nominal.n_port_group = po.port.n_group;
