@@ -4,22 +4,17 @@ with the thesis's Table 3.2 (actual = 0.75 x measured) and its working range (~0
 
     /usr/bin/python3 plots/e1_range.py RESULTS_DIR     (reads summary.csv, writes figures/e1_range.png)
 """
-import csv
-import os
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from aquatof_results import number, plt, save, summary
 
 
 def main():
     d = sys.argv[1]
-    rows = list(csv.DictReader(open(os.path.join(d, "summary.csv"))))
-    dist = [float(r["distance_m"]) for r in rows]
-    valid = [float(r["centre_valid_fraction"]) for r in rows]
-    z = [float(r["centre_reported_z_m"]) for r in rows]
+    rows = summary(d)
+    dist = [number(r, "distance_m") for r in rows]
+    valid = [number(r, "centre_valid_fraction") for r in rows]
+    z = [number(r, "centre_reported_z_m") for r in rows]
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     pts = [(a, b) for a, b, v in zip(dist, z, valid) if v > 0.5]
     ax[0].plot([p[0] for p in pts], [p[1] for p in pts], "o-", label="aquatof (centre patch, valid > 50 %)")
@@ -28,7 +23,8 @@ def main():
     ax[0].plot(thesis_actual, thesis_measured, "s", mfc="none", label="thesis Table 3.2")
     ax[0].plot([0.3, 0.9], [0.3, 0.9], ":", color="gray", label="reported = actual")
     ax[0].axhline(0.5, color="gray", lw=0.8, ls="--")
-    ax[0].text(0.31, 0.51, "device minimum 0.5 m reported", fontsize=8, color="gray")
+    ax[0].text(0.89, 0.485, "device minimum: 0.5 m reported", fontsize=8, color="gray", ha="right",
+               va="top")
     ax[0].set_xlabel("actual distance (m)")
     ax[0].set_ylabel("reported Z (m)")
     ax[0].legend(fontsize=8)
@@ -40,11 +36,7 @@ def main():
     ax[1].set_ylim(-0.03, 1.05)
     ax[1].legend(fontsize=8)
     ax[1].set_title("valid depth vs distance under water")
-    fig.tight_layout()
-    out = os.path.join(d, "figures", "e1_range.png")
-    os.makedirs(os.path.dirname(out), exist_ok=True)
-    fig.savefig(out, dpi=100)
-    print(out)
+    save(fig, d, "e1_range.png")
 
 
 if __name__ == "__main__":

@@ -8,21 +8,16 @@ import csv
 import os
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from aquatof_results import number, plt, save, summary
 
 
 def main():
     d = sys.argv[1]
-    rows = list(csv.DictReader(open(os.path.join(d, "summary.csv"))))
-    cell0 = [r for r in rows if r["cell"] == "0"]
+    cell0 = [r for r in summary(d) if r["cell"] == "0"]
     names = [r["pipeline"] for r in cell0]
-    mae = [1e3 * float(r["mean_abs_m"]) for r in cell0]
-    flat = [1e3 * float(r["flatness_rms_m"]) if r["flatness_rms_m"] else float("nan") for r in cell0]
-    aligned = [1e3 * float(r["aligned_mean_abs_m"]) if r.get("aligned_mean_abs_m") else float("nan")
-               for r in cell0]
+    mae = [number(r, "mean_abs_m", 1e3) for r in cell0]
+    flat = [number(r, "flatness_rms_m", 1e3) for r in cell0]
+    aligned = [number(r, "aligned_mean_abs_m", 1e3) for r in cell0]
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     x = range(len(names))
     ax[0].bar([i - 0.27 for i in x], mae, 0.27, label="mean |error| to the wall (known poses)")
@@ -57,11 +52,7 @@ def main():
     ax[1].set_xlim(-120, 30)
     ax[1].legend(fontsize=8)
     ax[1].set_title("error distribution")
-    fig.tight_layout()
-    out = os.path.join(d, "figures", "e2_stages.png")
-    os.makedirs(os.path.dirname(out), exist_ok=True)
-    fig.savefig(out, dpi=100)
-    print(out)
+    save(fig, d, "e2_stages.png")
 
 
 if __name__ == "__main__":
