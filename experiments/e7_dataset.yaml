@@ -4,8 +4,9 @@ title: "E7: a synthetic under-water ToF dataset with exact ground truth"
 description: >
   Synthetic Kinect v2 sequences under water for training and testing correction and fusion
   methods: each of the thesis's objects (and the pool wall) in clear, slightly and strongly
-  turbid water, scanned on an arc and hand-held, 30 frames each, with the per-pixel true 3D point,
-  the true poses and the scene geometry. Default housing (2 mm air gap, 3 mm Perspex).
+  turbid water (b = 0, 0.25 and 0.5 per metre: from about 1 /m on nothing is left of the
+  frames, see E6), scanned on an arc and hand-held, 30 frames each, with the per-pixel true 3D
+  point, the true poses and the scene geometry. Default housing (2 mm air gap, 3 mm Perspex).
 scene: scenes/object_orbit.yaml
 seed: 107
 render: {frames: 30}
@@ -17,7 +18,7 @@ grid:
     labels: [house, trophy_stand, rubiks_cube, coffee_mug, cement_brick, basketball, pool_wall]
   - key: medium.scattering_per_m
     name: scattering_per_m
-    values: [0.0, 0.5, 1.5]
+    values: [0.0, 0.25, 0.5]
   - key: camera
     name: trajectory
     values:
@@ -26,4 +27,5 @@ grid:
     labels: [orbit, handheld]
 measure:
   keep_datasets: true
+plots: [e7_dataset.py]
 slurm: {time: "00:10:00", cpus_per_task: 2, mem: "2G"}

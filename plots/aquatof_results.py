@@ -22,9 +22,11 @@ def number(row, key, scale=1.0):
     return float(v) * scale if v not in ("", None) else math.nan
 
 
-def save(fig, results_dir, name):
+def save(fig, results_dir, name, tight=True):
+    """Writes RESULTS_DIR/figures/NAME (tight=False: the caller has laid the figure out)."""
     out = os.path.join(results_dir, "figures", name)
     os.makedirs(os.path.dirname(out), exist_ok=True)
-    fig.tight_layout()
+    if tight:
+        fig.tight_layout()
     fig.savefig(out, dpi=100)
     print(out)
