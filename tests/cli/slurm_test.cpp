@@ -91,18 +91,9 @@ class Cluster {
   std::string reason_;
 };
 
-// A bare wall facing the static camera under water, one ideal frame per cell: cells that take a
-// fraction of a second, for the failure and re-submission paths.
-constexpr const char* kTinyScene =
-    "format: aquatof-scene/1\n"
-    "housing:\n"
-    "  air_gap_m: 0.002\n"
-    "  port: {material: pmma, thickness_m: 0.003}\n"
-    "medium: {kind: water, temperature_c: 20}\n"
-    "objects:\n"
-    "  - asset: builtin:pool_wall\n"
-    "    pose: {translation_m: [0, 0, 0.5]}\n"
-    "camera: {trajectory: static, frames: 1}\n";
+// testing::kWallScene with one ideal frame per cell: cells that take a fraction of a second, for
+// the failure and re-submission paths.
+constexpr const char* kTinyScene = testing::kWallScene;
 
 std::string TinyExperiment(const std::string& assets, int retries) {
   return "format: aquatof-experiment/1\nname: tiny\nscene: scene.yaml\nseed: 5\n"

@@ -23,17 +23,7 @@ using testing::Lines;
 using testing::ReadText;
 using testing::WriteText;
 
-// A bare wall facing the static camera under water, one frame per cell.
-constexpr const char* kScene =
-    "format: aquatof-scene/1\n"
-    "housing:\n"
-    "  air_gap_m: 0.002\n"
-    "  port: {material: pmma, thickness_m: 0.003}\n"
-    "medium: {kind: water, temperature_c: 20}\n"
-    "objects:\n"
-    "  - asset: builtin:pool_wall\n"
-    "    pose: {translation_m: [0, 0, 0.5]}\n"
-    "camera: {trajectory: static, frames: 1}\n";
+constexpr const char* kScene = testing::kWallScene;  // one frame per cell
 
 std::string Experiment(const std::string& grid_values, const std::string& extra = "") {
   return "format: aquatof-experiment/1\n"

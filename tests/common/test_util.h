@@ -100,6 +100,19 @@ inline std::vector<std::string> Lines(const std::string& text) {
   return out;
 }
 
+// A scene file: the tiled pool wall 0.5 m in front of a static camera under water (the default
+// housing, clear water), one frame; the smallest meaningful input of `aquatof render` / `sweep`.
+constexpr const char* kWallScene =
+    "format: aquatof-scene/1\n"
+    "housing:\n"
+    "  air_gap_m: 0.002\n"
+    "  port: {material: pmma, thickness_m: 0.003}\n"
+    "medium: {kind: water, temperature_c: 20}\n"
+    "objects:\n"
+    "  - asset: builtin:pool_wall\n"
+    "    pose: {translation_m: [0, 0, 0.5]}\n"
+    "camera: {trajectory: static, frames: 1}\n";
+
 // The result of a shell command: its exit code (-1 if it did not exit normally) and output.
 struct CommandResult {
   int exit_code = -1;
