@@ -13,7 +13,7 @@ class ReconstructCommand : public Command {
     CLI::App* sub = app.add_subcommand(
         "reconstruct", "reconstruct a dataset or recording into a mesh with a pipeline");
     sub->add_option("dataset", dataset_, "dataset directory (or TUM-style sequence)")->required();
-    sub->add_option("--pipeline", job_.pipeline, "raw | calib | median | thesis | exact")
+    sub->add_option("--pipeline", job_.pipeline, "raw | calib | median | thesis | exact | pinhole")
         ->required();
     sub->add_option("--out", out_, "output directory")->required();
     sub->add_option("--calib", calib_, "calibration JSON (aquatof calibrate)");

@@ -284,6 +284,62 @@ void ExactCorrection::Correct(const DepthMap& depth, std::vector<float>* distanc
   Run(depth, distance->data(), points->data()->data());
 }
 
+PinholeTofCorrection::PinholeTofCorrection(const Intrinsics& device, const FlatPort& port,
+                                           const ProjectiveModel& pinhole)
+    : width_(pinhole.width()), height_(pinhole.height()) {
+  if (device.width_px != width_ || device.height_px != height_)
+    throw InputError("", 0, "intrinsics",
+                     "the device's image size differs from the pinhole calibration's");
+  if (!port.bare()) {
+    const FlatPort::Trace axial = port.TraceFrom(Eigen::Vector3d::Zero(), port.normal(), false);
+    if (axial.status != RayStatus::kOk)
+      throw InputError("", 0, "housing", "the port's axial ray does not leave the housing");
+    housing_path_m_ = axial.group_path_to_exit_m;
+    housing_length_m_ = axial.exit_point.norm();
+  }
+  inv_n_group_ = 1.0 / port.outside().n_group;
+  const std::size_t n = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
+  path_per_z_.assign(n, 0.0);
+  z_per_range_.assign(n, 0.0);
+  for (int v = 0; v < height_; ++v)
+    for (int u = 0; u < width_; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) +
+                            static_cast<std::size_t>(u);
+      const UndistortResult xu = Undistort(device, DistortedFromPixel(device, u, v));
+      const MeasurementRay& ray = pinhole.Ray(u, v);
+      if (!xu.converged || !ray.valid) continue;
+      path_per_z_[i] = PathFromReportedZ(1.0, xu.xu);
+      z_per_range_[i] = static_cast<double>(ray.direction.z());
+    }
+}
+
+double PinholeTofCorrection::Range(int u, int v, double z_m) const {
+  const std::size_t i =
+      static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(u);
+  if (!(z_m > 0) || !(z_per_range_[i] > 0)) return 0.0;
+  const double outside_path_m = z_m * path_per_z_[i] - housing_path_m_;
+  if (!(outside_path_m > 0)) return 0.0;
+  return housing_length_m_ + outside_path_m * inv_n_group_;
+}
+
+DepthMap PinholeTofCorrection::Correct(const DepthMap& reported) const {
+  CheckDepthSize(reported, width_, height_);
+  DepthMap out = reported;
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, height_, 16),
+      [&](const tbb::blocked_range<int>& rows) {
+        for (int v = rows.begin(); v < rows.end(); ++v)
+          for (int u = 0; u < width_; ++u) {
+            const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width_) +
+                                  static_cast<std::size_t>(u);
+            const double r = Range(u, v, static_cast<double>(reported.z_m[i]));
+            out.z_m[i] = static_cast<float>(r * z_per_range_[i]);
+          }
+      },
+      tbb::static_partitioner());
+  return out;
+}
+
 void BackProjectPinhole(const ProjectiveModel& model, const DepthMap& depth,
                         std::vector<float>* distance, std::vector<Eigen::Vector3f>* points) {
   const int w = model.width(), h = model.height();

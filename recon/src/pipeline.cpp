@@ -189,30 +189,37 @@ std::string MeshAsStl(const TriangleMesh& m) {
 }  // namespace
 
 const std::vector<std::string>& PipelineNames() {
-  static const std::vector<std::string> names = {"raw", "calib", "median", "thesis", "exact"};
+  static const std::vector<std::string> names = {"raw",    "calib", "median",
+                                                 "thesis", "exact", "pinhole"};
   return names;
+}
+
+bool NeedsPinholeCalibration(const std::string& p) {
+  return p == "calib" || p == "median" || p == "thesis" || p == "pinhole";
 }
 
 ReconstructSummary Reconstruct(const ReconstructJob& job,
                                const std::function<void(int, int)>& progress) {
   const auto& names = PipelineNames();
   if (std::find(names.begin(), names.end(), job.pipeline) == names.end())
-    throw InputError("--pipeline", 0, "",
-                     "unknown pipeline '" + job.pipeline + "' (raw, calib, median, thesis, exact)");
+    throw InputError(
+        "--pipeline", 0, "",
+        "unknown pipeline '" + job.pipeline + "' (raw, calib, median, thesis, exact, pinhole)");
   if (!job.force && std::filesystem::exists(job.out))
     throw InputError(job.out.string(), 0, "", "already exists; use --force to overwrite");
   const Dataset dataset = ReadDataset(job.dataset);
   const PipelineOptions opt = ParseOptions(job.overrides, dataset);
   const std::string& p = job.pipeline;
-  const bool use_median = p == "median" || p == "thesis" || p == "exact";
+  const bool use_median = p == "median" || p == "thesis" || p == "exact" || p == "pinhole";
   const bool use_thesis = p == "thesis";
+  const bool use_pinhole_tof = p == "pinhole";
   const bool refractive = p == "exact";
 
   // Stage 1, calibration: which camera model the rest of the pipeline assumes.
   std::optional<Calibration> calib;
   if (!job.calib.empty())
     calib = ReadCalibration(job.calib, dataset.intrinsics.width_px, dataset.intrinsics.height_px);
-  if ((p == "calib" || p == "median" || p == "thesis") && !calib)
+  if (NeedsPinholeCalibration(p) && !calib)
     throw InputError("--calib", 0, "",
                      "pipeline '" + p + "' needs a pinhole calibration (--calib CALIB.json)");
   if (calib && !refractive && calib->model != "pinhole")
@@ -226,6 +233,7 @@ ReconstructSummary Reconstruct(const ReconstructJob& job,
   std::unique_ptr<RefractiveCamera> refractive_camera;
   std::unique_ptr<ProjectiveModel> model;
   std::unique_ptr<ExactCorrection> exact;
+  std::unique_ptr<PinholeTofCorrection> pinhole_tof;
   if (refractive) {
     Intrinsics k = dataset.intrinsics;
     FlatPort::Options po = dataset.housing;
@@ -248,6 +256,9 @@ ReconstructSummary Reconstruct(const ReconstructJob& job,
     model = std::make_unique<RefractiveModel>(*refractive_camera);
   } else {
     model = std::make_unique<PinholeModel>(calib ? calib->intrinsics : dataset.intrinsics);
+    if (use_pinhole_tof)
+      pinhole_tof =
+          std::make_unique<PinholeTofCorrection>(dataset.intrinsics, dataset.MakePort(), *model);
   }
 
   // Frames to process.
@@ -286,6 +297,7 @@ ReconstructSummary Reconstruct(const ReconstructJob& job,
     DepthMap depth = DepthFromPng(png, dataset.depth_scale);
     if (use_thesis)
       depth = ThesisRefractionCorrect(ThesisTofCorrect(depth, opt.tof), opt.refraction);
+    if (use_pinhole_tof) depth = pinhole_tof->Correct(depth);
     RayDistanceImage distances;
     distances.width = w;
     distances.height = h;
@@ -387,6 +399,7 @@ ReconstructSummary Reconstruct(const ReconstructJob& job,
        {{"median", use_median},
         {"thesis_tof", use_thesis},
         {"thesis_refraction", use_thesis},
+        {"pinhole_tof", use_pinhole_tof},
         {"exact_inverse", refractive},
         {"model", refractive ? "refractive" : "pinhole"}}},
       {"median",

@@ -21,15 +21,17 @@ struct IdealFrame {
   RenderedFrame frame;
 };
 
-IdealFrame RenderIdeal(const std::vector<std::string>& overrides) {
+IdealFrame RenderIdeal(const std::vector<std::string>& overrides, bool housing = true) {
   IdealFrame f;
   f.scene = ParseScene(
-      "format: aquatof-scene/1\n"
-      "housing: {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}}\n"
-      "medium: {kind: water}\n"
-      "objects:\n  - asset: builtin:pool_wall\n    pose: {translation_m: [0, 0, 0.5]}\n"
-      "  - asset: builtin:house\n    pose: {translation_m: [0.05, 0.0, 0.45], rotation_deg: [0, "
-      "30, 0]}\n",
+      std::string("format: aquatof-scene/1\n") +
+          (housing ? "housing: {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}}\n"
+                   : "") +
+          "medium: {kind: water}\n"
+          "objects:\n  - asset: builtin:pool_wall\n    pose: {translation_m: [0, 0, 0.5]}\n"
+          "  - asset: builtin:house\n    pose: {translation_m: [0.05, 0.0, 0.45], rotation_deg: "
+          "[0, "
+          "30, 0]}\n",
       "test.yaml", ".", overrides);
   RenderSettings s;
   s.ideal = true;
@@ -99,6 +101,44 @@ TEST(Corrections, ThesisCorrectionLeavesMillimetresTowardTheCorners) {
   EXPECT_GT(corner, 1e-3);
   RecordProperty("thesis_residual_centre_m", std::to_string(residual(256, 50)));
   RecordProperty("thesis_residual_corner_min_m", std::to_string(corner));
+}
+
+TEST(Corrections, PinholeTofCorrectionRecoversTheRangeToTheHousingsObliquePath) {
+  // Oracle: the simulator's true points (ideal frame, float depth). The correction's range is the
+  // distance of the true point from the centre of projection up to what a pinhole cannot know:
+  // the oblique crossing of the air gap and port off the axis (0.09 mm at the image corner,
+  // corrections.h) and the bend of the ray there; near the axis it is exact. Without a housing the
+  // camera has one viewpoint and the correction is exact everywhere. Correct() hands fusion that
+  // range along the pinhole's ray.
+  for (const bool housing : {true, false}) {
+    const IdealFrame f = RenderIdeal({}, housing);
+    const RefractiveCamera& cam = f.renderer->camera();
+    ASSERT_EQ(cam.port().bare(), !housing);
+    const PinholeModel pinhole(cam.intrinsics());
+    const PinholeTofCorrection tof(cam.intrinsics(), cam.port(), pinhole);
+    const DepthMap corrected = tof.Correct(DepthOf(f.frame));
+    double worst = 0;
+    std::size_t valid = 0;
+    for (int v = 0; v < f.frame.height; ++v)
+      for (int u = 0; u < f.frame.width; ++u) {
+        const std::size_t i = f.frame.index(u, v);
+        if (!(f.frame.depth_m[i] > 0)) continue;
+        ++valid;
+        const double range =
+            Eigen::Vector3d(f.frame.true_x[i], f.frame.true_y[i], f.frame.true_z[i]).norm();
+        const double r = tof.Range(u, v, f.frame.depth_m[i]);
+        worst = std::max(worst, std::abs(r - range));
+        if (u == 260 && v == 205) {
+          EXPECT_NEAR(r, range, 2e-6);  // next to the principal point
+        }
+        EXPECT_NEAR(corrected.z_m[i], r * static_cast<double>(pinhole.Ray(u, v).direction.z()),
+                    1e-6);
+      }
+    EXPECT_GT(valid, f.frame.depth_m.size() / 2);
+    EXPECT_LT(worst, housing ? 1e-4 : 2e-6) << housing;
+    RecordProperty(housing ? "pinhole_tof_worst_m" : "pinhole_tof_bare_worst_m",
+                   std::to_string(worst));
+  }
 }
 
 TEST(Corrections, ThesisTofMatchesItsClosedForm) {

@@ -59,6 +59,38 @@ double ThesisRefractionFactor(int u, int v, int width, int height,
                               const ThesisRefractionOptions& o);
 DepthMap ThesisRefractionCorrect(const DepthMap& depth, const ThesisRefractionOptions& options);
 
+// The ToF correction a pinhole model of the camera in its housing can make (pipeline `pinhole`:
+// an under-water pinhole calibration, which absorbed the refraction into its focal length and
+// distortion, with the range the device measured): the reported Z gives the one-way group path
+// L = Z sqrt(xu^2 + 1) through the device's factory (in-air) intrinsics (core's
+// PathFromReportedZ, what the device did); the housing's share of it is that of the port's axial
+// ray (air gap and port at normal incidence, core's FlatPort trace along the port normal); the
+// rest is water at its group index: the range r = (g + t) + (L - L_housing) / n_g(outside). The
+// corrected depth is that range along the pinhole's ray of the pixel, Z' = r direction.z, so that
+// BackProjectPinhole places the point at range r. A pinhole knows no per-pixel housing path: off
+// the axis the air gap and port are crossed obliquely, which this ignores (0.09 mm at the
+// corner of the Kinect's image with 2 mm + 3 mm). Per pixel an affine map of Z, tabulated once.
+class PinholeTofCorrection {
+ public:
+  // `device`: the intrinsics the device computed Z with; `port`: the housing (or a bare sensor
+  // in its medium); `pinhole`: the model fusion uses (same image size as `device`).
+  PinholeTofCorrection(const Intrinsics& device, const FlatPort& port,
+                       const ProjectiveModel& pinhole);
+  // Reported Z -> Z along the pinhole's rays (0 where invalid, or where L is shorter than the
+  // housing's path). Throws InputError unless the depth map has the model's size.
+  DepthMap Correct(const DepthMap& reported) const;
+  // The range of one pixel for a reported Z (0 where invalid): what Correct() tabulates.
+  double Range(int u, int v, double z_m) const;
+
+ private:
+  int width_ = 0, height_ = 0;
+  std::vector<double> path_per_z_;   // sqrt(xu^2 + 1) of the device's intrinsics
+  std::vector<double> z_per_range_;  // direction.z of the pinhole's ray (0: invalid ray)
+  double housing_path_m_ = 0;        // group path of the axial ray to the port's outer face
+  double housing_length_m_ = 0;      // its geometric length (air gap + thickness)
+  double inv_n_group_ = 1;           // 1 / group index outside
+};
+
 // The pinhole back-projection the thesis's pipelines feed to fusion: per pixel the distance
 // Z / direction.z along the model's ray (0 where Z <= 0 or the ray is invalid) and the
 // camera-frame point origin + distance * direction (NaN there). On all TBB threads; the output

@@ -6,6 +6,9 @@
 //   thesis  + the thesis's ToF and refraction corrections (Anwer 2017, section 3.3)
 //   exact   our refractive inverse (calibration: the refractive JSON, else the dataset's housing)
 //           + median filter + refraction-aware fusion
+//   pinhole an under-water pinhole calibration (--calib) + median filter + the ToF correction a
+//           pinhole can make (PinholeTofCorrection: the range along its rays); the thesis's
+//           model with its ToF correction made exact, to isolate the pinhole's own error (E8)
 // Stage parameters are overridable with --set (keys in recon/README.md).
 #include <filesystem>
 #include <functional>
@@ -35,6 +38,9 @@ struct ReconstructSummary {
 
 // The pipeline names, in order.
 const std::vector<std::string>& PipelineNames();
+// Whether a pipeline needs a pinhole calibration (--calib, model pinhole): calib, median, thesis,
+// pinhole.
+bool NeedsPinholeCalibration(const std::string& pipeline);
 
 // Runs a pipeline over a dataset and writes mesh.ply, cloud.ply, trajectory.txt, stats.json and
 // config.json into `out` (written to a temporary sibling, renamed when complete). Throws
