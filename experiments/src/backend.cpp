@@ -16,6 +16,7 @@
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
 #include "aquatof/experiments/sweep.h"
+#include "aquatof/recon/pipeline.h"
 #include "aquatof/score/coloured_ply.h"
 #include "aquatof/sim/snapshot.h"
 #include "runner_util.h"
@@ -157,6 +158,10 @@ void Collect(const Experiment& e, const std::filesystem::path& results_dir,
   const std::vector<std::string> score_cols = {
       "n_points",     "mean_m",    "mean_abs_m",   "std_m",  "rms_m",
       "median_abs_m", "p95_abs_m", "completeness", "fscore", "flatness_rms_m"};
+  bool calibration_cols =
+      e.refractive_calibration &&
+      std::find(e.pipelines.begin(), e.pipelines.end(), "exact") != e.pipelines.end();
+  for (const std::string& p : e.pipelines) calibration_cols |= NeedsPinholeCalibration(p);
   std::ostringstream csv;
   csv << "cell";
   for (const GridAxis& a : e.grid) csv << ',' << a.name;
@@ -165,6 +170,7 @@ void Collect(const Experiment& e, const std::filesystem::path& results_dir,
   if (!e.pipelines.empty()) {
     for (const auto& c : score_cols) csv << ',' << c;
     csv << ",completeness_observed,fscore_observed,aligned_mean_abs_m,aligned_std_m,tracked,resets";
+    if (calibration_cols) csv << ",calib_fx_ratio,reprojection_rms_px";
   }
   csv << '\n';
   std::vector<std::string> missing;
@@ -203,8 +209,26 @@ void Collect(const Experiment& e, const std::filesystem::path& results_dir,
         const json& al = pj.contains("score_aligned") ? pj.at("score_aligned") : json();
         for (const char* c : {"mean_abs_m", "std_m"})
           csv << ',' << (al.is_object() && al.at(c).is_number() ? Fmt(al.at(c).get<double>()) : "");
-        csv << ',' << pj.at("recon").value("tracked", 0) << ',' << pj.at("recon").value("resets", 0)
-            << '\n';
+        csv << ',' << pj.at("recon").value("tracked", 0) << ','
+            << pj.at("recon").value("resets", 0);
+        if (calibration_cols) {
+          // The calibration this pipeline used (cell.json "calibration"): the fitted focal length
+          // over the device's, and the model's reprojection error of the frame's true points.
+          const json* model = nullptr;
+          if (cell.contains("calibration")) {
+            const json& c = cell.at("calibration");
+            const char* key = NeedsPinholeCalibration(p) ? "pinhole"
+                              : p == "exact"             ? "refractive"
+                                                         : "";
+            if (*key && c.contains(key)) model = &c.at(key);
+          }
+          const json* rep = model && model->at("reprojection").contains("rms_px")
+                                ? &model->at("reprojection").at("rms_px")
+                                : nullptr;
+          csv << ',' << (model ? Fmt(model->at("fx_ratio").get<double>()) : "") << ','
+              << (rep ? Fmt(rep->get<double>()) : "");
+        }
+        csv << '\n';
       }
     }
   }

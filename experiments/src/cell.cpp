@@ -1,17 +1,22 @@
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <unordered_set>
 
 #include "aquatof/calibration/pinhole.h"
+#include "aquatof/calibration/refractive.h"
 #include "aquatof/core/calibration_file.h"
+#include "aquatof/core/constants.h"
 #include "aquatof/core/dataset.h"
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
 #include "aquatof/core/image_io.h"
 #include "aquatof/core/mesh.h"
 #include "aquatof/core/refractive_camera.h"
+#include "aquatof/core/rng.h"
 #include "aquatof/experiments/sweep.h"
 #include "aquatof/recon/pipeline.h"
 #include "aquatof/score/score.h"
@@ -120,6 +125,156 @@ json FrameStatistics(const Dataset& d, int patch, ObservedTruth* observed) {
   return j;
 }
 
+// The true camera-frame points of every `stride`-th pixel of a frame (EXR true_x/y/z: the hit of
+// the pixel-centre ray) with their pixel positions: where a calibrated model should project them.
+struct PixelTruth {
+  std::vector<Eigen::Vector2d> pixel;
+  std::vector<Eigen::Vector3d> point;
+};
+
+PixelTruth ReadPixelTruth(const DatasetFrame& f, int w, int h, int stride) {
+  const ExrImage exr = ReadExr(f.exr);
+  const ExrChannel* tx = exr.Find("true_x");
+  const ExrChannel* ty = exr.Find("true_y");
+  const ExrChannel* tz = exr.Find("true_z");
+  if (!tx || !ty || !tz) throw InputError(f.exr.string(), 0, "", "missing channels");
+  PixelTruth t;
+  for (int v = stride / 2; v < h; v += stride)
+    for (int u = stride / 2; u < w; u += stride) {
+      const std::size_t p =
+          static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+      if (!(tz->pixels[p] > 0)) continue;
+      t.pixel.emplace_back(u, v);
+      t.point.emplace_back(tx->pixels[p], ty->pixels[p], tz->pixels[p]);
+    }
+  return t;
+}
+
+// RMS, median and maximum distance (px) between the truth's pixels and where `project` puts
+// their points (a point it cannot project counts as missing).
+json ReprojectionError(
+    const PixelTruth& truth,
+    const std::function<bool(const Eigen::Vector3d&, Eigen::Vector2d*)>& project) {
+  std::vector<double> e;
+  double ss = 0;
+  for (std::size_t i = 0; i < truth.point.size(); ++i) {
+    Eigen::Vector2d px;
+    if (!project(truth.point[i], &px)) continue;
+    e.push_back((px - truth.pixel[i]).norm());
+    ss += e.back() * e.back();
+  }
+  if (e.empty()) return {{"pixels", 0}};
+  std::vector<double> sorted = e;
+  std::sort(sorted.begin(), sorted.end());
+  return {{"pixels", e.size()},
+          {"missing", truth.point.size() - e.size()},
+          {"rms_px", std::sqrt(ss / static_cast<double>(e.size()))},
+          {"median_px", sorted[sorted.size() / 2]},
+          {"max_px", sorted.back()}};
+}
+
+FlatPort::Options PortFromCalibration(const Dataset& d, const CalibrationHousing& h) {
+  FlatPort::Options po = d.housing;
+  po.air_gap_m = h.air_gap_m;
+  po.thickness_m = h.thickness_m;
+  po.tilt_rad = TiltFromNormal(h.normal_in_camera);
+  po.port.n_phase = h.n_port;
+  po.port.n_group = h.n_port_group;
+  po.outside.n_phase = h.n_water;
+  po.outside.n_group = h.n_water_group;
+  return po;
+}
+
+// The cell's calibrations (Experiment::refractive_calibration and the text there): written as
+// pinhole_calibration.json / refractive_calibration.json into `dir`; the returned JSON (cell.json's
+// "calibration") has their parameters, the focal length against the device's, and how far each
+// model projects the frame's true points from their pixels (the model error in the image).
+json CellCalibrations(const Experiment& e, std::size_t index, const Dataset& dataset, bool pinhole,
+                      bool refractive, const std::filesystem::path& dir,
+                      std::filesystem::path* pinhole_file, std::filesystem::path* refractive_file) {
+  const double distance_m = e.CellCalibrationDistance(index);
+  const RefractiveCamera camera(dataset.intrinsics, dataset.MakePort());
+  std::vector<BoardView> views = SyntheticBoardViews(camera, CheckerboardInnerCorners(),
+                                                     CalibrationBoardPoses(distance_m, 25, 20));
+  if (e.calibration_corner_noise_px > 0) {
+    // One noise draw per calibration distance (from the experiment's seed, not the cell's): the
+    // cells of a distance share one calibration, as a camera calibrated once is used everywhere.
+    const RandomStream rng(e.seed, 0xca11b5ULL,
+                           static_cast<std::uint64_t>(std::llround(distance_m * 1e6)));
+    std::uint64_t k = 0;
+    for (BoardView& v : views)
+      for (Eigen::Vector2d& p : v.image_points) {
+        p.x() += e.calibration_corner_noise_px * rng.Normal(k++);
+        p.y() += e.calibration_corner_noise_px * rng.Normal(k++);
+      }
+  }
+  const int w = dataset.intrinsics.width_px, h = dataset.intrinsics.height_px;
+  const PixelTruth truth = ReadPixelTruth(dataset.frames.front(), w, h, 4);
+  json out = {{"distance_m", distance_m},
+              {"views", views.size()},
+              {"corner_noise_px", e.calibration_corner_noise_px},
+              {"device_fx_px", dataset.intrinsics.fx_px}};
+  if (pinhole) {
+    // The thesis's calibration: a pinhole fitted in the water to board corners at the working
+    // distance.
+    const Calibration c = CalibratePinhole(views, w, h, {});
+    *pinhole_file = dir / "pinhole_calibration.json";
+    WriteCalibration(*pinhole_file, c, true);
+    const Intrinsics& k = c.intrinsics;
+    out["pinhole"] = {{"fx_px", k.fx_px},
+                      {"fy_px", k.fy_px},
+                      {"cx_px", k.cx_px},
+                      {"cy_px", k.cy_px},
+                      {"fx_ratio", k.fx_px / dataset.intrinsics.fx_px},
+                      {"fy_ratio", k.fy_px / dataset.intrinsics.fy_px},
+                      {"rms_px", c.rms_px},
+                      {"reprojection",
+                       ReprojectionError(truth, [&](const Eigen::Vector3d& p, Eigen::Vector2d* px) {
+                         if (!(p.z() > 0)) return false;
+                         *px = PixelFromDistorted(k, Distort(k, p.head<2>() / p.z()));
+                         return true;
+                       })}};
+  }
+  if (refractive) {
+    if (!dataset.has_housing)
+      throw InputError(e.file.string(), 0, "measure.reconstruct.refractive_calibration",
+                       "the scene has no housing");
+    RefractiveCalibrationInput in;
+    in.views = views;
+    in.air_intrinsics = dataset.intrinsics;
+    in.nominal.thickness_m = dataset.housing.thickness_m;
+    in.nominal.n_port = dataset.housing.port.n_phase;
+    in.nominal.n_port_group = dataset.housing.port.n_group;
+    in.nominal.n_water = dataset.housing.outside.n_phase;
+    in.nominal.n_water_group = dataset.housing.outside.n_group;
+    const RefractiveCalibrationResult r = CalibrateRefractive(in, {});
+    if (!r.converged)
+      throw RuntimeError("the refractive calibration did not converge: " + r.solver_brief);
+    *refractive_file = dir / "refractive_calibration.json";
+    WriteCalibration(*refractive_file, r.calibration, true);
+    const CalibrationHousing& hs = *r.calibration.housing;
+    const RefractiveCamera estimated(r.calibration.intrinsics,
+                                     FlatPort(PortFromCalibration(dataset, hs)));
+    const Eigen::Vector3d n_true = dataset.MakePort().normal();
+    out["refractive"] = {
+        {"air_gap_m", hs.air_gap_m},
+        {"air_gap_error_m", hs.air_gap_m - dataset.housing.air_gap_m},
+        {"normal_error_deg",
+         std::atan2(hs.normal_in_camera.cross(n_true).norm(), hs.normal_in_camera.dot(n_true)) /
+             kDegToRad},
+        {"fx_ratio", r.calibration.intrinsics.fx_px / dataset.intrinsics.fx_px},
+        {"rms_px", r.calibration.rms_px},
+        {"reprojection",
+         ReprojectionError(truth, [&](const Eigen::Vector3d& p, Eigen::Vector2d* px) {
+           const RefractiveCamera::Projection pr = estimated.Project(p);
+           if (pr.status != RayStatus::kOk) return false;
+           *px = pr.pixel;
+           return true;
+         })}};
+  }
+  return out;
+}
+
 }  // namespace
 
 std::filesystem::path CellDir(const std::filesystem::path& results_dir, std::size_t index) {
@@ -170,7 +325,18 @@ void RunCell(const Experiment& e, std::size_t index, const std::filesystem::path
   double t_recon = 0, t_score = 0;
   if (!e.pipelines.empty()) {
     const TriangleMesh truth = ReadPly(dataset.truth_ply);
-    std::filesystem::path pinhole_calib;
+    std::filesystem::path pinhole_calib, refractive_calib;
+    const bool pinhole =
+        std::any_of(e.pipelines.begin(), e.pipelines.end(), NeedsPinholeCalibration);
+    const bool refractive =
+        e.refractive_calibration &&
+        std::find(e.pipelines.begin(), e.pipelines.end(), "exact") != e.pipelines.end();
+    if (pinhole || refractive) {
+      const auto tc = std::chrono::steady_clock::now();
+      cell["calibration"] = CellCalibrations(e, index, dataset, pinhole, refractive, dir,
+                                             &pinhole_calib, &refractive_calib);
+      timing["calibrate"] = Seconds(tc);
+    }
     for (const std::string& p : e.pipelines) {
       ReconstructJob job;
       job.dataset = render.out;
@@ -178,20 +344,8 @@ void RunCell(const Experiment& e, std::size_t index, const std::filesystem::path
       job.out = dir / ("recon_" + p);
       job.force = true;
       job.overrides = e.CellReconOverrides(index);
-      if (p == "calib" || p == "median" || p == "thesis") {
-        if (pinhole_calib.empty()) {
-          // The thesis's calibration: a pinhole fitted in the water to board corners at the
-          // working distance (exact corners through the dataset's own camera and housing).
-          const RefractiveCamera camera(dataset.intrinsics, dataset.MakePort());
-          const Calibration c = CalibratePinhole(
-              SyntheticBoardViews(camera, CheckerboardInnerCorners(),
-                                  CalibrationBoardPoses(e.pinhole_calibration_distance_m, 25, 20)),
-              dataset.intrinsics.width_px, dataset.intrinsics.height_px, {});
-          pinhole_calib = dir / "pinhole_calibration.json";
-          WriteCalibration(pinhole_calib, c, true);
-        }
-        job.calib = pinhole_calib;
-      }
+      if (NeedsPinholeCalibration(p)) job.calib = pinhole_calib;
+      if (p == "exact") job.calib = refractive_calib;
       auto tr = std::chrono::steady_clock::now();
       const ReconstructSummary s = Reconstruct(job);
       t_recon += Seconds(tr);

@@ -41,7 +41,7 @@ std::vector<std::string> Experiment::CellOverrides(std::size_t index) const {
   std::vector<std::string> out = set;
   const std::vector<std::size_t> pick = CellPick(index);
   for (std::size_t k = 0; k < grid.size(); ++k)
-    out.push_back(grid[k].key + "=" + grid[k].values[pick[k]]);
+    if (!grid[k].measure_axis) out.push_back(grid[k].key + "=" + grid[k].values[pick[k]]);
   out.push_back("render.seed=" + std::to_string(CellSeed(index)));
   return out;
 }
@@ -53,6 +53,14 @@ std::vector<std::pair<std::string, std::string>> Experiment::CellParameters(
   for (std::size_t k = 0; k < grid.size(); ++k)
     out.emplace_back(grid[k].name, grid[k].labels[pick[k]]);
   return out;
+}
+
+double Experiment::CellCalibrationDistance(std::size_t index) const {
+  const std::vector<std::size_t> pick = CellPick(index);
+  for (std::size_t k = 0; k < grid.size(); ++k)
+    if (grid[k].measure_axis && grid[k].key == kCalibrationDistanceKey)
+      return std::stod(grid[k].values[pick[k]]);
+  return pinhole_calibration_distance_m;
 }
 
 std::uint64_t Experiment::CellSeed(std::size_t index) const {
@@ -111,6 +119,17 @@ Experiment LoadExperiment(const std::filesystem::path& file,
       }
       if (auto rk = axis.Optional("recon_keys"))
         for (const ConfigNode& k : rk->Elements()) a.recon_keys.push_back(k.AsString());
+      if (a.key.rfind("measure.", 0) == 0) {
+        if (a.key != kCalibrationDistanceKey)
+          axis.Child("key").Fail(std::string("the only measurement key a grid axis can vary is ") +
+                                 kCalibrationDistanceKey);
+        if (!a.recon_keys.empty()) axis.Child("recon_keys").Fail("not with a measurement axis");
+        a.measure_axis = true;
+        for (const ConfigNode& v : values.Elements()) {
+          const double d = v.AsDouble();
+          if (!(d >= 0.1 && d <= 5.0)) v.Fail("expected a distance in [0.1, 5] m");
+        }
+      }
       e.grid.push_back(a);
     }
   }
@@ -123,13 +142,16 @@ Experiment LoadExperiment(const std::filesystem::path& file,
         const std::string n = name.AsString();
         const auto& all = PipelineNames();
         if (std::find(all.begin(), all.end(), n) == all.end())
-          name.Fail("unknown pipeline (raw, calib, median, thesis, exact)");
+          name.Fail("unknown pipeline (raw, calib, median, thesis, exact, pinhole)");
         e.pipelines.push_back(n);
       }
       if (auto s = r->Optional("set"))
         for (const ConfigNode& item : s->Elements()) e.recon_set.push_back(item.AsString());
       e.pinhole_calibration_distance_m = r->GetDoubleIn("pinhole_calibration_distance_m",
                                                         e.pinhole_calibration_distance_m, 0.1, 5.0);
+      e.refractive_calibration = r->GetBool("refractive_calibration", false);
+      e.calibration_corner_noise_px =
+          r->GetDoubleIn("calibration_corner_noise_px", e.calibration_corner_noise_px, 0.0, 5.0);
     }
     if (auto s = m->Optional("score")) {
       e.score_align = s->GetString("align", e.score_align);

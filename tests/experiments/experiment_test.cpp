@@ -76,6 +76,40 @@ TEST_F(ExperimentFile, ListValuesReachTheSceneAsYamlFlow) {
   EXPECT_EQ(e.CellParameters(0)[0].first, "objects.0.pose.translation_m");  // name defaults
 }
 
+// The calibration distance as a grid axis (E8): it reaches the cell's calibration, not the scene.
+TEST_F(ExperimentFile, CalibrationDistanceAxisVariesTheCalibrationNotTheScene) {
+  const std::string base =
+      "format: aquatof-experiment/1\nname: x\nscene: scene.yaml\n"
+      "measure: {reconstruct: {pipelines: [pinhole], pinhole_calibration_distance_m: 0.45}}\n";
+  const Experiment e = LoadExperiment(
+      Write(base +
+            "grid:\n  - {key: measure.reconstruct.pinhole_calibration_distance_m, name: cal,\n"
+            "     values: [0.4, 0.6]}\n  - {key: medium.scattering_per_m, values: [0, 1]}\n"),
+      {});
+  ASSERT_EQ(e.num_cells(), 4u);
+  EXPECT_DOUBLE_EQ(e.CellCalibrationDistance(0), 0.4);
+  EXPECT_DOUBLE_EQ(e.CellCalibrationDistance(3), 0.6);
+  const auto o = e.CellOverrides(3);
+  ASSERT_EQ(o.size(), 2u);  // the scene axis and the seed only
+  EXPECT_EQ(o[0], "medium.scattering_per_m=1");
+  EXPECT_EQ(e.CellParameters(3)[0], (std::pair<std::string, std::string>("cal", "0.6")));
+  // Without the axis, the experiment's distance.
+  EXPECT_DOUBLE_EQ(LoadExperiment(Write(base), {}).CellCalibrationDistance(0), 0.45);
+  // Other measurement keys cannot be grid axes; distances are checked.
+  EXPECT_NE(ErrorOf([&] {
+              LoadExperiment(Write(base + "grid:\n  - {key: measure.patch_px, values: [3]}\n"), {});
+            }).find("e.yaml:6: grid.0.key"),
+            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] {
+        LoadExperiment(
+            Write(base + "grid:\n  - {key: measure.reconstruct.pinhole_calibration_distance_m,\n"
+                         "     values: [0.5, 9]}\n"),
+            {});
+      }).find("grid.0.values.1: expected a distance in [0.1, 5] m"),
+      std::string::npos);
+}
+
 TEST_F(ExperimentFile, StrictParsingNamesFileLineAndKey) {
   const std::string base = "format: aquatof-experiment/1\nname: x\nscene: scene.yaml\n";
   EXPECT_NE(ErrorOf([&] {

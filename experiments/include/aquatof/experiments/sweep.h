@@ -24,7 +24,14 @@ struct GridAxis {
   // Reconstruction keys that receive the same value (e.g. thesis.tof.perspex_thickness_m for
   // housing.port.thickness_m: the thesis's correction told the housing it is used with).
   std::vector<std::string> recon_keys;
+  // An axis over the cell's measurement instead of the scene: the only such key is
+  // kCalibrationDistanceKey (the distance the cell's calibrations are fitted at).
+  bool measure_axis = false;
 };
+
+// The grid key that varies Experiment::pinhole_calibration_distance_m per cell.
+inline constexpr const char* kCalibrationDistanceKey =
+    "measure.reconstruct.pinhole_calibration_distance_m";
 
 struct Experiment {
   std::filesystem::path file;
@@ -42,6 +49,15 @@ struct Experiment {
   std::vector<std::string> pipelines;
   std::vector<std::string> recon_set;           // overrides for every reconstruction
   double pinhole_calibration_distance_m = 0.5;  // the thesis's pipelines calibrate here
+  // The calibrations a cell fits, from synthetic board corners (20 views of the 7 x 8 board at the
+  // calibration distance, CalibrationBoardPoses) seen through the dataset's camera and housing:
+  // the under-water pinhole (pipelines calib, median, thesis, pinhole) and, with
+  // refractive_calibration, the flat-port model by the Ceres calibrator (pipeline exact; the
+  // dataset's intrinsics fixed, as `aquatof calibrate` does on a dataset), else exact uses the
+  // dataset's housing. corner_noise_px: Gaussian noise (sigma, px) added to every corner, one
+  // draw per calibration distance (from the experiment's seed: the cells of a distance share it).
+  bool refractive_calibration = false;
+  double calibration_corner_noise_px = 0.0;
   std::string score_align = "none";
   double score_tau_m = 0.005;
   bool keep_datasets = false;
@@ -63,6 +79,9 @@ struct Experiment {
   std::vector<std::string> CellOverrides(std::size_t index) const;
   std::vector<std::pair<std::string, std::string>> CellParameters(std::size_t index) const;
   std::uint64_t CellSeed(std::size_t index) const;
+  // The calibration distance of cell `index`: its kCalibrationDistanceKey axis value, else
+  // pinhole_calibration_distance_m.
+  double CellCalibrationDistance(std::size_t index) const;
   // The reconstruction overrides of cell `index`: measure.reconstruct.set, then the axes'
   // recon_keys with the cell's values.
   std::vector<std::string> CellReconOverrides(std::size_t index) const;
