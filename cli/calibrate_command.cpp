@@ -3,6 +3,7 @@
 
 #include "aquatof/calibration/calibrate_job.h"
 #include "aquatof/core/constants.h"
+#include "aquatof/core/error.h"
 #include "command.h"
 
 namespace aquatof::cli {
@@ -20,12 +21,18 @@ class CalibrateCommand : public Command {
     sub->add_option("--board", job_.board, "SQUARESxSQUARES:SQUARE_M (default 7x8:0.030)");
     sub->add_option("--air-intrinsics", air_, "in-air pinhole calibration (aquatof calibrate)");
     sub->add_flag("--use-depth", job_.use_depth, "add ToF range residuals of the board plane");
+    sub->add_option("--max-iterations", job_.refractive.max_iterations,
+                    "refractive model: Ceres iterations per solve (default 200); a fit that does "
+                    "not converge within them writes nothing and exits 1");
     AddThreadsOption(sub, threads);
     sub->add_flag("--force", job_.force, "replace an existing output file");
     return sub;
   }
 
   int Run() override {
+    if (job_.refractive.max_iterations < 1)
+      throw InputError("", 0, "--max-iterations",
+                       "is " + std::to_string(job_.refractive.max_iterations) + ", allowed >= 1");
     job_.input = input_;
     job_.out = out_;
     job_.air_intrinsics = air_;

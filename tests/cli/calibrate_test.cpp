@@ -3,7 +3,8 @@
 // by `aquatof reconstruct --calib`. Oracles: the scene's housing (air gap 2 mm, tilt (1.5, -0.8)
 // deg) with the tolerances the noise allows (depth-aided air gap 0.5 mm; the normal's 3-sigma of
 // 8 views is about 0.25 deg), the thesis's under-water pinhole effect (fx x 1.33), and the CLI
-// contract of design.md (exit 2 and one line for bad input, nothing written, --force).
+// contract of design.md (exit 2 and one line for bad input, nothing written, --force; a fit that
+// does not converge is exit 1 with Ceres' summary and writes nothing).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -231,6 +232,35 @@ TEST_F(CalibrateCli, InAirPinholeThenImageOnlyRefractiveFromAnImageFolder) {
       fx_water, fx_water / 365.4, ja["intrinsics"]["fx"].get<double>(),
       ja["intrinsics"]["cx"].get<double>(), ja["intrinsics"]["cy"].get<double>(),
       1e3 * jr["housing"]["air_gap_m"].get<double>());
+}
+
+// Non-convergence (issue 5: "reported with the solver summary"): one Ceres iteration per solve
+// cannot take the fit from its start (untilted port, 1 mm air gap) to the housing of the boards
+// (tilted 1.5 / -0.8 deg, 2 mm). Oracle: the CLI contract of design.md and calibration/README.md:
+// a runtime failure (exit 1), the error line with Ceres' brief report, then its full report, and
+// no calibration file. A limit below 1 is bad input (exit 2, one line naming the option).
+TEST_F(CalibrateCli, NonConvergenceExitsWith1AndTheSolverSummaryWritingNothing) {
+  const fs::path out = root() / "not_converged.json";
+  const Result r = Aquatof("calibrate '" + Set("boards").string() +
+                           "' --model refractive --max-iterations 1 --out '" + out.string() + "'");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(r.err.rfind("aquatof: error: the calibration did not converge, nothing written: ", 0),
+            0u)
+      << r.err;
+  const std::string first_line = r.err.substr(0, r.err.find('\n'));
+  EXPECT_NE(first_line.find("NO_CONVERGENCE"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("Solver Summary"), std::string::npos) << r.err;  // the full report
+  EXPECT_NE(r.err.find("Termination:"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("solver:"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out));
+  ExpectBadInput(Aquatof("calibrate '" + Set("boards").string() +
+                         "' --model refractive --max-iterations 0 --out '" + out.string() + "'"),
+                 out, "--max-iterations");
+  // The same data with the default limit converges (the limit, not the data, stopped it).
+  const Result ok = Aquatof("calibrate '" + Set("boards").string() +
+                            "' --model refractive --out '" + out.string() + "'");
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_TRUE(fs::exists(out));
 }
 
 TEST_F(CalibrateCli, BadInputIsOneLineAndExitCode2) {
