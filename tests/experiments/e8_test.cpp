@@ -1,0 +1,123 @@
+// Experiment E8 at test size: the shipped experiments/e8_calibration_distance.yaml with its grid
+// cut to one calibration distance (0.5 m) and three walls (0.40, 0.50, 0.65 m), run cell by cell by
+// RunCell. Oracles: synthetic ground truth (the wall plane z = D, the EXR's true points, the
+// scene's housing) and closed-form physics, with tolerances from the only noise injected (noise
+// off: the depth PNG's 1 mm quantisation of the reported Z):
+//  - a flat port magnifies paraxial rays by n_water / n_air: the under-water pinhole's focal length
+//    is the in-air one times the water's phase index (air-relative 1.3274);
+//  - a model without error puts the wall within half a quantisation step: a 1 mm step of reported
+//    Z is at most (cos th_w / cos th_a) / n_g = 0.82 mm of depth in water (image corner), so the
+//    mean distance of the exact and pinhole meshes to the wall stays below 0.41 mm;
+//  - the pinhole, its ToF made exact, differs from the refractive model by at most what a camera
+//    with one centre of projection cannot represent: the largest distance of a water ray from the
+//    centre plus the largest error of taking the housing's path on the axis, computed here from
+//    core's traces; at every distance, the calibration distance included or not;
+//  - the pinhole's centre of projection is the flat port's virtual centre (0.3-0.4 mm behind the
+//    camera's): its reprojection error of true points falls as 1 / D (RMS x D constant);
+//  - the thesis's ToF correction uses the phase index 1.33 for the group index 1.3412: its error
+//    grows with the distance, by at least half of that 0.84 % over the 0.25 m.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "aquatof/core/calibration_file.h"
+#include "aquatof/core/port.h"
+#include "aquatof/core/refractive_camera.h"
+#include "aquatof/experiments/sweep.h"
+#include "common/test_util.h"
+
+namespace aquatof {
+namespace {
+
+using Json = nlohmann::json;
+
+TEST(E8, PinholeMatchesItsFocalLengthAndTheRefractiveModelWhileTheThesisToFDrifts) {
+  testing::TempDir tmp;
+  const std::filesystem::path file =
+      std::filesystem::path(AQUATOF_SOURCE_DIR) / "experiments" / "e8_calibration_distance.yaml";
+  const Experiment e =
+      LoadExperiment(file, {"grid.0.values=[0.5]", "grid.0.labels=[0.50]",
+                            "grid.1.values=[[0, 0, 0.40], [0, 0, 0.50], [0, 0, 0.65]]",
+                            "grid.1.labels=[0.40, 0.50, 0.65]"});
+  ASSERT_EQ(e.num_cells(), 3u);
+  const double distances[3] = {0.40, 0.50, 0.65};
+  std::map<std::string, double> mae[3];
+  double reprojection_rms_px[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_DOUBLE_EQ(e.CellCalibrationDistance(i), 0.5);
+    RunCell(e, i, tmp.path());
+    const Json cell = Json::parse(testing::ReadText(CellDir(tmp.path(), i) / "cell.json"));
+    const Json& c = cell.at("calibration");
+    // The paraxial magnification of the port (the fits over the field with k1..k3 land within
+    // 2e-4 of it for calibration distances of 0.4 to 0.6 m).
+    EXPECT_NEAR(c.at("pinhole").at("fx_ratio").get<double>(), CalibrationHousing{}.n_water, 2e-3);
+    EXPECT_NEAR(c.at("pinhole").at("fy_ratio").get<double>(), CalibrationHousing{}.n_water, 2e-3);
+    // The Ceres calibration from exact corners is the scene's housing (its reprojection of the
+    // true points is limited by their float storage in the EXR).
+    EXPECT_LT(std::abs(c.at("refractive").at("air_gap_error_m").get<double>()), 1e-6);
+    EXPECT_LT(c.at("refractive").at("normal_error_deg").get<double>(), 1e-4);
+    EXPECT_LT(c.at("refractive").at("reprojection").at("rms_px").get<double>(), 1e-3);
+    reprojection_rms_px[i] = c.at("pinhole").at("reprojection").at("rms_px").get<double>();
+    for (const char* p : {"thesis", "pinhole", "exact"})
+      mae[i][p] = cell.at("pipelines").at(p).at("score").at("mean_abs_m").get<double>();
+    std::printf(
+        "E8 wall %.2f m: mean |distance| thesis %.3f, pinhole %.3f, exact %.3f mm; "
+        "pinhole reprojection %.3f px\n",
+        distances[i], 1e3 * mae[i]["thesis"], 1e3 * mae[i]["pinhole"], 1e3 * mae[i]["exact"],
+        reprojection_rms_px[i]);
+  }
+
+  // What a single centre of projection cannot represent, from the scene's camera and housing.
+  FlatPort::Options o;
+  const CalibrationHousing h;
+  o.air_gap_m = h.air_gap_m;
+  o.thickness_m = h.thickness_m;
+  o.port.n_phase = h.n_port;
+  o.port.n_group = h.n_port_group;
+  o.outside.n_phase = h.n_water;
+  o.outside.n_group = h.n_water_group;
+  const FlatPort port(o);
+  const RefractiveCamera camera(Intrinsics::KinectV2(), port);
+  const FlatPort::Trace axial = port.TraceFromCamera(Eigen::Vector3d::UnitZ());
+  double max_offset_m = 0, max_housing_path_m = 0;
+  for (int v = 0; v < camera.height(); v += 4)
+    for (int u = 0; u < camera.width(); u += 4) {
+      const FlatPort::Trace& t = camera.Pixel(u, v).trace;
+      if (t.status != RayStatus::kOk) continue;
+      const Eigen::Vector3d& x = t.exit_point;
+      const Eigen::Vector3d& d = t.direction_out;
+      max_offset_m = std::max(max_offset_m, (x - x.dot(d) * d).norm());
+      const double error =
+          (axial.exit_point.norm() - axial.group_path_to_exit_m / h.n_water_group) -
+          (x.norm() - t.group_path_to_exit_m / h.n_water_group);
+      max_housing_path_m = std::max(max_housing_path_m, std::abs(error));
+    }
+  const double single_viewpoint_bound_m = max_offset_m + max_housing_path_m;
+  std::printf("single-viewpoint bound %.3f mm (ray offset %.3f, housing path %.3f)\n",
+              1e3 * single_viewpoint_bound_m, 1e3 * max_offset_m, 1e3 * max_housing_path_m);
+  ASSERT_GT(single_viewpoint_bound_m, 0.0);
+  ASSERT_LT(single_viewpoint_bound_m, 1e-3);  // a few-mm housing is nearly one viewpoint
+
+  const double half_step_m = 0.5 * 0.82e-3;
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT(mae[i]["exact"], half_step_m) << distances[i];
+    EXPECT_LT(mae[i]["pinhole"], half_step_m) << distances[i];
+    EXPECT_LT(std::abs(mae[i]["pinhole"] - mae[i]["exact"]), single_viewpoint_bound_m)
+        << distances[i];
+    EXPECT_GT(mae[i]["thesis"], mae[i]["exact"] + 1e-3) << distances[i];
+    // A fixed offset of the centre of projection: an angular error falling as 1 / D.
+    EXPECT_NEAR(reprojection_rms_px[i] * distances[i] / (reprojection_rms_px[1] * distances[1]),
+                1.0, 0.1)
+        << distances[i];
+  }
+  EXPECT_GT(mae[1]["thesis"], mae[0]["thesis"]);
+  EXPECT_GT(mae[2]["thesis"], mae[1]["thesis"]);
+  EXPECT_GT(mae[2]["thesis"] - mae[0]["thesis"], 0.5 * (h.n_water_group / 1.33 - 1.0) * 0.25);
+}
+
+}  // namespace
+}  // namespace aquatof
