@@ -16,9 +16,12 @@
 //    camera's): its reprojection error of true points falls as 1 / D (RMS x D constant);
 //  - the thesis's ToF correction uses the phase index 1.33 for the group index 1.3412: its error
 //    grows with the distance, by at least half of that 0.84 % over the 0.25 m.
+// And the documented summary.csv columns calib_fx_ratio, reprojection_rms_px
+// (experiments/README.md).
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -47,6 +50,7 @@ TEST(E8, PinholeMatchesItsFocalLengthAndTheRefractiveModelWhileTheThesisToFDrift
   const double distances[3] = {0.40, 0.50, 0.65};
   std::map<std::string, double> mae[3];
   double reprojection_rms_px[3] = {0, 0, 0};
+  double fx_ratio[3] = {0, 0, 0};
   for (std::size_t i = 0; i < 3; ++i) {
     EXPECT_DOUBLE_EQ(e.CellCalibrationDistance(i), 0.5);
     RunCell(e, i, tmp.path());
@@ -62,6 +66,7 @@ TEST(E8, PinholeMatchesItsFocalLengthAndTheRefractiveModelWhileTheThesisToFDrift
     EXPECT_LT(c.at("refractive").at("normal_error_deg").get<double>(), 1e-4);
     EXPECT_LT(c.at("refractive").at("reprojection").at("rms_px").get<double>(), 1e-3);
     reprojection_rms_px[i] = c.at("pinhole").at("reprojection").at("rms_px").get<double>();
+    fx_ratio[i] = c.at("pinhole").at("fx_ratio").get<double>();
     for (const char* p : {"thesis", "pinhole", "exact"})
       mae[i][p] = cell.at("pipelines").at(p).at("score").at("mean_abs_m").get<double>();
     std::printf(
@@ -114,6 +119,17 @@ TEST(E8, PinholeMatchesItsFocalLengthAndTheRefractiveModelWhileTheThesisToFDrift
                 1.0, 0.1)
         << distances[i];
   }
+  // summary.csv carries the calibration columns (no source tree: no figures drawn).
+  Collect(e, tmp.path(), {});
+  const std::string csv = testing::ReadText(tmp.path() / "summary.csv");
+  const std::string header = csv.substr(0, csv.find('\n'));
+  EXPECT_NE(header.find(",tracked,resets,calib_fx_ratio,reprojection_rms_px"), std::string::npos)
+      << header;
+  char pinhole_row_end[64];
+  std::snprintf(pinhole_row_end, sizeof pinhole_row_end, ",%.6g,%.6g\n", fx_ratio[0],
+                reprojection_rms_px[0]);
+  EXPECT_NE(csv.find(pinhole_row_end), std::string::npos) << pinhole_row_end << csv;
+
   EXPECT_GT(mae[1]["thesis"], mae[0]["thesis"]);
   EXPECT_GT(mae[2]["thesis"], mae[1]["thesis"]);
   EXPECT_GT(mae[2]["thesis"] - mae[0]["thesis"], 0.5 * (h.n_water_group / 1.33 - 1.0) * 0.25);
