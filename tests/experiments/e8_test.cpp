@@ -14,8 +14,10 @@
 //    core's traces; at every distance, the calibration distance included or not;
 //  - the pinhole's centre of projection is the flat port's virtual centre (0.3-0.4 mm behind the
 //    camera's): its reprojection error of true points falls as 1 / D (RMS x D constant);
-//  - the thesis's ToF correction uses the phase index 1.33 for the group index 1.3412: its error
-//    grows with the distance, by at least half of that 0.84 % over the 0.25 m.
+//  - the thesis's ToF correction uses the phase index 1.33 for the group index 1.3412, which puts
+//    the wall 0.84 % of the distance too far: 2.1 mm more at 0.65 m than at 0.40 m; its Algorithm
+//    1 errs the other way by 1.4-2.1 mm, not growing with the distance (experiments/README.md,
+//    E8), so at least half of the 2.1 mm must show.
 // And the documented summary.csv columns calib_fx_ratio, reprojection_rms_px
 // (experiments/README.md).
 #include <gtest/gtest.h>
