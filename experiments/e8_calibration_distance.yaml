@@ -7,9 +7,9 @@ description: >
   refraction, exactly only for rays through one centre of projection, which a flat port does
   not have. Each cell fits that pinhole to exact synthetic board corners (20 views of the 7 x 8
   board, CalibrationBoardPoses) at a calibration distance of 0.4, 0.5 or 0.6 m through the default
-  housing (2 mm air gap, 3 mm Perspex, fresh water at 20 C), and the refractive model (air gap and
-  port normal, from an untilted 1 mm start) with our Ceres calibrator from the same corners, the
-  device's in-air intrinsics fixed. A static view of the pool wall at 0.40 to 0.65 m (the usable
+  housing (2 mm air gap, 3 mm Perspex, fresh water at 20 C; the port square to the lens or tilted
+  by 3 degrees), and the refractive model (air gap and port normal, from an untilted 1 mm start)
+  with our Ceres calibrator from the same corners, the device's in-air intrinsics fixed. A static view of the pool wall at 0.40 to 0.65 m (the usable
   range; no sensor noise, the device's amplitude thresholds, range limits, 4 samples per pixel
   and millimetre depth PNG as usual) is reconstructed with known poses by thesis (the pinhole
   with the thesis's ToF and refraction corrections), pinhole (the same pinhole with the ToF
@@ -23,6 +23,12 @@ set:
   - render.noise=false
 render: {frames: 1}
 grid:
+  # A port mounted square to the lens, and one tilted by 3 degrees about the camera's x axis (the
+  # refractive calibration estimates the tilt; a pinhole has to absorb it in its distortion).
+  - key: housing.tilt_deg
+    name: port_tilt_deg
+    values: [[0, 0], [3, 0]]
+    labels: [0, 3]
   - key: measure.reconstruct.pinhole_calibration_distance_m
     name: calibration_m
     values: [0.4, 0.5, 0.6]

@@ -1,17 +1,18 @@
 #!/usr/bin/python3
 """E8 figure: the under-water pinhole calibration against the refractive model over the distance
-of the wall, one colour per calibration distance (shaded): (a) the mean absolute distance of each
-mesh to the wall, (b) its flatness, (c) each model's reprojection error of the wall's true points.
-The pinhole's focal length over the device's in-air one is in the title.
+of the wall, one row per port tilt, one marker per calibration distance (shaded): (a) the mean
+absolute distance of each mesh to the wall, (b) its flatness, (c) each model's reprojection error
+of the wall's true points. The pinhole's focal length over the device's in-air one is in the
+row titles.
 
     /usr/bin/python3 plots/e8_calibration_distance.py RESULTS_DIR   (figures/e8_calibration_distance.png)
 """
 import math
 import sys
 
-from aquatof_results import number, plt, save, summary
-
 from matplotlib.ticker import ScalarFormatter
+
+from aquatof_results import number, plt, save, summary
 
 # Colour: the pipeline (a, b) or the calibration distance (c, and the shading); marker and line:
 # the calibration distance (a, b).
@@ -25,57 +26,63 @@ def main():
     rows = summary(d)
     pipelines = list(dict.fromkeys(r["pipeline"] for r in rows))
     calibrations = list(dict.fromkeys(r["calibration_m"] for r in rows))
-    fig, ax = plt.subplots(1, 3, figsize=(17, 5.2))
+    tilts = list(dict.fromkeys(r.get("port_tilt_deg", "0") for r in rows))
+    fig, axes = plt.subplots(len(tilts), 3, figsize=(17, 4.8 * len(tilts)), squeeze=False)
 
-    def series(p, c, key, scale=1.0):
-        sel = [r for r in rows if r["pipeline"] == p and r["calibration_m"] == c]
-        return [float(r["distance_m"]) for r in sel], [number(r, key, scale) for r in sel]
+    for ax, tilt in zip(axes, tilts):
+        sub = [r for r in rows if r.get("port_tilt_deg", "0") == tilt]
 
-    refractive_max = 0.0
-    for i, c in enumerate(calibrations):
-        colour = COLOURS[i % len(COLOURS)]
-        for a in ax:
-            a.axvline(float(c), color=colour, alpha=0.15, lw=8)
-        m, ls = MARKERS[i % len(MARKERS)]
-        for p in pipelines:
-            label = "%s, calibrated at %s m" % (p, c)
-            style = dict(color=PIPELINE_COLOURS.get(p, "grey"), marker=m, ls=ls, mfc="none",
-                         ms=5 + 2 * i, label=label, alpha=0.85)
-            x, y = series(p, c, "mean_abs_m", 1e3)
-            ax[0].plot(x, y, **style)
-            x, y = series(p, c, "flatness_rms_m", 1e3)
-            ax[1].plot(x, y, **style)
-        # The thesis and pinhole pipelines share the pinhole calibration: one line for the model.
-        if "pinhole" in pipelines:
-            x, y = series("pinhole", c, "reprojection_rms_px")
-            ax[2].plot(x, y, "o--", color=colour, label="pinhole calibrated at %s m" % c)
+        def series(p, c, key, scale=1.0):
+            sel = [r for r in sub if r["pipeline"] == p and r["calibration_m"] == c]
+            return [float(r["distance_m"]) for r in sel], [number(r, key, scale) for r in sel]
+
+        refractive_max = 0.0
+        for i, c in enumerate(calibrations):
+            colour = COLOURS[i % len(COLOURS)]
+            for a in ax:
+                a.axvline(float(c), color=colour, alpha=0.15, lw=8)
+            m, ls = MARKERS[i % len(MARKERS)]
+            for p in pipelines:
+                style = dict(color=PIPELINE_COLOURS.get(p, "grey"), marker=m, ls=ls, mfc="none",
+                             ms=5 + 2 * i, label="%s, calibrated at %s m" % (p, c), alpha=0.85)
+                x, y = series(p, c, "mean_abs_m", 1e3)
+                ax[0].plot(x, y, **style)
+                x, y = series(p, c, "flatness_rms_m", 1e3)
+                ax[1].plot(x, y, **style)
+            # The thesis and pinhole pipelines share the pinhole calibration: one line for it.
+            if "pinhole" in pipelines:
+                x, y = series("pinhole", c, "reprojection_rms_px")
+                ax[2].plot(x, y, "o--", color=colour, label="pinhole calibrated at %s m" % c)
+            if "exact" in pipelines:
+                x, y = series("exact", c, "reprojection_rms_px")
+                refractive_max = max([refractive_max] + [v for v in y if not math.isnan(v)])
+
+        ratios = ["%.4f" % number(r, "calib_fx_ratio") for r in sub
+                  if r["pipeline"] == "pinhole" and not math.isnan(number(r, "calib_fx_ratio"))]
+        ratios = list(dict.fromkeys(ratios))
+        ax[1].set_title("port tilted %s deg: the under-water pinhole (fx / fx_air = %s) against the "
+                        "refractive model (exact); shaded: the calibration distances"
+                        % (tilt, " / ".join(ratios)), fontsize=10)
+        ax[0].set_ylabel("mean |distance| of the mesh to the wall (mm)")
+        ax[0].set_yscale("log")
+        ax[1].set_ylabel("flatness: RMS distance to the mesh's own plane (mm)")
+        ax[1].set_yscale("log")
+        for a in ax[:2]:
+            a.yaxis.set_major_formatter(ScalarFormatter())
+            a.yaxis.set_minor_formatter(ScalarFormatter())
+            a.tick_params(axis="y", which="minor", labelsize=7)
+        ax[2].set_ylabel("reprojection RMS of the wall's true points (px)")
+        ax[2].set_ylim(bottom=0)
         if "exact" in pipelines:
-            x, y = series("exact", c, "reprojection_rms_px")
-            refractive_max = max([refractive_max] + [v for v in y if not math.isnan(v)])
-
-    ratios = ["%.4f" % number(r, "calib_fx_ratio") for r in rows
-              if r["pipeline"] == "pinhole" and not math.isnan(number(r, "calib_fx_ratio"))]
-    ratios = list(dict.fromkeys(ratios))
-    fig.suptitle("E8: the under-water pinhole (fx / fx_air = %s) against the refractive model "
-                 "(exact); shaded: the calibration distances %s m"
-                 % (" / ".join(ratios), ", ".join(calibrations)), fontsize=11)
-    ax[0].set_ylabel("mean |distance| of the mesh to the wall (mm)")
-    ax[0].set_yscale("log")
-    ax[1].set_ylabel("flatness: RMS distance to the mesh's own plane (mm)")
-    ax[1].set_yscale("log")
-    for a in ax[:2]:
-        a.yaxis.set_major_formatter(ScalarFormatter())
-        a.yaxis.set_minor_formatter(ScalarFormatter())
-        a.tick_params(axis="y", which="minor", labelsize=7)
-    ax[2].set_ylabel("reprojection RMS of the wall's true points (px)")
-    ax[2].set_ylim(bottom=0)
-    if "exact" in pipelines:
-        ax[2].text(0.03, 0.04, "refractive model (Ceres calibration): at most %.1e px" % refractive_max,
-                   transform=ax[2].transAxes, fontsize=8)
-    for a in ax:
-        a.set_xlabel("distance of the wall (m)")
-        a.grid(alpha=0.3, which="both")
-        a.legend(fontsize=7)
+            ax[2].text(0.03, 0.04,
+                       "refractive model (Ceres calibration): at most %.1e px" % refractive_max,
+                       transform=ax[2].transAxes, fontsize=8)
+        for a in ax:
+            a.set_xlabel("distance of the wall (m)")
+            a.grid(alpha=0.3, which="both")
+            a.legend(fontsize=7, loc="center right")
+    fig.suptitle("E8: the thesis's under-water pinhole calibration away from its calibration "
+                 "distance", fontsize=12)
     save(fig, d, "e8_calibration_distance.png")
 
 

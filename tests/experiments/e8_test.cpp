@@ -1,8 +1,8 @@
 // Experiment E8 at test size: the shipped experiments/e8_calibration_distance.yaml with its grid
-// cut to one calibration distance (0.5 m) and three walls (0.40, 0.50, 0.65 m), run cell by cell by
-// RunCell. Oracles: synthetic ground truth (the wall plane z = D, the EXR's true points, the
-// scene's housing) and closed-form physics, with tolerances from the only noise injected (noise
-// off: the depth PNG's 1 mm quantisation of the reported Z):
+// cut to the untilted port, one calibration distance (0.5 m) and three walls (0.40, 0.50, 0.65 m),
+// run cell by cell by RunCell. Oracles: synthetic ground truth (the wall plane z = D, the EXR's
+// true points, the scene's housing) and closed-form physics, with tolerances from the only noise
+// injected (noise off: the depth PNG's 1 mm quantisation of the reported Z):
 //  - a flat port magnifies paraxial rays by n_water / n_air: the under-water pinhole's focal length
 //    is the in-air one times the water's phase index (air-relative 1.3274);
 //  - a model without error puts the wall within half a quantisation step: a 1 mm step of reported
@@ -44,10 +44,10 @@ TEST(E8, PinholeMatchesItsFocalLengthAndTheRefractiveModelWhileTheThesisToFDrift
   testing::TempDir tmp;
   const std::filesystem::path file =
       std::filesystem::path(AQUATOF_SOURCE_DIR) / "experiments" / "e8_calibration_distance.yaml";
-  const Experiment e =
-      LoadExperiment(file, {"grid.0.values=[0.5]", "grid.0.labels=[0.50]",
-                            "grid.1.values=[[0, 0, 0.40], [0, 0, 0.50], [0, 0, 0.65]]",
-                            "grid.1.labels=[0.40, 0.50, 0.65]"});
+  const Experiment e = LoadExperiment(
+      file, {"grid.0.values=[[0, 0]]", "grid.0.labels=[0]", "grid.1.values=[0.5]",
+             "grid.1.labels=[0.50]", "grid.2.values=[[0, 0, 0.40], [0, 0, 0.50], [0, 0, 0.65]]",
+             "grid.2.labels=[0.40, 0.50, 0.65]"});
   ASSERT_EQ(e.num_cells(), 3u);
   const double distances[3] = {0.40, 0.50, 0.65};
   std::map<std::string, double> mae[3];
