@@ -161,17 +161,17 @@ TsdfVolume::TsdfVolume(const TsdfOptions& options) : options_(options) {
   const std::size_t num_blocks = static_cast<std::size_t>(blocks_per_side_) * blocks_per_side_ *
                                  static_cast<std::size_t>(blocks_per_side_);
   blocks_.assign(num_blocks, nullptr);
-  observed_bricks_.assign(num_blocks, 0);
+  valid_bricks_.assign(num_blocks, 0);
   empty_distance_.assign(num_blocks, 255);
 }
 
 void TsdfVolume::Reset() {
   storage_.clear();
   std::fill(blocks_.begin(), blocks_.end(), nullptr);
-  std::fill(observed_bricks_.begin(), observed_bricks_.end(), std::uint64_t{0});
+  std::fill(valid_bricks_.begin(), valid_bricks_.end(), std::uint64_t{0});
   std::fill(empty_distance_.begin(), empty_distance_.end(), std::uint8_t{255});
-  allocated_min_.setConstant(1 << 20);
-  allocated_max_.setConstant(-1);
+  valid_min_.setConstant(1 << 20);
+  valid_max_.setConstant(-1);
 }
 
 TsdfVolume::Block* TsdfVolume::AllocateBlock(std::size_t block_index) {
@@ -181,20 +181,76 @@ TsdfVolume::Block* TsdfVolume::AllocateBlock(std::size_t block_index) {
     std::fill(std::begin(block->weight), std::end(block->weight), 0.0f);
     blocks_[block_index] = block.get();
     storage_.push_back(std::move(block));
-    const std::size_t n = static_cast<std::size_t>(blocks_per_side_);
-    const Eigen::Vector3i b(static_cast<int>(block_index % n),
-                            static_cast<int>(block_index / n % n),
-                            static_cast<int>(block_index / (n * n)));
-    allocated_min_ = allocated_min_.cwiseMin(b);
-    allocated_max_ = allocated_max_.cwiseMax(b);
   }
   return blocks_[block_index];
 }
 
+void TsdfVolume::UpdateValidCells(const std::vector<std::size_t>& block_indices) {
+  const int n = blocks_per_side_;
+  const std::size_t un = static_cast<std::size_t>(n);
+  constexpr std::uint64_t kNotLastColumn = 0x7f7f7f7f7f7f7f7fULL;  // x < 7 in every row
+  constexpr std::uint64_t kFirstColumn = 0x0101010101010101ULL;    // x = 0 in every row
+  std::vector<std::uint8_t> gained(block_indices.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, block_indices.size()), [&](const auto& r) {
+    for (std::size_t k = r.begin(); k < r.end(); ++k) {
+      const std::size_t index = block_indices[k];
+      const int bx = static_cast<int>(index % un), by = static_cast<int>(index / un % un),
+                bz = static_cast<int>(index / (un * un));
+      // The observed masks of this block and its neighbours at +(dx, dy, dz), dx, dy, dz in
+      // {0, 1}; zero outside the volume or where unallocated.
+      const std::uint64_t* observed[2][2][2];
+      static const std::uint64_t kNone[kSide] = {};
+      for (int dz = 0; dz < 2; ++dz)
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            const int x = bx + dx, y = by + dy, z = bz + dz;
+            const Block* b = x < n && y < n && z < n ? blocks_[BlockIndex(x, y, z)] : nullptr;
+            observed[dz][dy][dx] = b != nullptr ? b->observed : kNone;
+          }
+      // Per slice: voxels observed together with their +x, +y and +x+y neighbours.
+      std::uint64_t square[kSide + 1];
+      for (int s = 0; s <= kSide; ++s) {
+        const int dz = s / kSide, z = s % kSide;
+        const std::uint64_t a = observed[dz][0][0][z], b = observed[dz][0][1][z];
+        const std::uint64_t c = observed[dz][1][0][z], d = observed[dz][1][1][z];
+        const std::uint64_t plus_y = (a >> 8) | (c << 56);  // (x, y + 1); row 7 from c's row 0
+        const std::uint64_t plus_y_of_b = (b >> 8) | (d << 56);
+        const auto plus_x = [&](std::uint64_t m, std::uint64_t next) {
+          return ((m >> 1) & kNotLastColumn) | ((next & kFirstColumn) << 7);
+        };
+        square[s] = a & plus_x(a, b) & plus_y & plus_x(plus_y, plus_y_of_b);
+      }
+      std::uint64_t bricks = 0;
+      for (int z = 0; z < kSide; ++z) {
+        // Cells with first voxel (x, y, z): the squares of slices z and z + 1 observed.
+        const std::uint64_t cells = square[z] & square[z + 1];
+        if (cells == 0) continue;
+        for (int y2 = 0; y2 < 4; ++y2)
+          for (int x2 = 0; x2 < 4; ++x2)
+            if (cells & (std::uint64_t{0x0303} << (16 * y2 + 2 * x2)))
+              bricks |= std::uint64_t{1} << (x2 + 4 * y2 + 16 * (z >> 1));
+      }
+      gained[k] = valid_bricks_[index] == 0 && bricks != 0;
+      valid_bricks_[index] = bricks;
+    }
+  });
+  std::vector<std::size_t> new_blocks;
+  for (std::size_t k = 0; k < block_indices.size(); ++k) {
+    if (!gained[k]) continue;
+    const std::size_t index = block_indices[k];
+    new_blocks.push_back(index);
+    const Eigen::Vector3i b(static_cast<int>(index % un), static_cast<int>(index / un % un),
+                            static_cast<int>(index / (un * un)));
+    valid_min_ = valid_min_.cwiseMin(b);
+    valid_max_ = valid_max_.cwiseMax(b);
+  }
+  if (!new_blocks.empty()) UpdateEmptySpaceDistance(new_blocks);
+}
+
 // Breadth-first search from the new blocks over the 26-neighbourhood: one step per block is one
 // unit of Chebyshev distance, so the search, relaxing only what it improves, leaves the exact
-// distance to the nearest allocated block. Its cost is that of the cells that got closer to an
-// allocated block, small once a scene is under way.
+// distance to the nearest block with a valid cell. Its cost is that of the cells that got closer to
+// such a block, small once a scene is under way.
 void TsdfVolume::UpdateEmptySpaceDistance(const std::vector<std::size_t>& new_blocks) {
   const int n = blocks_per_side_;
   const std::size_t un = static_cast<std::size_t>(n);
@@ -236,16 +292,27 @@ void TsdfVolume::SetVoxel(int x, int y, int z, const TsdfVoxel& voxel) {
     throw InputError("", 0, "tsdf", "voxel tsdf outside [-1, 1]");
   if (!(voxel.weight >= 0.0f && voxel.weight <= options_.max_weight))
     throw InputError("", 0, "tsdf", "voxel weight outside [0, max_weight]");
-  const std::size_t index = BlockIndex(x >> 3, y >> 3, z >> 3);
-  const bool is_new = blocks_[index] == nullptr;
-  Block* block = AllocateBlock(index);
+  const int bx = x >> 3, by = y >> 3, bz = z >> 3;
+  Block* block = AllocateBlock(BlockIndex(bx, by, bz));
   const int i = LocalIndex(x, y, z);
   block->tsdf[i] = voxel.weight > 0.0f ? voxel.tsdf : kNaN;
   block->weight[i] = voxel.weight;
-  // Observed bricks stay observed (a weight never returns to 0 in integration); a weight set
-  // back to 0 here only makes the raycaster sample that brick instead of crossing it.
-  if (voxel.weight > 0.0f) observed_bricks_[index] |= std::uint64_t{1} << Brick(x, y, z);
-  if (is_new) UpdateEmptySpaceDistance({index});
+  const std::uint64_t bit = std::uint64_t{1} << ((y & 7) * 8 + (x & 7));
+  const bool observed = voxel.weight > 0.0f;
+  if (observed == ((block->observed[z & 7] & bit) != 0)) return;
+  block->observed[z & 7] ^= bit;
+  // The cells with this voxel as a corner: in its block and the -x, -y, -z neighbours. A weight
+  // set back to 0 can leave the raycaster's skip data conservative (see valid_bricks_).
+  std::vector<std::size_t> affected;
+  for (int dz = -1; dz <= 0; ++dz)
+    for (int dy = -1; dy <= 0; ++dy)
+      for (int dx = -1; dx <= 0; ++dx) {
+        const int nx = bx + dx, ny = by + dy, nz = bz + dz;
+        if (nx < 0 || ny < 0 || nz < 0) continue;
+        const std::size_t neighbour = BlockIndex(nx, ny, nz);
+        if (blocks_[neighbour] != nullptr) affected.push_back(neighbour);
+      }
+  UpdateValidCells(affected);
 }
 
 void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float>& ray_distance,
@@ -285,16 +352,11 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
         }
       }
     });
-    std::vector<std::size_t> allocated;
     for (std::size_t i = 0; i < flags.size(); ++i) {
       if (flags[i].load(std::memory_order_relaxed) == 0) continue;
       touched.push_back(i);
-      if (blocks_[i] == nullptr) {
-        AllocateBlock(i);
-        allocated.push_back(i);
-      }
+      AllocateBlock(i);
     }
-    if (!allocated.empty()) UpdateEmptySpaceDistance(allocated);
   }
 
   // 2. Projective update of every voxel of those blocks; blocks are independent.
@@ -316,9 +378,9 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
                              Eigen::Vector3d::Constant(0.5));
         const Eigen::Vector3f first_centre_c = (camera_from_world * first_centre_w).cast<float>();
         Block& block = *blocks_[index];
-        std::uint64_t observed = observed_bricks_[index];
         for (int z = 0; z < kSide; ++z)
           for (int y = 0; y < kSide; ++y) {
+            std::uint64_t observed = 0;
             const Eigen::Vector3f row = first_centre_c + static_cast<float>(y) * step.col(1) +
                                         static_cast<float>(z) * step.col(2);
             const int first = (z * kSide + y) * kSide;
@@ -339,14 +401,30 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
               float& weight = block.weight[first + x];
               mean = weight > 0.0f ? mean + (tsdf - mean) / (weight + 1.0f) : tsdf;
               weight = std::min(weight + 1.0f, max_weight);
-              observed |= std::uint64_t{1} << Brick(x, y, z);
+              observed |= std::uint64_t{1} << x;
             }
+            block.observed[z] |= observed << (8 * y);
           }
-        observed_bricks_[index] = observed;
       }
     });
   };
   fusion_detail::WithProjector(model, integrate);
+
+  // 3. The cells whose voxels changed: of the touched blocks and of their -x, -y, -z neighbours.
+  std::vector<std::uint8_t> affected(blocks_.size(), 0);
+  for (std::size_t index : touched) {
+    const int bx = static_cast<int>(index % un), by = static_cast<int>(index / un % un),
+              bz = static_cast<int>(index / (un * un));
+    for (int dz = -1; dz <= 0; ++dz)
+      for (int dy = -1; dy <= 0; ++dy)
+        for (int dx = -1; dx <= 0; ++dx)
+          if (bx + dx >= 0 && by + dy >= 0 && bz + dz >= 0)
+            affected[BlockIndex(bx + dx, by + dy, bz + dz)] = 1;
+  }
+  std::vector<std::size_t> update;
+  for (std::size_t i = 0; i < affected.size(); ++i)
+    if (affected[i] && blocks_[i] != nullptr) update.push_back(i);
+  UpdateValidCells(update);
 }
 
 // Trilinear TSDF at g, in voxel-centre coordinates (g = (p - origin) / voxel - 0.5, so integer g
@@ -488,9 +566,9 @@ TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
   const float eps = 1e-3f * voxel;
   // Where a sample's first voxel lies in an allocated block, within the volume (voxel-centre
   // coordinates).
-  const Eigen::Vector3f box_min = (kSide * allocated_min_).cast<float>();
+  const Eigen::Vector3f box_min = (kSide * valid_min_).cast<float>();
   const Eigen::Vector3f box_max =
-      (kSide * (allocated_max_ + Eigen::Vector3i::Ones())).cast<float>().cwiseMin(last);
+      (kSide * (valid_max_ + Eigen::Vector3i::Ones())).cast<float>().cwiseMin(last);
 
   // One marching ray, in voxel-centre coordinates: g(t) = g0 + t * gd, t in metres along it.
   struct March {
@@ -523,17 +601,17 @@ TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
       return m.t <= m.t_far;
     };
     if (const int e = empty_distance_[index]; e != 0) {
-      // Every block within Chebyshev distance e - 1 of this one is unallocated: leave that cube
+      // No block within Chebyshev distance e - 1 of this one has a valid cell: leave that cube
       // of blocks, [8 (b - e + 1), 8 (b + e)).
       const int lo[3] = {kSide * ((x >> 3) - e + 1), kSide * ((y >> 3) - e + 1),
                          kSide * ((z >> 3) - e + 1)};
       const int hi[3] = {kSide * ((x >> 3) + e), kSide * ((y >> 3) + e), kSide * ((z >> 3) + e)};
       return leave(lo, hi);
     }
-    const std::uint64_t bricks = observed_bricks_[index];
+    const std::uint64_t bricks = valid_bricks_[index];
     if (!(bricks & kOctantBricks[Octant(x, y, z)])) {
-      // The sample's first voxel is in an octant without a single observed voxel: so is every
-      // sample whose first voxel is there. Leave the octant, [4 o, 4 o + 4).
+      // The sample's first voxel is in an octant without the first voxel of a single valid
+      // cell: every sample whose first voxel is there is invalid. Leave the octant, [4 o, 4 o + 4).
       const int lo[3] = {x & ~3, y & ~3, z & ~3};
       const int hi[3] = {lo[0] + 4, lo[1] + 4, lo[2] + 4};
       return leave(lo, hi);

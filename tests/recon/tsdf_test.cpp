@@ -324,6 +324,65 @@ TEST(Tsdf, RaycastOfAnExactSdfSphere) {
   EXPECT_EQ(bad_misses, 0);
 }
 
+// Oracle: closed form. A slab of eight observed voxel layers (tsdf +0.35, +0.25, ... along z:
+// zero exactly at z = 0.35 m) whose x and y extents begin with the last voxel of a block, so that
+// the bricks along its edges have valid cells (8 observed voxels) only across block faces; in
+// front of it unobserved space speckled with isolated observed free-space voxels (no valid cell,
+// so the raycaster crosses their bricks and blocks in jumps). Every ray through the slab, up to a
+// quarter voxel from its edges, must find the plane, every ray beside it nothing: the jumps skip
+// only space without a valid sample (skipping an edge brick would miss the plane there).
+TEST(Tsdf, RaycastFindsASlabBehindSpeckledFreeSpace) {
+  TsdfVolume volume{TsdfOptions{}};  // origin (-1/3, -1/3, 0.1), 2.6 mm voxels
+  const double voxel = volume.voxel_size_m();
+  const int z0 = 92, lo = 127, hi = 165;  // z layers 92-99; x, y in [lo, hi), lo % 8 == 7
+  for (int k = 0; k < 8; ++k)
+    for (int y = lo; y < hi; ++y)
+      for (int x = lo; x < hi; ++x)
+        volume.SetVoxel(x, y, z0 + k, {0.35f - 0.1f * static_cast<float>(k), 1.0f});
+  const RandomStream random(20261213, 5);
+  std::uint64_t index = 0;
+  for (int z = 40; z < z0 - 1; ++z)
+    for (int y = lo - 16; y < hi + 16; ++y)
+      for (int x = lo - 16; x < hi + 16; ++x) {
+        // Isolated voxels: on a sparse lattice (no two adjacent), each present with p = 1/2.
+        if ((x % 2) || (y % 2) || (z % 2) || random.Uniform(index++) < 0.5) continue;
+        volume.SetVoxel(x, y, z, {1.0f, 1.0f});
+      }
+  const double plane_z = 0.1 + (z0 + 4) * voxel;  // between layers 3 and 4: z index 95.5
+  ASSERT_NEAR(plane_z, 0.35, 1e-12);
+  // World x (or y) of voxel-centre coordinate g.
+  const auto world = [&](double g) { return -1.0 / 3.0 + (g + 0.5) * voxel; };
+  const PinholeModel model(Intrinsics::KinectV2());
+  const TsdfVolume::RaycastResult cast = volume.Raycast(model, Rigid3{});
+  int inside = 0, edge = 0, bad_inside = 0, outside = 0, bad_outside = 0;
+  for (int v = 0; v < model.height(); ++v)
+    for (int u = 0; u < model.width(); ++u) {
+      const Eigen::Vector3d d = model.Ray(u, v).direction.cast<double>();
+      const Eigen::Vector3d at_plane = d * (plane_z / d.z());
+      const std::size_t i = static_cast<std::size_t>(v) * model.width() + u;
+      const auto within = [&](double a, double b) {
+        return at_plane.x() > world(a) && at_plane.x() < world(b) && at_plane.y() > world(a) &&
+               at_plane.y() < world(b);
+      };
+      if (within(lo + 0.25, hi - 2.0)) {
+        ++inside;
+        edge += at_plane.x() < world(lo + 1) || at_plane.y() < world(lo + 1);
+        const double z = static_cast<double>(cast.distance[i]) * d.z();
+        const double angle_deg =
+            std::acos(std::clamp(-static_cast<double>(cast.normals[i].z()), -1.0, 1.0)) * 180 / kPi;
+        if (!(std::abs(z - plane_z) < 1e-3 * voxel && angle_deg < 0.1)) ++bad_inside;
+      } else if (!within(lo - 1.0, hi)) {
+        ++outside;
+        bad_outside += cast.distance[i] != 0.0f;
+      }
+    }
+  EXPECT_GT(inside, 5000);
+  EXPECT_GT(edge, 100);
+  EXPECT_EQ(bad_inside, 0);
+  EXPECT_GT(outside, 100000);
+  EXPECT_EQ(bad_outside, 0);
+}
+
 // Oracle: the generic path. Integrate evaluates a PinholeModel's projection inline in float; the
 // same model behind a plain ProjectiveModel goes through Project (double). They differ only
 // where a voxel projects within float rounding (~1e-4 px) of a pixel boundary and so picks the

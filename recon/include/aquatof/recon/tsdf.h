@@ -11,9 +11,10 @@
 //
 // Storage: 8^3 voxel blocks, allocated on demand near measured surfaces (a flat table over the
 // block grid, no hashing); a voxel is a float tsdf in [-1, 1] (signed distance / truncation) and
-// a float weight (0 = never observed). A block costs 4 KiB; the whole 256^3 volume, were every
-// block allocated, 128 MiB (a surface scan allocates a few thousand blocks: ~10 MiB). All
-// operations run on the TBB threads and give bit-identical results for any thread count.
+// a float weight (0 = never observed). A block costs 4 KiB (and 64 bytes of bit masks); the whole
+// 256^3 volume, were every block allocated, 128 MiB (a surface scan allocates a few thousand
+// blocks: ~10 MiB). All operations run on the TBB threads and give bit-identical results for any
+// thread count.
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
@@ -86,15 +87,15 @@ class TsdfVolume {
   // For each pixel, marches model.Ray(u, v) (in the world frame) from where it enters the
   // allocated part of the volume to the first zero crossing from positive to negative of the
   // trilinearly interpolated TSDF (all 8 voxels observed), within max_distance_m of the ray
-  // origin. Unallocated space is crossed in jumps of one block or more (an empty-space distance
-  // table), observed space in steps of max(1 voxel, 0.75 * tsdf * truncation), never-observed
-  // 4^3 octants and 2^3 bricks of allocated blocks in one step each, other unobserved voxels in
-  // 1-voxel steps. The
-  // bracket is refined by up to two false-position steps (when longer than 1.5 voxels or clamped at
-  // an end) and a final linear interpolation. Normals: central differences one voxel apart of the
-  // interpolated TSDF (one-sided at the edge of the observed region). Negative regions thinner than
-  // the step (~3 voxels in free space) can be stepped over; a real TSDF has them truncation-thick
-  // behind every surface. Throws InputError unless max_distance_m > 0.
+  // origin. Space without a valid cell (one whose 8 voxels are all observed) is crossed in jumps
+  // of one block or more (an empty-space distance table), 4^3 octants and 2^3 bricks without one in
+  // one step each, other invalid cells in 1-voxel steps, valid ones in steps of max(1 voxel, 0.75 *
+  // tsdf * truncation). The bracket is refined by up to two false-position steps (when longer
+  // than 1.5 voxels or clamped at an end) and a final linear interpolation. Normals: central
+  // differences one voxel apart of the interpolated TSDF (one-sided at the edge of the observed
+  // region). Negative regions thinner than the step (~3 voxels in free space) can be stepped over;
+  // a real TSDF has them truncation-thick behind every surface. Throws InputError unless
+  // max_distance_m > 0.
   RaycastResult Raycast(const ProjectiveModel& model, const Rigid3& world_from_camera,
                         double max_distance_m = 5.0) const;
 
@@ -130,9 +131,13 @@ class TsdfVolume {
   // A block's voxels, x fastest, then y, then z. Structure of arrays: the raycaster reads only
   // tsdf. tsdf is NaN exactly where weight is 0, so a trilinear sample is valid (all 8 voxels
   // observed) iff it is not NaN.
+  // Beside the voxels, per z slice of the block, the bit mask of its observed voxels (weight > 0),
+  // bit (y & 7) * 8 + (x & 7): UpdateValidCells derives from it where a trilinear sample can be
+  // valid.
   struct Block {
     float tsdf[kBlockVoxels];
     float weight[kBlockVoxels];
+    std::uint64_t observed[kBlockSide] = {};
   };
   static int LocalIndex(int x, int y, int z) { return ((z & 7) * 8 + (y & 7)) * 8 + (x & 7); }
   static int Octant(int x, int y, int z) { return ((x >> 2) & 1) | ((y >> 1) & 2) | (z & 4); }
@@ -147,6 +152,11 @@ class TsdfVolume {
     return blocks_[BlockIndex(x >> 3, y >> 3, z >> 3)];
   }
   Block* AllocateBlock(std::size_t block_index);
+  // Recomputes valid_bricks_ of each listed block from the observed masks of the block and its
+  // +x, +y, +z neighbours (a cell, the 8 voxels of a trilinear sample, is valid if all are
+  // observed); then the empty-space distance and the box of the blocks that gained their first
+  // valid cell.
+  void UpdateValidCells(const std::vector<std::size_t>& block_indices);
   void UpdateEmptySpaceDistance(const std::vector<std::size_t>& new_blocks);
   bool Sample(const Eigen::Vector3f& g, float* tsdf) const;
   bool SampleCell(const Eigen::Vector3f& g, int x, int y, int z, const Block* block,
@@ -158,20 +168,22 @@ class TsdfVolume {
   double truncation_m_ = 0;
   int blocks_per_side_ = 0;
   std::vector<Block*> blocks_;  // per block of the grid, nullptr = unallocated
-  // Per block of the grid: bit b set once a voxel of brick b (2^3 voxels; b = x / 2 + 4 (y / 2) +
-  // 16 (z / 2) in the block) has been observed. The raycaster crosses unobserved octants (4^3
-  // voxels: 8 bricks) and bricks in one step. Apart from the blocks: a step reads it without
-  // touching the block's voxels.
-  std::vector<std::uint64_t> observed_bricks_;
+  // Per block of the grid: bit b set where brick b (2^3 voxels; b = x / 2 + 4 (y / 2) + 16 (z / 2)
+  // in the block) holds the first voxel of a valid cell (whose other voxels may lie in the +x, +y,
+  // +z neighbours); extra bits after SetVoxel back to weight 0, never a missing one. The raycaster
+  // crosses octants (4^3 voxels: 8 bricks) and bricks without one in one step: every sample there
+  // is invalid. Apart from the blocks: a step reads it without touching the block's voxels.
+  std::vector<std::uint64_t> valid_bricks_;
   std::vector<std::unique_ptr<Block>> storage_;  // owns the allocated blocks
-  // Per block: Chebyshev distance, in blocks, to the nearest allocated block (0 = allocated, 255
-  // = none allocated), kept exact by UpdateEmptySpaceDistance. The raycaster jumps over the empty
-  // cube this guarantees (and tests it first: 0 iff the block is allocated).
+  // Per block: Chebyshev distance, in blocks, to the nearest block with a valid cell (0 = has one,
+  // 255 = none has), kept exact by UpdateEmptySpaceDistance as blocks gain valid cells (a lower
+  // bound after SetVoxel back to weight 0). The raycaster jumps over the cube this guarantees, in
+  // which every sample is invalid (and tests it first: 0 only if the block is allocated).
   std::vector<std::uint8_t> empty_distance_;
-  // Bounding box of the allocated blocks, in block coordinates (empty: min > max). Rays are
-  // clipped to it first.
-  Eigen::Vector3i allocated_min_ = Eigen::Vector3i::Constant(1 << 20);
-  Eigen::Vector3i allocated_max_ = Eigen::Vector3i::Constant(-1);
+  // Bounding box of the blocks with a valid cell, in block coordinates (empty: min > max). Rays
+  // are clipped to it first.
+  Eigen::Vector3i valid_min_ = Eigen::Vector3i::Constant(1 << 20);
+  Eigen::Vector3i valid_max_ = Eigen::Vector3i::Constant(-1);
 };
 
 }  // namespace aquatof
