@@ -14,9 +14,6 @@ render: {frames: 30}
 measure:
   reconstruct:
     pipelines: [raw, calib, median, thesis, exact]
-    # Under water the per-pixel normals are noisy (~8 mm depth noise at 0.5 m): the default
-    # 20 deg normal-agreement test of the ICP rejects most correspondences and tracking is lost.
-    set: [icp.max_angle_deg=45]
   score: {align: none, tau_m: 0.005}
   heatmap_images: true
 plots: [e2_stages.py, heatmaps.py]

@@ -17,7 +17,6 @@ grid:
 measure:
   reconstruct:
     pipelines: [thesis, exact]
-    set: [icp.max_angle_deg=45]
   score: {align: icp, tau_m: 0.005}
   heatmap_images: true
   heatmap_view: iso

@@ -22,7 +22,6 @@ grid:
 measure:
   reconstruct:
     pipelines: [thesis, exact]
-    set: [icp.max_angle_deg=45]
   score: {align: none, tau_m: 0.005}
 plots: [e6_sweep.py]
 slurm: {time: "00:20:00", cpus_per_task: 2, mem: "4G"}

@@ -261,11 +261,11 @@ TEST_F(IcpTest, SinglePlaneIsReportedDegenerate) {
   EXPECT_EQ(r.world_from_camera.rotation.coeffs(), ReferencePose().rotation.coeffs());
 }
 
-// Oracle: a plane at 45 degrees to every wall of the model has no correspondence within the
-// 20 degree normal test; an empty frame has no vertices at all.
+// Oracle: a plane at 54.7 degrees to every wall of the model has no correspondence within the
+// 45 degree normal test; an empty frame has no vertices at all.
 TEST_F(IcpTest, DifferentSceneAndEmptyFrameAreReportedLost) {
   const Room corner = WorldRoom(CornerInCamera());
-  const Room other = WorldRoom({{Eigen::Vector3d(1, 0, 1).normalized(), 0.8}});
+  const Room other = WorldRoom({{Eigen::Vector3d(-1, 1, 1).normalized(), 0.8}});
   const VertexNormalMap model_world = RenderModelWorld(*model_, corner, ReferencePose());
 
   const std::vector<VertexNormalMap> different =

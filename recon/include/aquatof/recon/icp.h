@@ -15,8 +15,13 @@ namespace aquatof {
 struct IcpOptions {
   int levels = 3;                             // pyramid levels used, [1, 3]
   std::array<int, 3> iterations = {2, 4, 8};  // per level, finest first (KinectFusion); [0, 100]
-  double max_distance_m = 0.05;      // correspondence rejection: |p_world - model point|, metres
-  double max_angle_deg = 20.0;       // correspondence rejection: angle between normals, degrees
+  double max_distance_m = 0.05;  // correspondence rejection: |p_world - model point|, metres
+  // Correspondence rejection: angle between the frame's and the model's normals, degrees. 45, not
+  // KinectFusion's 20: under water (depth noise ~8 mm at 0.5 m) per-pixel normals scatter so
+  // widely that 20 (and 30) rejected almost every correspondence and tracking was lost (a dark
+  // house at 0.55 m: every frame; the pool wall after 22 frames), while 35-60 tracked with the
+  // same accuracy; in air 45 tracks as well as 20 (recon/README.md, "Tracking under water").
+  double max_angle_deg = 45.0;
   double min_inlier_fraction = 0.1;  // inliers / valid frame vertices below this: lost; [0, 1]
   double max_residual_m = 0.02;      // RMS point-to-plane residual above this: lost, metres
   double max_motion_m = 0.10;        // |translation| of initial^-1 * result above this: lost
