@@ -31,7 +31,7 @@ std::vector<Eigen::Vector3d> ReadPositions(const std::filesystem::path& tum) {
 // The ATE RMSE of an `exact` reconstruction of the rendered scene against its ground truth.
 struct TrackingRun {
   int resets = 0;
-  int frames = 0;
+  int frames = 0, estimated_frames = 0;  // poses in groundtruth.txt, trajectory.txt
   double ate_m = 0, path_m = 0;
 };
 TrackingRun RenderAndTrack(const TempDir& tmp, const std::string& scene_yaml) {
@@ -49,6 +49,7 @@ TrackingRun RenderAndTrack(const TempDir& tmp, const std::string& scene_yaml) {
   const auto truth = ReadPositions(render.out / "groundtruth.txt");
   const auto estimate = ReadPositions(job.out / "trajectory.txt");
   run.frames = static_cast<int>(truth.size());
+  run.estimated_frames = static_cast<int>(estimate.size());
   if (estimate.size() != truth.size()) return run;
   double ss = 0;
   for (std::size_t i = 0; i < truth.size(); ++i) {
@@ -65,39 +66,23 @@ TEST(Tracking, ExactPipelineRecoversAHandHeldHouseScan) {
   // 0.5 m away under water, noise on, 100 frames at hand-held speed (3 cm/s, 3 deg/s):
   // ATE RMSE < 5 mm (issue 3).
   TempDir tmp;
-  WriteText(tmp.path() / "house.yaml",
-            "format: aquatof-scene/1\n"
-            "housing: {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}}\n"
-            "medium: {kind: water}\n"
-            "objects:\n  - asset: builtin:house\n"
-            "    pose: {translation_m: [0.0, 0.0, 0.5], rotation_deg: [0, 25, 0]}\n"
-            "camera:\n  trajectory: handheld\n  frames: 100\n"
-            "  handheld: {speed_m_per_s: 0.03, angular_speed_deg_per_s: 3, smoothing_s: 0.5}\n"
-            "render: {samples_per_pixel: 4, noise: true, seed: 7}\n");
-  RenderJob render;
-  render.scene_file = tmp.path() / "house.yaml";
-  render.out = tmp.path() / "data";
-  RenderDataset(render);
-  ReconstructJob job;
-  job.dataset = render.out;
-  job.pipeline = "exact";
-  job.out = tmp.path() / "recon";
-  const ReconstructSummary s = Reconstruct(job);
-  EXPECT_EQ(s.resets, 0);
-  const auto truth = ReadPositions(render.out / "groundtruth.txt");
-  const auto estimate = ReadPositions(job.out / "trajectory.txt");
-  ASSERT_EQ(truth.size(), 100u);
-  ASSERT_EQ(estimate.size(), truth.size());
-  double ss = 0, path = 0;
-  for (std::size_t i = 0; i < truth.size(); ++i) {
-    ss += (truth[i] - estimate[i]).squaredNorm();
-    if (i > 0) path += (truth[i] - truth[i - 1]).norm();
-  }
-  const double ate = std::sqrt(ss / static_cast<double>(truth.size()));
-  RecordProperty("ate_rmse_mm", std::to_string(1e3 * ate));
-  RecordProperty("path_length_mm", std::to_string(1e3 * path));
-  EXPECT_GT(path, 0.03);  // the camera did move
-  EXPECT_LT(ate, 5e-3);
+  const TrackingRun run = RenderAndTrack(
+      tmp,
+      "format: aquatof-scene/1\n"
+      "housing: {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}}\n"
+      "medium: {kind: water}\n"
+      "objects:\n  - asset: builtin:house\n"
+      "    pose: {translation_m: [0.0, 0.0, 0.5], rotation_deg: [0, 25, 0]}\n"
+      "camera:\n  trajectory: handheld\n  frames: 100\n"
+      "  handheld: {speed_m_per_s: 0.03, angular_speed_deg_per_s: 3, smoothing_s: 0.5}\n"
+      "render: {samples_per_pixel: 4, noise: true, seed: 7}\n");
+  RecordProperty("ate_rmse_mm", std::to_string(1e3 * run.ate_m));
+  RecordProperty("path_length_mm", std::to_string(1e3 * run.path_m));
+  ASSERT_EQ(run.frames, 100);
+  ASSERT_EQ(run.estimated_frames, run.frames);
+  EXPECT_EQ(run.resets, 0);
+  EXPECT_GT(run.path_m, 0.03);  // the camera did move
+  EXPECT_LT(run.ate_m, 5e-3);
 }
 
 TEST(Tracking, ExactPipelineTracksADarkHouseUnderWaterAtTheDefaultNormalAngle) {
@@ -122,6 +107,7 @@ TEST(Tracking, ExactPipelineTracksADarkHouseUnderWaterAtTheDefaultNormalAngle) {
       "render: {samples_per_pixel: 4, noise: true, seed: 7}\n");
   RecordProperty("ate_rmse_mm", std::to_string(1e3 * run.ate_m));
   ASSERT_EQ(run.frames, 20);
+  ASSERT_EQ(run.estimated_frames, run.frames);
   EXPECT_EQ(run.resets, 0);
   EXPECT_GT(run.path_m, 0.01);  // the camera did move
   EXPECT_LT(run.ate_m, 5e-3);
