@@ -4,7 +4,33 @@
 // twice: with SSE2 (two 4-lane halves) and, in a region compiled for AVX2, with one 8-lane
 // register. Every operation is an IEEE-754 basic operation in the same order in both (no fused
 // multiply-add: AVX2 is enabled without FMA, so nothing is contracted), so the two give the same
-// bits. Included by projectors.cpp only, inside a namespace that defines V.
+// bits. Included by projectors.cpp only, inside a namespace that defines V with the vector-vector
+// operators; the vector-scalar ones (a scalar broadcast with Set) are defined here, once.
+
+inline V operator+(V a, float s) {
+  return a + Set(s);
+}
+inline V operator-(V a, float s) {
+  return a - Set(s);
+}
+inline V operator*(V a, float s) {
+  return a * Set(s);
+}
+inline V operator/(V a, float s) {
+  return a / Set(s);
+}
+inline V operator+(float s, V a) {
+  return Set(s) + a;
+}
+inline V operator-(float s, V a) {
+  return Set(s) - a;
+}
+inline V operator*(float s, V a) {
+  return Set(s) * a;
+}
+inline V operator/(float s, V a) {
+  return Set(s) / a;
+}
 
 // PinholeModel::Project: DistortNormalized term by term, the same image bounds.
 inline void PixelOf(const PinholeParams& k, V x, V y, float* pu, float* pv) {

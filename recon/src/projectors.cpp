@@ -57,30 +57,6 @@ inline V Select(V mask, V a, V b) {
   return {_mm_or_ps(_mm_and_ps(mask.lo, a.lo), _mm_andnot_ps(mask.lo, b.lo)),
           _mm_or_ps(_mm_and_ps(mask.hi, a.hi), _mm_andnot_ps(mask.hi, b.hi))};
 }
-inline V operator+(V a, float s) {
-  return a + Set(s);
-}
-inline V operator-(V a, float s) {
-  return a - Set(s);
-}
-inline V operator*(V a, float s) {
-  return a * Set(s);
-}
-inline V operator/(V a, float s) {
-  return a / Set(s);
-}
-inline V operator+(float s, V a) {
-  return Set(s) + a;
-}
-inline V operator-(float s, V a) {
-  return Set(s) - a;
-}
-inline V operator*(float s, V a) {
-  return Set(s) * a;
-}
-inline V operator/(float s, V a) {
-  return Set(s) / a;
-}
 
 inline V Le(V a, V b) {
   return {_mm_cmple_ps(a.lo, b.lo), _mm_cmple_ps(a.hi, b.hi)};
@@ -165,30 +141,6 @@ inline V Lt(V a, V b) {
 }
 inline V Select(V mask, V a, V b) {
   return {_mm256_blendv_ps(b.v, a.v, mask.v)};
-}
-inline V operator+(V a, float s) {
-  return a + Set(s);
-}
-inline V operator-(V a, float s) {
-  return a - Set(s);
-}
-inline V operator*(V a, float s) {
-  return a * Set(s);
-}
-inline V operator/(V a, float s) {
-  return a / Set(s);
-}
-inline V operator+(float s, V a) {
-  return Set(s) + a;
-}
-inline V operator-(float s, V a) {
-  return Set(s) - a;
-}
-inline V operator*(float s, V a) {
-  return Set(s) * a;
-}
-inline V operator/(float s, V a) {
-  return Set(s) / a;
 }
 
 inline V Le(V a, V b) {
