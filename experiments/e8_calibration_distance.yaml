@@ -7,8 +7,8 @@ description: >
   refraction, exactly only for rays through one centre of projection, which a flat port does
   not have. Each cell fits that pinhole to exact synthetic board corners (20 views of the 7 x 8
   board, CalibrationBoardPoses) at a calibration distance of 0.4, 0.5 or 0.6 m through the default
-  housing (2 mm air gap, 3 mm Perspex, fresh water at 20 C; the port square to the lens or tilted
-  by 3 degrees), and the refractive model (air gap and port normal, from an untilted 1 mm start)
+  housing (2, 10 or 30 mm air gap, 3 mm Perspex, fresh water at 20 C; the port square to the lens,
+  or tilted by 3 degrees at 2 and 30 mm), and the refractive model (air gap and port normal, from an untilted 1 mm start)
   with our Ceres calibrator from the same corners, the device's in-air intrinsics fixed. A static view of the pool wall at 0.40 to 0.65 m (the usable
   range; no sensor noise, the device's amplitude thresholds, range limits, 4 samples per pixel
   and millimetre depth PNG as usual) is reconstructed with known poses by thesis (the pinhole
@@ -23,12 +23,26 @@ set:
   - render.noise=false
 render: {frames: 1}
 grid:
-  # A port mounted square to the lens, and one tilted by 3 degrees about the camera's x axis (the
-  # refractive calibration estimates the tilt; a pinhole has to absorb it in its distortion).
-  - key: housing.tilt_deg
-    name: port_tilt_deg
-    values: [[0, 0], [3, 0]]
-    labels: [0, 3]
+  # The housing, the physical lever of the single-viewpoint error: a flat port refracts the rays
+  # at a distance from the lens, so the water rays miss one centre of projection by an amount
+  # proportional to the air gap. 2 mm: the thesis's housing (the scene's default); it saw the
+  # image edges lost beyond 4-5 mm, with its small window. 10 mm: a lens set back in a box
+  # housing; 30 mm: a camera deep behind a flat port (a lens barrel or port extension). The window
+  # (housing.window_m, the frame's opening) grows with the gap as a real port would, keeping the
+  # default's margin at 2 mm (6.5 x 5.5 mm x gap / 2 mm): the whole field stays in view, so only
+  # the camera model differs. The port square to the lens, and tilted by 3 degrees about the
+  # camera's x axis (the refractive calibration estimates the tilt; a pinhole has to absorb it in
+  # its principal point and distortion) at the smallest and the largest gap only: 5 housings, 90
+  # cells.
+  - key: housing
+    name: housing
+    values:
+      - {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}, tilt_deg: [0, 0]}
+      - {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}, tilt_deg: [3, 0]}
+      - {air_gap_m: 0.010, port: {material: pmma, thickness_m: 0.003}, tilt_deg: [0, 0], window_m: [0.0325, 0.0275]}
+      - {air_gap_m: 0.030, port: {material: pmma, thickness_m: 0.003}, tilt_deg: [0, 0], window_m: [0.0975, 0.0825]}
+      - {air_gap_m: 0.030, port: {material: pmma, thickness_m: 0.003}, tilt_deg: [3, 0], window_m: [0.0975, 0.0825]}
+    labels: ["gap 2 mm", "gap 2 mm tilt 3 deg", "gap 10 mm", "gap 30 mm", "gap 30 mm tilt 3 deg"]
   - key: measure.reconstruct.pinhole_calibration_distance_m
     name: calibration_m
     values: [0.4, 0.5, 0.6]

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """E8 figure: the under-water pinhole calibration against the refractive model over the distance
-of the wall, one row per port tilt, one marker per calibration distance (shaded): (a) the mean
+of the wall, one row per housing (air gap, port tilt), one marker per calibration distance (shaded): (a) the mean
 absolute distance of each mesh to the wall, (b) its flatness, (c) each model's reprojection error
 of the wall's true points. The pinhole's focal length over the device's in-air one is in the
 row titles.
@@ -10,6 +10,7 @@ row titles.
 import math
 import sys
 
+from matplotlib.lines import Line2D
 from matplotlib.ticker import ScalarFormatter
 
 from aquatof_results import number, plt, save, summary
@@ -26,11 +27,13 @@ def main():
     rows = summary(d)
     pipelines = list(dict.fromkeys(r["pipeline"] for r in rows))
     calibrations = list(dict.fromkeys(r["calibration_m"] for r in rows))
-    tilts = list(dict.fromkeys(r.get("port_tilt_deg", "0") for r in rows))
-    fig, axes = plt.subplots(len(tilts), 3, figsize=(17, 4.8 * len(tilts)), squeeze=False)
+    # One row per housing (the "housing" axis; older results: "port_tilt_deg").
+    key = "housing" if "housing" in rows[0] else "port_tilt_deg"
+    housings = list(dict.fromkeys(r.get(key, "0") for r in rows))
+    fig, axes = plt.subplots(len(housings), 3, figsize=(17, 4.6 * len(housings)), squeeze=False)
 
-    for ax, tilt in zip(axes, tilts):
-        sub = [r for r in rows if r.get("port_tilt_deg", "0") == tilt]
+    for ax, housing in zip(axes, housings):
+        sub = [r for r in rows if r.get(key, "0") == housing]
 
         def series(p, c, key, scale=1.0):
             sel = [r for r in sub if r["pipeline"] == p and r["calibration_m"] == c]
@@ -44,7 +47,7 @@ def main():
             m, ls = MARKERS[i % len(MARKERS)]
             for p in pipelines:
                 style = dict(color=PIPELINE_COLOURS.get(p, "grey"), marker=m, ls=ls, mfc="none",
-                             ms=5 + 2 * i, label="%s, calibrated at %s m" % (p, c), alpha=0.85)
+                             ms=5 + 2 * i, alpha=0.85)
                 x, y = series(p, c, "mean_abs_m", 1e3)
                 ax[0].plot(x, y, **style)
                 x, y = series(p, c, "flatness_rms_m", 1e3)
@@ -60,9 +63,10 @@ def main():
         ratios = ["%.4f" % number(r, "calib_fx_ratio") for r in sub
                   if r["pipeline"] == "pinhole" and not math.isnan(number(r, "calib_fx_ratio"))]
         ratios = list(dict.fromkeys(ratios))
-        ax[1].set_title("port tilted %s deg: the under-water pinhole (fx / fx_air = %s) against the "
-                        "refractive model (exact); shaded: the calibration distances"
-                        % (tilt, " / ".join(ratios)), fontsize=10)
+        name = housing if key == "housing" else "port tilted %s deg" % housing
+        ax[1].set_title("%s: the under-water pinhole (fx / fx_air = %s) against the refractive "
+                        "model (exact); shaded: the calibration distances"
+                        % (name, " / ".join(ratios)), fontsize=10, fontweight="bold")
         ax[0].set_ylabel("mean |distance| of the mesh to the wall (mm)")
         ax[0].set_yscale("log")
         ax[1].set_ylabel("flatness: RMS distance to the mesh's own plane (mm)")
@@ -80,10 +84,21 @@ def main():
         for a in ax:
             a.set_xlabel("distance of the wall (m)")
             a.grid(alpha=0.3, which="both")
-            a.legend(fontsize=7, loc="center right")
+        ax[2].legend(fontsize=7, loc="upper right")
+    # One legend for (a) and (b) of every row: colour = pipeline, marker and line = calibration.
+    handles = [Line2D([], [], color=PIPELINE_COLOURS.get(p, "grey"), lw=2, label=p)
+               for p in pipelines]
+    for i, c in enumerate(calibrations):
+        m, ls = MARKERS[i % len(MARKERS)]
+        handles.append(Line2D([], [], color="grey", marker=m, ls=ls, mfc="none", ms=5 + 2 * i,
+                              label="calibrated at %s m" % c))
     fig.suptitle("E8: the thesis's under-water pinhole calibration away from its calibration "
-                 "distance", fontsize=12)
-    save(fig, d, "e8_calibration_distance.png")
+                 "distance, by housing (air gap, port tilt)", fontsize=13,
+                 y=1 - 0.12 / (4.6 * len(housings)), va="top")
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.85 / (4.6 * len(housings))))
+    fig.legend(handles=handles, ncol=len(handles), fontsize=10, loc="upper center",
+               bbox_to_anchor=(0.5, 1 - 0.45 / (4.6 * len(housings))), frameon=False)
+    save(fig, d, "e8_calibration_distance.png", tight=False)
 
 
 if __name__ == "__main__":
