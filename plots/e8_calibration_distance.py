@@ -11,9 +11,17 @@ import math
 import sys
 
 from matplotlib.lines import Line2D
-from matplotlib.ticker import ScalarFormatter
+from matplotlib.ticker import FuncFormatter, ScalarFormatter
 
 from aquatof_results import number, plt, save, summary
+
+def minor_label(value, _position):
+    """Labels the minor ticks 2, 3 and 5 of each decade only: all of them crowd the axis."""
+    if value <= 0:
+        return ""
+    mantissa = value / 10 ** math.floor(math.log10(value))
+    return "%g" % value if any(abs(mantissa - m) < 1e-6 for m in (2, 3, 5)) else ""
+
 
 # Colour: the pipeline (a, b) or the calibration distance (c, and the shading); marker and line:
 # the calibration distance (a, b).
@@ -73,7 +81,7 @@ def main():
         ax[1].set_yscale("log")
         for a in ax[:2]:
             a.yaxis.set_major_formatter(ScalarFormatter())
-            a.yaxis.set_minor_formatter(ScalarFormatter())
+            a.yaxis.set_minor_formatter(FuncFormatter(minor_label))
             a.tick_params(axis="y", which="minor", labelsize=7)
         ax[2].set_ylabel("reprojection RMS of the wall's true points (px)")
         ax[2].set_ylim(bottom=0)
