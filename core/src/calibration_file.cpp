@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "aquatof/core/dataset.h"
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
 
@@ -131,6 +132,17 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c, b
   j["images"] = images;
   j["failed_images"] = c.failed_images;
   WriteFileAtomic(path, j.dump(2) + "\n", force);
+}
+
+FlatPort::Options PortOptionsFromHousing(const CalibrationHousing& h, FlatPort::Options base) {
+  base.air_gap_m = h.air_gap_m;
+  base.thickness_m = h.thickness_m;
+  base.tilt_rad = TiltFromNormal(h.normal_in_camera);
+  base.port.n_phase = h.n_port;
+  base.port.n_group = h.n_port_group;
+  base.outside.n_phase = h.n_water;
+  base.outside.n_group = h.n_water_group;
+  return base;
 }
 
 }  // namespace aquatof

@@ -173,18 +173,6 @@ json ReprojectionError(
           {"max_px", sorted.back()}};
 }
 
-FlatPort::Options PortFromCalibration(const Dataset& d, const CalibrationHousing& h) {
-  FlatPort::Options po = d.housing;
-  po.air_gap_m = h.air_gap_m;
-  po.thickness_m = h.thickness_m;
-  po.tilt_rad = TiltFromNormal(h.normal_in_camera);
-  po.port.n_phase = h.n_port;
-  po.port.n_group = h.n_port_group;
-  po.outside.n_phase = h.n_water;
-  po.outside.n_group = h.n_water_group;
-  return po;
-}
-
 // The cell's calibrations (Experiment::refractive_calibration and the text there): written as
 // pinhole_calibration.json / refractive_calibration.json into `dir`; the returned JSON (cell.json's
 // "calibration") has their parameters, the focal length against the device's, and how far each
@@ -254,7 +242,7 @@ json CellCalibrations(const Experiment& e, std::size_t index, const Dataset& dat
     WriteCalibration(*refractive_file, r.calibration, true);
     const CalibrationHousing& hs = *r.calibration.housing;
     const RefractiveCamera estimated(r.calibration.intrinsics,
-                                     FlatPort(PortFromCalibration(dataset, hs)));
+                                     FlatPort(PortOptionsFromHousing(hs, dataset.housing)));
     const Eigen::Vector3d n_true = dataset.MakePort().normal();
     out["refractive"] = {
         {"air_gap_m", hs.air_gap_m},

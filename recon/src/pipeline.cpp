@@ -240,14 +240,7 @@ ReconstructSummary Reconstruct(const ReconstructJob& job,
     bool housing = dataset.has_housing;
     if (calib) {
       k = calib->intrinsics;
-      const CalibrationHousing& h = *calib->housing;
-      po.air_gap_m = h.air_gap_m;
-      po.thickness_m = h.thickness_m;
-      po.tilt_rad = TiltFromNormal(h.normal_in_camera);
-      po.port.n_phase = h.n_port;
-      po.port.n_group = h.n_port_group;
-      po.outside.n_phase = h.n_water;
-      po.outside.n_group = h.n_water_group;
+      po = PortOptionsFromHousing(*calib->housing, po);
       housing = true;
     }
     refractive_camera =

@@ -34,18 +34,6 @@ inline CalibrationHousing TrueHousing(double tilt_x_deg = 1.5, double tilt_y_deg
   return h;
 }
 
-inline FlatPort::Options PortOptions(const CalibrationHousing& h) {
-  FlatPort::Options o;
-  o.air_gap_m = h.air_gap_m;
-  o.thickness_m = h.thickness_m;
-  o.tilt_rad = TiltFromNormal(h.normal_in_camera);
-  o.port.n_phase = h.n_port;
-  o.port.n_group = h.n_port_group;
-  o.outside.n_phase = h.n_water;
-  o.outside.n_group = h.n_water_group;
-  return o;
-}
-
 // Angle between two unit normals, degrees.
 inline double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b)) / kDegToRad;
@@ -170,7 +158,7 @@ inline std::vector<Rigid3> BoardPoses(const RefractiveCamera& camera, int count,
 
 // Under water: 0.42-0.58 m, inside the Kinect's valid 0.39-0.65 m.
 inline std::vector<Rigid3> UnderwaterBoardPoses(int count) {
-  const FlatPort::Options o = PortOptions(TrueHousing());
+  const FlatPort::Options o = PortOptionsFromHousing(TrueHousing());
   static const RefractiveCamera camera(Intrinsics::KinectV2(), FlatPort(o));
   return BoardPoses(camera, count, 0.42, 0.58);
 }

@@ -25,7 +25,6 @@ namespace aquatof {
 namespace {
 
 using testing::AngleDeg;
-using testing::PortOptions;
 using testing::TrueHousing;
 using testing::TwoDistancePoses;
 
@@ -59,7 +58,7 @@ TEST(RefractiveCost, ResidualsVanishAtTheTruth) {
   // The corner functor reproduces RefractiveCamera::Project and the depth functor
   // RefractiveCamera::PointFromReportedZ (the pixel's ray at the reported Z lies on the board).
   const CalibrationHousing h = TrueHousing();
-  const FlatPort::Options po = PortOptions(h);
+  const FlatPort::Options po = PortOptionsFromHousing(h);
   const Intrinsics k = Intrinsics::KinectV2();
   const RefractiveCamera camera(k, FlatPort(po));
   const auto kb = Block(k);
@@ -152,7 +151,7 @@ TEST(RefractiveCost, JacobiansMatchNumericDifferentiation) {
   // The air-angle sine and the undistortion are solved in double and lifted to Jets by one
   // Newton step; the numeric differences re-solve at every probe.
   const CalibrationHousing h = TrueHousing();
-  const FlatPort::Options po = PortOptions(h);
+  const FlatPort::Options po = PortOptionsFromHousing(h);
   Intrinsics k = Intrinsics::KinectV2();
   k.p1 = 0.001;
   k.p2 = -0.0005;
@@ -211,7 +210,7 @@ TEST(RefractiveCalibration, ExactCornersRecoverTheHousingFromAPoorStart) {
   // known.
   const CalibrationHousing h = TrueHousing();
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptions(h)));
+  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
   const std::vector<Rigid3> poses = TwoDistancePoses(10);
   RefractiveCalibrationInput in;
   in.views = ExactViews(camera, poses);
@@ -243,7 +242,7 @@ TEST(RefractiveCalibration, ExactCornersRecoverIntrinsicsHousingAndWaterIndex) {
   Intrinsics k = Intrinsics::KinectV2();
   k.p1 = 0.0008;
   k.p2 = -0.0004;
-  const RefractiveCamera camera(k, FlatPort(PortOptions(h)));
+  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
   const std::vector<Rigid3> poses = TwoDistancePoses(16, 0.40, 0.62);
   RefractiveCalibrationInput in;
   in.views = ExactViews(camera, poses);
@@ -290,7 +289,7 @@ TEST(RefractiveCalibration, BadInputIsAnInputError) {
   // Oracle: refractive.h's contract (InputError naming the problem, nothing solved).
   const CalibrationHousing h = TrueHousing();
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptions(h)));
+  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
   RefractiveCalibrationInput in;
   in.air_intrinsics = k;
   in.nominal = h;
@@ -348,7 +347,7 @@ TEST(RefractiveCalibration, ExactDepthSamplesRecoverAirGapAndThickness) {
   // port thickness can be estimated too (no prior). Start: gap 6 mm, thickness 5 mm, untilted.
   const CalibrationHousing h = TrueHousing(0.7, 1.9, 0.0015);
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptions(h)));
+  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
   const std::vector<Rigid3> poses = TwoDistancePoses(8);
   RefractiveCalibrationInput in;
   in.views = ExactViews(camera, poses);
@@ -383,7 +382,7 @@ TEST(RefractiveCalibration, StartsFromTheUnderwaterPinholeWithoutAirIntrinsics) 
   // with everything else. Exact corners: the truth is recovered (1e-6 relative).
   const CalibrationHousing h = TrueHousing(1.0, 2.0, 0.003);
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptions(h)));
+  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
   const std::vector<Rigid3> poses = TwoDistancePoses(14, 0.40, 0.62);
   RefractiveCalibrationInput in;
   in.views = ExactViews(camera, poses);
@@ -417,7 +416,7 @@ TEST(RefractiveCalibration, CovarianceMatchesTheScatterOfRepeatedCalibrations) {
   // test is deterministic).
   const CalibrationHousing h = TrueHousing(1.5, -0.8, 0.002);
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptions(h)));
+  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
   const std::vector<BoardView> exact = ExactViews(camera, TwoDistancePoses(8));
   const Eigen::Vector2d tilt = TiltFromNormal(h.normal_in_camera);
   std::mt19937_64 rng(7);
@@ -458,7 +457,7 @@ TEST(RefractiveCalibration, RobustLossIgnoresMisdetectedCorners) {
   // that.
   const CalibrationHousing h = TrueHousing();
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptions(h)));
+  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
   RefractiveCalibrationInput clean;
   clean.views = ExactViews(camera, TwoDistancePoses(10));
   std::mt19937_64 rng(3);

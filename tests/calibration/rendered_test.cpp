@@ -110,13 +110,8 @@ Outcome Calibrate(const RenderedSet& set, bool use_depth, const char* what) {
 // wall facing the camera at `z_m` whose reported Z comes from the true camera.
 std::vector<double> ExactCorrectionMae(const RefractiveCamera& truth, const Calibration& c,
                                        const std::vector<double>& walls_z_m) {
-  FlatPort::Options o = truth.port().options();
-  o.air_gap_m = c.housing->air_gap_m;
-  o.thickness_m = c.housing->thickness_m;
-  o.tilt_rad = TiltFromNormal(c.housing->normal_in_camera);
-  o.outside.n_phase = c.housing->n_water;
-  o.outside.n_group = c.housing->n_water_group;
-  const RefractiveCamera estimated(c.intrinsics, FlatPort(o));
+  const RefractiveCamera estimated(
+      c.intrinsics, FlatPort(PortOptionsFromHousing(*c.housing, truth.port().options())));
   std::vector<double> out;
   for (double z_m : walls_z_m) {
     double sum = 0;

@@ -87,16 +87,11 @@ TEST(E8, PinholeMatchesItsFocalLengthAndTheRefractiveModelWhileTheThesisToFDrift
   // What a single centre of projection cannot represent, from the scene's camera and a housing
   // with the given air gap: the largest distance of a water ray from the centre, and the largest
   // error of taking the housing's path on the axis.
-  const CalibrationHousing h;
+  const CalibrationHousing h;  // the default housing's port and water
   auto single_viewpoint = [&](double air_gap_m, double* max_offset_m, double* max_housing_path_m) {
-    FlatPort::Options o;
-    o.air_gap_m = air_gap_m;
-    o.thickness_m = h.thickness_m;
-    o.port.n_phase = h.n_port;
-    o.port.n_group = h.n_port_group;
-    o.outside.n_phase = h.n_water;
-    o.outside.n_group = h.n_water_group;
-    const FlatPort port(o);
+    CalibrationHousing with_gap = h;
+    with_gap.air_gap_m = air_gap_m;
+    const FlatPort port(PortOptionsFromHousing(with_gap));
     const RefractiveCamera camera(Intrinsics::KinectV2(), port);
     const FlatPort::Trace axial = port.TraceFromCamera(Eigen::Vector3d::UnitZ());
     *max_offset_m = *max_housing_path_m = 0;

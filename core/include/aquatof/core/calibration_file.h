@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "aquatof/core/camera.h"
+#include "aquatof/core/port.h"
 
 namespace aquatof {
 
@@ -55,5 +56,10 @@ Calibration ReadCalibration(const std::filesystem::path& path, int expected_widt
                             int expected_height = 0);
 // Written atomically; refuses an existing file unless force.
 void WriteCalibration(const std::filesystem::path& path, const Calibration& c, bool force);
+
+// The flat port a calibration's housing describes: `base` (which supplies what a calibration does
+// not hold, e.g. a dataset's window) with the calibrated air gap, thickness, tilt and indices.
+FlatPort::Options PortOptionsFromHousing(const CalibrationHousing& h,
+                                         FlatPort::Options base = FlatPort::Options{});
 
 }  // namespace aquatof
