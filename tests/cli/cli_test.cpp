@@ -50,17 +50,7 @@ std::vector<std::string> DataLines(const std::string& text) {
 
 using RunResult = testing::CommandResult;
 
-// A wall facing the camera 0.5 m away under water, behind the default housing (2 mm air gap,
-// 3 mm PMMA), bare of everything else.
-constexpr const char* kWallScene =
-    "format: aquatof-scene/1\n"
-    "housing:\n"
-    "  air_gap_m: 0.002\n"
-    "  port: {material: pmma, thickness_m: 0.003}\n"
-    "medium: {kind: water, temperature_c: 20}\n"
-    "objects:\n"
-    "  - asset: builtin:pool_wall\n"
-    "    pose: {translation_m: [0, 0, 0.5]}\n";
+using testing::kWallScene;  // the pool wall 0.5 m away under water, default housing
 
 // Each test gets a fresh directory under the system temporary directory, removed at the end.
 class Cli : public ::testing::Test {
