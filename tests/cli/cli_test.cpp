@@ -452,23 +452,9 @@ TEST_F(Cli, DemoRunsTheStagesAndPrintsTheTable) {
   EXPECT_TRUE(fs::is_regular_file(out() / "figures" / "e2_stages.png"));
   EXPECT_TRUE(fs::is_regular_file(out() / "README.md"));
   std::map<std::string, double> mean_abs;
-  const std::vector<std::string> rows = DataLines(ReadText(out() / "summary.csv"));
-  ASSERT_EQ(rows.size(), 6u);
-  std::vector<std::string> header;
-  {
-    std::istringstream h(rows[0]);
-    for (std::string c; std::getline(h, c, ',');) header.push_back(c);
-  }
-  const auto col = static_cast<std::size_t>(std::find(header.begin(), header.end(), "mean_abs_m") -
-                                            header.begin());
-  ASSERT_LT(col, header.size());
-  for (std::size_t i = 1; i < rows.size(); ++i) {
-    std::vector<std::string> f;
-    std::istringstream line(rows[i]);
-    for (std::string c; std::getline(line, c, ',');) f.push_back(c);
-    ASSERT_GT(f.size(), col);
-    mean_abs[f[1]] = std::stod(f[col]);
-  }
+  const auto rows = testing::ReadCsvRows(out() / "summary.csv");
+  ASSERT_EQ(rows.size(), 5u);
+  for (const auto& row : rows) mean_abs[row.at("pipeline")] = testing::CsvNumber(row, "mean_abs_m");
   EXPECT_GT(mean_abs["raw"], 0.03);
   EXPECT_LT(mean_abs["exact"], 0.01);
   // Again without --force: bad input, nothing changed.

@@ -14,8 +14,6 @@
 
 #include <cstddef>
 #include <filesystem>
-#include <map>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -25,38 +23,8 @@ namespace aquatof {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::Lines;
-using testing::ReadText;
 
-// summary.csv as one map column -> value per row (the file has no quoted fields).
-std::vector<std::map<std::string, std::string>> ReadSummary(const fs::path& path) {
-  const std::vector<std::string> lines = Lines(ReadText(path));
-  std::vector<std::map<std::string, std::string>> rows;
-  if (lines.empty()) return rows;
-  auto split = [](const std::string& line) {
-    std::vector<std::string> fields;
-    std::stringstream s(line);
-    for (std::string f; std::getline(s, f, ',');) fields.push_back(f);
-    return fields;
-  };
-  const std::vector<std::string> header = split(lines[0]);
-  for (std::size_t i = 1; i < lines.size(); ++i) {
-    const std::vector<std::string> fields = split(lines[i]);
-    std::map<std::string, std::string> row;
-    for (std::size_t k = 0; k < header.size() && k < fields.size(); ++k) row[header[k]] = fields[k];
-    rows.push_back(row);
-  }
-  return rows;
-}
-
-double Number(const std::map<std::string, std::string>& row, const std::string& column) {
-  const auto it = row.find(column);
-  if (it == row.end()) {
-    ADD_FAILURE() << "summary.csv has no column " << column;
-    return 0;
-  }
-  return std::stod(it->second);
-}
+using testing::CsvNumber;
 
 TEST(ShippedExperiments, E6ValidFractionAndCompletenessFallWithTurbidity) {
   testing::TempDir dir;
@@ -71,33 +39,34 @@ TEST(ShippedExperiments, E6ValidFractionAndCompletenessFallWithTurbidity) {
           " --set 'plots=[]'",
       dir.path() / "logs");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto rows = ReadSummary(dir.path() / "e6" / "summary.csv");
+  const auto rows = testing::ReadCsvRows(dir.path() / "e6" / "summary.csv");
   ASSERT_EQ(rows.size(), b.size());
   for (std::size_t i = 0; i < b.size(); ++i) {
-    EXPECT_NEAR(Number(rows[i], "scattering_per_m"), b[i], 1e-12) << "cell order";
+    EXPECT_NEAR(CsvNumber(rows[i], "scattering_per_m"), b[i], 1e-12) << "cell order";
   }
 
   // Clear water: the whole wall is valid and the exact pipeline is accurate (recon's own bound
   // for the pool wall is 1.5 mm).
-  EXPECT_GT(Number(rows[0], "valid_fraction"), 0.95);
-  EXPECT_GT(Number(rows[0], "completeness_observed"), 0.95);
-  EXPECT_LT(Number(rows[0], "mean_abs_m"), 0.0015);
+  EXPECT_GT(CsvNumber(rows[0], "valid_fraction"), 0.95);
+  EXPECT_GT(CsvNumber(rows[0], "completeness_observed"), 0.95);
+  EXPECT_LT(CsvNumber(rows[0], "mean_abs_m"), 0.0015);
 
   for (std::size_t i = 1; i < b.size(); ++i) {
     SCOPED_TRACE("b = " + std::to_string(b[i]) + " /m");
-    EXPECT_LT(Number(rows[i], "valid_fraction"), Number(rows[i - 1], "valid_fraction") - 0.01);
-    EXPECT_LE(Number(rows[i], "completeness_observed"),
-              Number(rows[i - 1], "completeness_observed"));
-    if (Number(rows[i], "centre_valid_fraction") > 0.5) {
-      EXPECT_LT(Number(rows[i], "centre_reported_z_m"),
-                Number(rows[i - 1], "centre_reported_z_m") - 0.005);
+    EXPECT_LT(CsvNumber(rows[i], "valid_fraction"),
+              CsvNumber(rows[i - 1], "valid_fraction") - 0.01);
+    EXPECT_LE(CsvNumber(rows[i], "completeness_observed"),
+              CsvNumber(rows[i - 1], "completeness_observed"));
+    if (CsvNumber(rows[i], "centre_valid_fraction") > 0.5) {
+      EXPECT_LT(CsvNumber(rows[i], "centre_reported_z_m"),
+                CsvNumber(rows[i - 1], "centre_reported_z_m") - 0.005);
     }
     // Any turbidity costs accuracy: backscatter biases the depth toward the camera.
-    EXPECT_GT(Number(rows[i], "mean_abs_m"), Number(rows[0], "mean_abs_m"));
+    EXPECT_GT(CsvNumber(rows[i], "mean_abs_m"), CsvNumber(rows[0], "mean_abs_m"));
   }
   // The strongest turbidity here leaves (almost) nothing of the wall.
-  EXPECT_LT(Number(rows.back(), "valid_fraction"), 0.2);
-  EXPECT_LT(Number(rows.back(), "completeness_observed"), 0.05);
+  EXPECT_LT(CsvNumber(rows.back(), "valid_fraction"), 0.2);
+  EXPECT_LT(CsvNumber(rows.back(), "completeness_observed"), 0.05);
 }
 
 }  // namespace

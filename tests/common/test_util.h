@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <map>
 #include <sstream>
 #include <string>
 #include <system_error>
@@ -98,6 +99,38 @@ inline std::vector<std::string> Lines(const std::string& text) {
   std::istringstream s(text);
   for (std::string line; std::getline(s, line);) out.push_back(line);
   return out;
+}
+
+// A CSV file without quoted fields (e.g. an experiment's summary.csv) as one map per data row,
+// column name -> field; empty if the file is missing or empty.
+inline std::vector<std::map<std::string, std::string>> ReadCsvRows(
+    const std::filesystem::path& path) {
+  auto split = [](const std::string& line) {
+    std::vector<std::string> fields;
+    std::stringstream s(line);
+    for (std::string f; std::getline(s, f, ',');) fields.push_back(f);
+    return fields;
+  };
+  const std::vector<std::string> lines = Lines(ReadText(path));
+  std::vector<std::map<std::string, std::string>> rows;
+  if (lines.empty()) return rows;
+  const std::vector<std::string> header = split(lines[0]);
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const std::vector<std::string> fields = split(lines[i]);
+    std::map<std::string, std::string>& row = rows.emplace_back();
+    for (std::size_t k = 0; k < header.size() && k < fields.size(); ++k) row[header[k]] = fields[k];
+  }
+  return rows;
+}
+
+// The number in `column` of a ReadCsvRows row (a test failure and 0 if there is no such column).
+inline double CsvNumber(const std::map<std::string, std::string>& row, const std::string& column) {
+  const auto it = row.find(column);
+  if (it == row.end()) {
+    ADD_FAILURE() << "no column " << column;
+    return 0;
+  }
+  return std::stod(it->second);
 }
 
 // A scene file: the tiled pool wall 0.5 m in front of a static camera under water (the default
