@@ -197,13 +197,7 @@ CalibrateSummary RunCalibration(const CalibrateJob& job) {
     guess.k1 = guess.k2 = guess.k3 = guess.p1 = guess.p2 = 0;
   }
   CalibrationHousing nominal;
-  if (dataset && dataset->has_housing) {
-    nominal.thickness_m = dataset->housing.thickness_m;
-    nominal.n_port = dataset->housing.port.n_phase;
-    nominal.n_port_group = dataset->housing.port.n_group;
-    nominal.n_water = dataset->housing.outside.n_phase;
-    nominal.n_water_group = dataset->housing.outside.n_group;
-  }
+  if (dataset && dataset->has_housing) nominal = NominalHousing(dataset->housing);
 
   const auto t_solve = std::chrono::steady_clock::now();
   Calibration& c = summary.calibration;

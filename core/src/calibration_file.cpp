@@ -145,4 +145,14 @@ FlatPort::Options PortOptionsFromHousing(const CalibrationHousing& h, FlatPort::
   return base;
 }
 
+CalibrationHousing NominalHousing(const FlatPort::Options& o) {
+  CalibrationHousing h;
+  h.thickness_m = o.thickness_m;
+  h.n_port = o.port.n_phase;
+  h.n_port_group = o.port.n_group;
+  h.n_water = o.outside.n_phase;
+  h.n_water_group = o.outside.n_group;
+  return h;
+}
+
 }  // namespace aquatof

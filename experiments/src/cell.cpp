@@ -230,11 +230,7 @@ json CellCalibrations(const Experiment& e, std::size_t index, const Dataset& dat
     RefractiveCalibrationInput in;
     in.views = views;
     in.air_intrinsics = dataset.intrinsics;
-    in.nominal.thickness_m = dataset.housing.thickness_m;
-    in.nominal.n_port = dataset.housing.port.n_phase;
-    in.nominal.n_port_group = dataset.housing.port.n_group;
-    in.nominal.n_water = dataset.housing.outside.n_phase;
-    in.nominal.n_water_group = dataset.housing.outside.n_group;
+    in.nominal = NominalHousing(dataset.housing);
     const RefractiveCalibrationResult r = CalibrateRefractive(in, {});
     if (!r.converged)
       throw RuntimeError("the refractive calibration did not converge: " + r.solver_brief);

@@ -65,11 +65,7 @@ std::unique_ptr<RenderedSet> RenderSet(int count, int spp, bool noise) {
   set->corner_error_rms_px = std::sqrt(ss / std::max(n, 1));
   const FlatPort::Options& po = camera.port().options();
   set->input.air_intrinsics = camera.intrinsics();
-  set->input.nominal.thickness_m = po.thickness_m;
-  set->input.nominal.n_port = po.port.n_phase;
-  set->input.nominal.n_port_group = po.port.n_group;
-  set->input.nominal.n_water = po.outside.n_phase;
-  set->input.nominal.n_water_group = po.outside.n_group;
+  set->input.nominal = NominalHousing(po);
   set->true_normal = camera.port().normal();
   set->true_port = po;
   set->true_air_gap_m = po.air_gap_m;
