@@ -14,6 +14,10 @@
 //    for each stage, on 1 thread (its CPU time per stage: the work, unaffected by other load)
 //    and on all (2 here: the wall clock the target is about);
 //  - Raycast, Integrate: those two stages alone with the ground-truth poses, 1 and 2 threads;
+//  - VoxelKernels: integration's inner kernels (recon/src/projectors.h: the refractive
+//    projection and the voxel update of 16 voxels) on one thread, for each instruction set the
+//    CPU has, ns per voxel and the ratio to SSE2 (printed at the end): what BestIsa's choice
+//    is worth;
 //  - Open3D 0.16 (Debian's python3-open3d, bench/open3d_peer.py) on the same frames and poses:
 //    its TSDF integration (VoxelBlockGrid) and point-to-plane ICP, ms per frame, and the
 //    ratios of Open3D's to ours, printed at the end (skipped with a message when python3-open3d
@@ -26,7 +30,9 @@
 #include <unistd.h>
 
 #include <array>
+#include <bit>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -36,6 +42,7 @@
 #include <optional>
 #include <string>
 
+#include "../recon/src/projectors.h"
 #include "aquatof/core/dataset.h"
 #include "aquatof/recon/corrections.h"
 #include "aquatof/recon/fusion.h"
@@ -62,6 +69,8 @@ std::unique_ptr<Scan> g_water, g_air;
 double g_ours_integrate_ms = 0, g_ours_track_ms = 0;
 // ms per frame of the correction benchmarks (0 = not run), for the summary at the end.
 double g_thesis_ms = 0, g_thesis_tabulated_ms = 0, g_exact_ms = 0;
+// ns per voxel of the voxel kernels, by instruction set (0 = not run).
+std::map<fusion_detail::Isa, double> g_kernel_ns;
 
 // Wall-clock ms per iteration of a benchmark loop.
 class LoopTimer {
@@ -329,6 +338,65 @@ void BM_Integrate(benchmark::State& state, Scan* scan) {
   }
 }
 
+// Integration's inner loop (TsdfVolume::Integrate) without the volume: points near the surface
+// the under-water scan's first frame measures (each pixel's ray, at the measured distance plus
+// an offset in [-2, 2] truncation distances; pixels without a measurement at 0.5 m), 16 voxels
+// at a time in image order, projected through the refractive model and updated into a scratch
+// block, single-threaded.
+void BM_VoxelKernels(benchmark::State& state, fusion_detail::Isa isa) {
+  const Scan& s = *g_water;
+  const auto& model = dynamic_cast<const RefractiveModel&>(*s.model);
+  const fusion_detail::RefractiveParams params(model);
+  const std::vector<float>& distance = s.distance[0].distance;
+  const float truncation = static_cast<float>(4.0 / TsdfOptions{}.voxels_per_m);
+  std::vector<float> px, py, pz;
+  for (int v = 0; v < model.height(); ++v)
+    for (int u = 0; u < model.width(); ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * model.width() + u;
+      const MeasurementRay& ray = model.Ray(u, v);
+      if (!ray.valid) continue;
+      const float offset =
+          truncation * (4.0f * static_cast<float>((i * 2654435761u) % 1000) / 1000.0f - 2.0f);
+      const float d = distance[i] > 0.0f && std::isfinite(distance[i]) ? distance[i] : 0.5f;
+      const Eigen::Vector3f p = ray.origin + (d + offset) * ray.direction;
+      px.push_back(p.x());
+      py.push_back(p.y());
+      pz.push_back(p.z());
+    }
+  const std::size_t batches = px.size() / fusion_detail::kLanes;
+  fusion_detail::VoxelUpdateParams update;
+  update.ray_distance = distance.data();
+  update.width = static_cast<float>(model.width());
+  update.u_last = static_cast<float>(model.width() - 1);
+  update.v_last = static_cast<float>(model.height() - 1);
+  update.truncation = truncation;
+  update.inv_truncation = 1.0f / truncation;
+  update.max_weight = TsdfOptions{}.max_weight;
+  std::vector<float> tsdf(TsdfVolume::kBlockVoxels, std::nanf("")),
+      weight(TsdfVolume::kBlockVoxels, 0.0f);
+  std::uint64_t updated = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    for (std::size_t b = 0; b < batches; ++b) {
+      const std::size_t k = b * fusion_detail::kLanes;
+      const std::size_t slot = (b * fusion_detail::kLanes) % TsdfVolume::kBlockVoxels;
+      fusion_detail::Projection projection;
+      fusion_detail::ProjectRefractive(isa, params, &px[k], &py[k], &pz[k], &projection);
+      updated += static_cast<std::uint64_t>(std::popcount(fusion_detail::UpdateVoxels(
+          isa, update, projection, tsdf.data() + slot, weight.data() + slot)));
+    }
+  }
+  const double ns =
+      std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() /
+      static_cast<double>(state.iterations() * batches * fusion_detail::kLanes);
+  g_kernel_ns[isa] = ns;
+  state.counters["ns_per_voxel"] = ns;
+  state.counters["updated_fraction"] =
+      static_cast<double>(updated) /
+      static_cast<double>(state.iterations() * batches * fusion_detail::kLanes);
+  state.SetLabel(std::to_string(batches * fusion_detail::kLanes) + " voxels");
+}
+
 void RunOpen3dPeer() {
   const std::filesystem::path script =
       std::filesystem::path(AQUATOF_SOURCE_DIR) / "bench" / "open3d_peer.py";
@@ -411,6 +479,19 @@ int main(int argc, char** argv) {
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
   }
+  for (fusion_detail::Isa isa :
+       {fusion_detail::Isa::kSse2, fusion_detail::Isa::kAvx2, fusion_detail::Isa::kAvx512}) {
+    if (!fusion_detail::IsaSupported(isa)) {
+      std::printf("VoxelKernels/%s: not supported by this CPU, skipped\n",
+                  fusion_detail::IsaName(isa));
+      continue;
+    }
+    benchmark::RegisterBenchmark(
+        (std::string("VoxelKernels/") + fusion_detail::IsaName(isa)).c_str(),
+        [isa](benchmark::State& s) { BM_VoxelKernels(s, isa); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
   for (const auto& [name, scan] :
        {std::pair<const char*, Scan*>{"underwater_refractive", g_water.get()},
         std::pair<const char*, Scan*>{"in_air_pinhole", g_air.get()}}) {
@@ -434,6 +515,13 @@ int main(int argc, char** argv) {
       std::printf("; with Algorithm 1's factor tabulated %.3f ms (%.1f x exact)",
                   g_thesis_tabulated_ms, g_thesis_tabulated_ms / g_exact_ms);
     std::printf("\n");
+  }
+  if (const auto sse2 = g_kernel_ns.find(fusion_detail::Isa::kSse2); sse2 != g_kernel_ns.end()) {
+    std::printf("\nVoxel kernels (refractive projection + update, 1 thread), ns per voxel:");
+    for (const auto& [isa, ns] : g_kernel_ns)
+      std::printf(" %s %.2f (SSE2 / %s = %.2f)", fusion_detail::IsaName(isa), ns,
+                  fusion_detail::IsaName(isa), sse2->second / ns);
+    std::printf("; integration uses %s\n", fusion_detail::IsaName(fusion_detail::BestIsa()));
   }
   RunOpen3dPeer();
   if (!g_keep_scans) std::filesystem::remove_all(g_root);

@@ -7,3 +7,6 @@ target_link_libraries(aquatof_recon
   PRIVATE TBB::tbb nlohmann_json::nlohmann_json opencv_core opencv_imgproc)
 add_dependencies(aquatof_recon aquatof_git_revision)
 aquatof_target_warnings(aquatof_recon)
+# The projection kernels must give the same bits with every instruction set (projector_kernels.inc):
+# AVX-512 has fused multiply-adds, so contraction is switched off for them.
+set_source_files_properties(src/projectors.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

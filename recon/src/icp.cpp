@@ -108,8 +108,6 @@ struct Association {
   float min_cos_angle;
 };
 
-// One image row. The frame vertices are moved into the model camera and projected 8 at a time
-// (projectors.h: the model's projection in float, vectorised); the rest is per vertex.
 // Sum of x[i] y[i] over i < n in double: four interleaved partial sums (vectorised), added in a
 // fixed order, then the tail; the result depends on the data only.
 double Dot(const double* x, const double* y, int n) {
@@ -122,7 +120,7 @@ double Dot(const double* x, const double* y, int n) {
   return sum;
 }
 
-// One image row. The frame vertices are moved into the model camera and projected 8 at a time
+// One image row. The frame vertices are moved into the model camera and projected 32 at a time
 // (projectors.h: the model's projection in float, vectorised); association is per vertex. The
 // inliers' Jacobian rows, residuals and lever arms (float, as computed) are kept as columns in
 // double and summed afterwards (Dot: exact products, double sums), which keeps the 6 x 6 system
@@ -157,7 +155,7 @@ RowSums AccumulateRow(const Association& a, const Projector& projector, int v) {
       const Eigen::Vector3f q = r * vertex + t;
       px[k] = q.x(), py[k] = q.y(), pz[k] = q.z();
     }
-    fusion_detail::Projection8 projection;
+    fusion_detail::Projection projection;
     projector.Project(px, py, pz, &projection);
     for (int k = 0; k < lanes; ++k) {
       if (!usable[k] || !projection.ok[k]) continue;

@@ -1,11 +1,12 @@
-// The projection kernels of projectors.cpp, written once against an 8-lane float vector type V
-// (Load, Store, Set, Sqrt, Min, comparisons, And, Or, Not, Select, the arithmetic operators, and
-// for the table an index type I with Truncate, ToFloat and Gather) and compiled
-// twice: with SSE2 (two 4-lane halves) and, in a region compiled for AVX2, with one 8-lane
-// register. Every operation is an IEEE-754 basic operation in the same order in both (no fused
-// multiply-add: AVX2 is enabled without FMA, so nothing is contracted), so the two give the same
-// bits. Included by projectors.cpp only, inside a namespace that defines V with the vector-vector
-// operators; the vector-scalar ones (a scalar broadcast with Set) are defined here, once.
+// The projection kernels of projectors.cpp, written once against a kLanes-lane float vector type
+// V (Load, Store, Set, Sqrt, Min, comparisons, And, Or, Not, Select, the arithmetic operators,
+// and for the table an index type I with Truncate, ToFloat and Gather: projector_wide.inc) and
+// compiled three times: for SSE2 (eight 4-lane registers), and in regions compiled for AVX2 (four
+// 8-lane registers) and AVX-512 (two 16-lane registers). Every operation is an IEEE-754 basic
+// operation in the same order in all three (no fused multiply-add: projectors.cpp is compiled
+// with -ffp-contract=off, recon/CMakeLists.txt), so they give the same bits. Included by
+// projectors.cpp only, inside a namespace that defines V; the vector-scalar operators (a scalar
+// broadcast with Set) are defined here, once.
 
 inline V operator+(V a, float s) {
   return a + Set(s);
@@ -47,7 +48,7 @@ inline bool InImage(const PinholeParams& k, float pu, float pv) {
 }
 
 void Pinhole(const PinholeParams& k, const float* px, const float* py, const float* pz,
-             Projection8* out) {
+             Projection* out) {
   const V x = Load(px), y = Load(py), z = Load(pz);
   const V inv_z = 1.0f / z;
   PixelOf(k, x * inv_z, y * inv_z, out->u, out->v);
@@ -58,7 +59,7 @@ void Pinhole(const PinholeParams& k, const float* px, const float* py, const flo
 // RefractiveModel::Project step by step (divisions shared where the double path divides twice by
 // the same value).
 void Refractive(const RefractiveParams& m, const float* px, const float* py, const float* pz,
-                Projection8* out) {
+                Projection* out) {
   // The port frame: q = camera_from_port^T p.
   V qx = Load(px), qy = Load(py), qz = Load(pz);
   if (m.tilted) {
@@ -148,4 +149,33 @@ void Refractive(const RefractiveParams& m, const float* px, const float* py, con
     if (good && m.half_window_h > 0.0f && std::abs(lateral_y[k]) > m.half_window_h) good = false;
     out->ok[k] = good;
   }
+}
+
+// TsdfVolume::Integrate's update of kLanes voxels (tsdf.cpp) from their projection: the nearest
+// pixel's measured ray distance, the truncated signed distance, the running mean and the capped
+// weight, on the lanes where the voxel is in view, the pixel valid, and the voxel not more than
+// the truncation distance behind the measurement. Returns those lanes as bits.
+std::uint64_t Update(const VoxelUpdateParams& p, const Projection& projection, float* tsdf,
+                     float* weight) {
+  float in_view[kLanes];
+  for (int k = 0; k < kLanes; ++k) in_view[k] = projection.ok[k] ? 1.0f : 0.0f;
+  const V ok = Gt(Load(in_view), Set(0.0f));
+  // Nearest pixel: u + 0.5 >= 0 where in view, so truncation is floor; the row-major index is
+  // exact in float (< 2^24). Lanes out of view read pixel 0 and are not updated.
+  const V iu = Min(ToFloat(Truncate(Load(projection.u) + 0.5f)), Set(p.u_last));
+  const V iv = Min(ToFloat(Truncate(Load(projection.v) + 0.5f)), Set(p.v_last));
+  const V measured = Gather(p.ray_distance, Truncate(Select(ok, iv * p.width + iu, Set(0.0f))));
+  const V sdf = measured - Load(projection.distance);
+  const V valid = And(Gt(measured, Set(0.0f)), Lt(measured, Set(p.infinity)));
+  const V update = And(And(ok, valid), Not(Lt(sdf, Set(-p.truncation))));
+  const V t = Min(sdf * p.inv_truncation, Set(1.0f));
+  const V mean = Load(tsdf), w = Load(weight);
+  const V w1 = w + 1.0f;
+  Store(tsdf, Select(update, Select(Gt(w, Set(0.0f)), mean + (t - mean) / w1, t), mean));
+  Store(weight, Select(update, Min(w1, Set(p.max_weight)), w));
+  float updated[kLanes];
+  Store(updated, Select(update, Set(1.0f), Set(0.0f)));
+  std::uint64_t bits = 0;
+  for (int k = 0; k < kLanes; ++k) bits |= static_cast<std::uint64_t>(updated[k] != 0.0f) << k;
+  return bits;
 }

@@ -1,5 +1,5 @@
-// The projection kernels of projectors.h: projector_kernels.inc compiled for SSE2 and for AVX2,
-// chosen once by what the CPU has. Both give the same bits (see the .inc).
+// The projection kernels of projectors.h: projector_kernels.inc compiled for SSE2, AVX2 and
+// AVX-512, the widest the CPU has chosen once. All give the same bits (see the .inc).
 #include "projectors.h"
 
 #include <immintrin.h>
@@ -14,204 +14,334 @@ namespace {
 
 namespace sse2 {
 
-// 8 lanes as two SSE registers.
-struct V {
-  __m128 lo, hi;
-};
-inline V Load(const float* p) {
-  return {_mm_loadu_ps(p), _mm_loadu_ps(p + 4)};
+// 32 lanes as eight SSE registers: more live values than SSE's 16 registers hold, so this
+// fallback (for CPUs without AVX2) spills; it is there to be correct everywhere.
+using R = __m128;
+using RI = __m128i;
+constexpr int kRegisters = 8;
+inline R NLoad(const float* p) {
+  return _mm_loadu_ps(p);
 }
-inline void Store(float* p, V x) {
-  _mm_storeu_ps(p, x.lo);
-  _mm_storeu_ps(p + 4, x.hi);
+inline void NStore(float* p, R x) {
+  _mm_storeu_ps(p, x);
 }
-inline V Set(float s) {
-  return {_mm_set1_ps(s), _mm_set1_ps(s)};
+inline R NSet(float s) {
+  return _mm_set1_ps(s);
 }
-inline V operator+(V a, V b) {
-  return {_mm_add_ps(a.lo, b.lo), _mm_add_ps(a.hi, b.hi)};
+inline R NAdd(R a, R b) {
+  return _mm_add_ps(a, b);
 }
-inline V operator-(V a, V b) {
-  return {_mm_sub_ps(a.lo, b.lo), _mm_sub_ps(a.hi, b.hi)};
+inline R NSub(R a, R b) {
+  return _mm_sub_ps(a, b);
 }
-inline V operator*(V a, V b) {
-  return {_mm_mul_ps(a.lo, b.lo), _mm_mul_ps(a.hi, b.hi)};
+inline R NMul(R a, R b) {
+  return _mm_mul_ps(a, b);
 }
-inline V operator/(V a, V b) {
-  return {_mm_div_ps(a.lo, b.lo), _mm_div_ps(a.hi, b.hi)};
+inline R NDiv(R a, R b) {
+  return _mm_div_ps(a, b);
 }
-inline V Sqrt(V a) {
-  return {_mm_sqrt_ps(a.lo), _mm_sqrt_ps(a.hi)};
+inline R NSqrt(R a) {
+  return _mm_sqrt_ps(a);
 }
-inline V Gt(V a, V b) {
-  return {_mm_cmpgt_ps(a.lo, b.lo), _mm_cmpgt_ps(a.hi, b.hi)};
+inline R NMin(R a, R b) {
+  return _mm_min_ps(a, b);
 }
-inline V Ge(V a, V b) {
-  return {_mm_cmpge_ps(a.lo, b.lo), _mm_cmpge_ps(a.hi, b.hi)};
+inline R NGt(R a, R b) {
+  return _mm_cmpgt_ps(a, b);
 }
-inline V Lt(V a, V b) {
-  return {_mm_cmplt_ps(a.lo, b.lo), _mm_cmplt_ps(a.hi, b.hi)};
+inline R NGe(R a, R b) {
+  return _mm_cmpge_ps(a, b);
 }
-// mask ? a : b, mask lanes all ones or all zeros.
-inline V Select(V mask, V a, V b) {
-  return {_mm_or_ps(_mm_and_ps(mask.lo, a.lo), _mm_andnot_ps(mask.lo, b.lo)),
-          _mm_or_ps(_mm_and_ps(mask.hi, a.hi), _mm_andnot_ps(mask.hi, b.hi))};
+inline R NLt(R a, R b) {
+  return _mm_cmplt_ps(a, b);
 }
-
-inline V Le(V a, V b) {
-  return {_mm_cmple_ps(a.lo, b.lo), _mm_cmple_ps(a.hi, b.hi)};
+inline R NLe(R a, R b) {
+  return _mm_cmple_ps(a, b);
 }
-inline V Min(V a, V b) {
-  return {_mm_min_ps(a.lo, b.lo), _mm_min_ps(a.hi, b.hi)};
+inline R NAnd(R a, R b) {
+  return _mm_and_ps(a, b);
 }
-inline V And(V a, V b) {
-  return {_mm_and_ps(a.lo, b.lo), _mm_and_ps(a.hi, b.hi)};
+inline R NOr(R a, R b) {
+  return _mm_or_ps(a, b);
 }
-inline V Or(V a, V b) {
-  return {_mm_or_ps(a.lo, b.lo), _mm_or_ps(a.hi, b.hi)};
+inline R NNot(R a) {
+  return _mm_xor_ps(a, _mm_castsi128_ps(_mm_set1_epi32(-1)));
 }
-inline V Not(V a) {
-  const __m128 ones = _mm_castsi128_ps(_mm_set1_epi32(-1));
-  return {_mm_xor_ps(a.lo, ones), _mm_xor_ps(a.hi, ones)};
+inline R NSelect(R mask, R a, R b) {
+  return _mm_or_ps(_mm_and_ps(mask, a), _mm_andnot_ps(mask, b));
 }
-// Table indices (int32 lanes).
-struct I {
-  __m128i lo, hi;
-};
-inline I Truncate(V a) {
-  return {_mm_cvttps_epi32(a.lo), _mm_cvttps_epi32(a.hi)};
+inline RI NTruncate(R a) {
+  return _mm_cvttps_epi32(a);
 }
-inline V ToFloat(I a) {
-  return {_mm_cvtepi32_ps(a.lo), _mm_cvtepi32_ps(a.hi)};
+inline R NToFloat(RI a) {
+  return _mm_cvtepi32_ps(a);
 }
-inline V Gather(const float* table, I index) {
-  alignas(16) int k[8];
-  _mm_store_si128(reinterpret_cast<__m128i*>(k), index.lo);
-  _mm_store_si128(reinterpret_cast<__m128i*>(k + 4), index.hi);
-  return {_mm_setr_ps(table[k[0]], table[k[1]], table[k[2]], table[k[3]]),
-          _mm_setr_ps(table[k[4]], table[k[5]], table[k[6]], table[k[7]])};
+inline R NGather(const float* table, RI index) {
+  alignas(16) int k[4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(k), index);
+  return _mm_setr_ps(table[k[0]], table[k[1]], table[k[2]], table[k[3]]);
 }
 
+#include "projector_wide.inc"  // V and I, from the native operations above
+// The kernels, on V and I.
 #include "projector_kernels.inc"
 
 }  // namespace sse2
 
 #if defined(__GNUC__) && defined(__x86_64__)
-#define AQUATOF_PROJECTORS_AVX2 1
+#define AQUATOF_PROJECTORS_X86 1
 #pragma GCC push_options
 #pragma GCC target("avx2")
 namespace avx2 {
 
-// 8 lanes in one AVX register. AVX2 without FMA: no multiply-add is contracted.
-struct V {
-  __m256 v;
-};
-inline V Load(const float* p) {
-  return {_mm256_loadu_ps(p)};
+// 32 lanes as four AVX registers.
+using R = __m256;
+using RI = __m256i;
+constexpr int kRegisters = 4;
+inline R NLoad(const float* p) {
+  return _mm256_loadu_ps(p);
 }
-inline void Store(float* p, V x) {
-  _mm256_storeu_ps(p, x.v);
+inline void NStore(float* p, R x) {
+  _mm256_storeu_ps(p, x);
 }
-inline V Set(float s) {
-  return {_mm256_set1_ps(s)};
+inline R NSet(float s) {
+  return _mm256_set1_ps(s);
 }
-inline V operator+(V a, V b) {
-  return {_mm256_add_ps(a.v, b.v)};
+inline R NAdd(R a, R b) {
+  return _mm256_add_ps(a, b);
 }
-inline V operator-(V a, V b) {
-  return {_mm256_sub_ps(a.v, b.v)};
+inline R NSub(R a, R b) {
+  return _mm256_sub_ps(a, b);
 }
-inline V operator*(V a, V b) {
-  return {_mm256_mul_ps(a.v, b.v)};
+inline R NMul(R a, R b) {
+  return _mm256_mul_ps(a, b);
 }
-inline V operator/(V a, V b) {
-  return {_mm256_div_ps(a.v, b.v)};
+inline R NDiv(R a, R b) {
+  return _mm256_div_ps(a, b);
 }
-inline V Sqrt(V a) {
-  return {_mm256_sqrt_ps(a.v)};
+inline R NSqrt(R a) {
+  return _mm256_sqrt_ps(a);
 }
-inline V Gt(V a, V b) {
-  return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)};
+inline R NMin(R a, R b) {
+  return _mm256_min_ps(a, b);
 }
-inline V Ge(V a, V b) {
-  return {_mm256_cmp_ps(a.v, b.v, _CMP_GE_OQ)};
+inline R NGt(R a, R b) {
+  return _mm256_cmp_ps(a, b, _CMP_GT_OQ);
 }
-inline V Lt(V a, V b) {
-  return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OQ)};
+inline R NGe(R a, R b) {
+  return _mm256_cmp_ps(a, b, _CMP_GE_OQ);
 }
-inline V Select(V mask, V a, V b) {
-  return {_mm256_blendv_ps(b.v, a.v, mask.v)};
+inline R NLt(R a, R b) {
+  return _mm256_cmp_ps(a, b, _CMP_LT_OQ);
 }
-
-inline V Le(V a, V b) {
-  return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)};
+inline R NLe(R a, R b) {
+  return _mm256_cmp_ps(a, b, _CMP_LE_OQ);
 }
-inline V Min(V a, V b) {
-  return {_mm256_min_ps(a.v, b.v)};
+inline R NAnd(R a, R b) {
+  return _mm256_and_ps(a, b);
 }
-inline V And(V a, V b) {
-  return {_mm256_and_ps(a.v, b.v)};
+inline R NOr(R a, R b) {
+  return _mm256_or_ps(a, b);
 }
-inline V Or(V a, V b) {
-  return {_mm256_or_ps(a.v, b.v)};
+inline R NNot(R a) {
+  return _mm256_xor_ps(a, _mm256_castsi256_ps(_mm256_set1_epi32(-1)));
 }
-inline V Not(V a) {
-  return {_mm256_xor_ps(a.v, _mm256_castsi256_ps(_mm256_set1_epi32(-1)))};
+inline R NSelect(R mask, R a, R b) {
+  return _mm256_blendv_ps(b, a, mask);
 }
-struct I {
-  __m256i v;
-};
-inline I Truncate(V a) {
-  return {_mm256_cvttps_epi32(a.v)};
+inline RI NTruncate(R a) {
+  return _mm256_cvttps_epi32(a);
 }
-inline V ToFloat(I a) {
-  return {_mm256_cvtepi32_ps(a.v)};
+inline R NToFloat(RI a) {
+  return _mm256_cvtepi32_ps(a);
 }
-inline V Gather(const float* table, I index) {
-  return {_mm256_i32gather_ps(table, index.v, 4)};
+inline R NGather(const float* table, RI index) {
+  return _mm256_i32gather_ps(table, index, 4);
 }
 
+#include "projector_wide.inc"  // V and I, from the native operations above
+// The kernels, on V and I.
 #include "projector_kernels.inc"
 
 }  // namespace avx2
 #pragma GCC pop_options
-#endif
 
-bool UseAvx2() {
-#ifdef AQUATOF_PROJECTORS_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  return avx2;
-#else
-  return false;
-#endif
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512dq")
+namespace avx512 {
+
+// 32 lanes as two AVX-512 registers; masks are kept as vectors (all-ones lanes) so that the
+// kernels read as for the other ISAs.
+using R = __m512;
+using RI = __m512i;
+constexpr int kRegisters = 2;
+// GCC 12's plain forms of sqrt, min, the conversions and the gather start from an undefined
+// register and trip -Wuninitialized (GCC bug 105593); the zero-masked forms with every lane
+// enabled compute the same and do not.
+constexpr __mmask16 kAll = 0xffff;
+inline R NLoad(const float* p) {
+  return _mm512_loadu_ps(p);
 }
+inline void NStore(float* p, R x) {
+  _mm512_storeu_ps(p, x);
+}
+inline R NSet(float s) {
+  return _mm512_set1_ps(s);
+}
+inline R NAdd(R a, R b) {
+  return _mm512_add_ps(a, b);
+}
+inline R NSub(R a, R b) {
+  return _mm512_sub_ps(a, b);
+}
+inline R NMul(R a, R b) {
+  return _mm512_mul_ps(a, b);
+}
+inline R NDiv(R a, R b) {
+  return _mm512_div_ps(a, b);
+}
+inline R NSqrt(R a) {
+  return _mm512_maskz_sqrt_ps(kAll, a);
+}
+inline R NMin(R a, R b) {
+  return _mm512_maskz_min_ps(kAll, a, b);
+}
+inline R MaskToVector(__mmask16 m) {
+  return _mm512_castsi512_ps(_mm512_movm_epi32(m));
+}
+inline R NGt(R a, R b) {
+  return MaskToVector(_mm512_cmp_ps_mask(a, b, _CMP_GT_OQ));
+}
+inline R NGe(R a, R b) {
+  return MaskToVector(_mm512_cmp_ps_mask(a, b, _CMP_GE_OQ));
+}
+inline R NLt(R a, R b) {
+  return MaskToVector(_mm512_cmp_ps_mask(a, b, _CMP_LT_OQ));
+}
+inline R NLe(R a, R b) {
+  return MaskToVector(_mm512_cmp_ps_mask(a, b, _CMP_LE_OQ));
+}
+inline R NAnd(R a, R b) {
+  return _mm512_and_ps(a, b);
+}
+inline R NOr(R a, R b) {
+  return _mm512_or_ps(a, b);
+}
+inline R NNot(R a) {
+  return _mm512_xor_ps(a, _mm512_castsi512_ps(_mm512_set1_epi32(-1)));
+}
+inline R NSelect(R mask, R a, R b) {
+  return _mm512_mask_blend_ps(_mm512_movepi32_mask(_mm512_castps_si512(mask)), b, a);
+}
+inline RI NTruncate(R a) {
+  return _mm512_maskz_cvttps_epi32(kAll, a);
+}
+inline R NToFloat(RI a) {
+  return _mm512_maskz_cvtepi32_ps(kAll, a);
+}
+inline R NGather(const float* table, RI index) {
+  return _mm512_mask_i32gather_ps(_mm512_setzero_ps(), kAll, index, table, 4);
+}
+
+#include "projector_wide.inc"  // V and I, from the native operations above
+// The kernels, on V and I.
+#include "projector_kernels.inc"
+
+}  // namespace avx512
+#pragma GCC pop_options
+#endif
 
 }  // namespace
 
-void ProjectPinhole8(const PinholeParams& k, const float* px, const float* py, const float* pz,
-                     Projection8* out) {
-#ifdef AQUATOF_PROJECTORS_AVX2
-  if (UseAvx2()) return avx2::Pinhole(k, px, py, pz, out);
+const char* IsaName(Isa isa) {
+  switch (isa) {
+    case Isa::kSse2:
+      return "sse2";
+    case Isa::kAvx2:
+      return "avx2";
+    case Isa::kAvx512:
+      return "avx512";
+  }
+  return "?";
+}
+
+bool IsaSupported(Isa isa) {
+  switch (isa) {
+    case Isa::kSse2:
+      return true;
+#ifdef AQUATOF_PROJECTORS_X86
+    case Isa::kAvx2:
+      return __builtin_cpu_supports("avx2");
+    case Isa::kAvx512:
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
 #endif
-  sse2::Pinhole(k, px, py, pz, out);
+    default:
+      return false;
+  }
 }
 
-void ProjectRefractive8(const RefractiveParams& m, const float* px, const float* py,
-                        const float* pz, Projection8* out) {
-#ifdef AQUATOF_PROJECTORS_AVX2
-  if (UseAvx2()) return avx2::Refractive(m, px, py, pz, out);
+Isa BestIsa() {
+  static const Isa best = IsaSupported(Isa::kAvx512) ? Isa::kAvx512
+                          : IsaSupported(Isa::kAvx2) ? Isa::kAvx2
+                                                     : Isa::kSse2;
+  return best;
+}
+
+void ProjectPinhole(Isa isa, const PinholeParams& k, const float* px, const float* py,
+                    const float* pz, Projection* out) {
+  switch (isa) {
+#ifdef AQUATOF_PROJECTORS_X86
+    case Isa::kAvx512:
+      return avx512::Pinhole(k, px, py, pz, out);
+    case Isa::kAvx2:
+      return avx2::Pinhole(k, px, py, pz, out);
 #endif
-  sse2::Refractive(m, px, py, pz, out);
+    default:
+      return sse2::Pinhole(k, px, py, pz, out);
+  }
 }
 
-void ProjectPinhole8Sse2(const PinholeParams& k, const float* px, const float* py, const float* pz,
-                         Projection8* out) {
-  sse2::Pinhole(k, px, py, pz, out);
+void ProjectRefractive(Isa isa, const RefractiveParams& m, const float* px, const float* py,
+                       const float* pz, Projection* out) {
+  switch (isa) {
+#ifdef AQUATOF_PROJECTORS_X86
+    case Isa::kAvx512:
+      return avx512::Refractive(m, px, py, pz, out);
+    case Isa::kAvx2:
+      return avx2::Refractive(m, px, py, pz, out);
+#endif
+    default:
+      return sse2::Refractive(m, px, py, pz, out);
+  }
 }
 
-void ProjectRefractive8Sse2(const RefractiveParams& m, const float* px, const float* py,
-                            const float* pz, Projection8* out) {
-  sse2::Refractive(m, px, py, pz, out);
+std::uint64_t UpdateVoxels(Isa isa, const VoxelUpdateParams& p, const Projection& projection,
+                           float* tsdf, float* weight) {
+  switch (isa) {
+#ifdef AQUATOF_PROJECTORS_X86
+    case Isa::kAvx512:
+      return avx512::Update(p, projection, tsdf, weight);
+    case Isa::kAvx2:
+      return avx2::Update(p, projection, tsdf, weight);
+#endif
+    default:
+      return sse2::Update(p, projection, tsdf, weight);
+  }
+}
+
+std::uint64_t UpdateVoxels(const VoxelUpdateParams& p, const Projection& projection, float* tsdf,
+                           float* weight) {
+  return UpdateVoxels(BestIsa(), p, projection, tsdf, weight);
+}
+
+void ProjectPinhole(const PinholeParams& k, const float* px, const float* py, const float* pz,
+                    Projection* out) {
+  ProjectPinhole(BestIsa(), k, px, py, pz, out);
+}
+
+void ProjectRefractive(const RefractiveParams& m, const float* px, const float* py, const float* pz,
+                       Projection* out) {
+  ProjectRefractive(BestIsa(), m, px, py, pz, out);
 }
 
 PinholeParams::PinholeParams(const Intrinsics& k)

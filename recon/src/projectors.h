@@ -1,11 +1,13 @@
 #pragma once
 // Batched float projection for fusion's inner loops (TSDF integration: every voxel of the
-// touched blocks; ICP: every frame vertex at every iteration): 8 camera-frame points at a time,
-// laid out so that the arithmetic vectorises. Internal to recon/.
+// touched blocks; ICP: every frame vertex at every iteration): 32 camera-frame points at a time,
+// laid out so that the arithmetic vectorises and independent registers (2 to 8 by instruction set)
+// hide each other's latency; and TSDF integration's voxel update on the same lanes. Internal to
+// recon/.
 //
 // Each projector evaluates its model's Project() (projective_model.h) in float, with exactly
-// rounded IEEE operations (no approximate square roots), vectorised with SSE2 or AVX2 (the same
-// bits: projector_kernels.inc):
+// rounded IEEE operations (no approximate square roots), vectorised with SSE2, AVX2 or AVX-512
+// (the same bits: projector_kernels.inc):
 //  - PinholeProjector: PinholeModel::Project (DistortNormalized, the same image bounds);
 //  - RefractiveProjector: RefractiveModel::Project: the same table over the housing's axial
 //    symmetry (in float), one Newton step of the air-angle equation in float (the double path
@@ -18,6 +20,8 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <type_traits>
 #include <vector>
 
@@ -29,10 +33,10 @@
 namespace aquatof {
 namespace fusion_detail {
 
-constexpr int kLanes = 8;
+constexpr int kLanes = 32;
 using Lane = Eigen::Array<float, kLanes, 1>;
 
-struct Projection8 {
+struct Projection {
   float u[kLanes], v[kLanes], distance[kLanes];
   bool ok[kLanes];
 };
@@ -56,22 +60,43 @@ struct RefractiveParams {
   const float* sine = nullptr;
 };
 
-// The kernels (projectors.cpp): SSE2, or AVX2 where the CPU has it, with the same bits.
-void ProjectPinhole8(const PinholeParams& k, const float* px, const float* py, const float* pz,
-                     Projection8* out);
-void ProjectRefractive8(const RefractiveParams& m, const float* px, const float* py,
-                        const float* pz, Projection8* out);
-// The SSE2 kernels whatever the CPU has (for tests: the dispatching ones must equal them).
-void ProjectPinhole8Sse2(const PinholeParams& k, const float* px, const float* py, const float* pz,
-                         Projection8* out);
-void ProjectRefractive8Sse2(const RefractiveParams& m, const float* px, const float* py,
-                            const float* pz, Projection8* out);
+// The instruction sets the kernels are compiled for. All give the same bits.
+enum class Isa { kSse2, kAvx2, kAvx512 };
+const char* IsaName(Isa isa);
+bool IsaSupported(Isa isa);  // by this CPU (and compiler)
+Isa BestIsa();               // the widest supported: what ProjectPinhole/ProjectRefractive use
+
+// The kernels (projectors.cpp), kLanes points each, with the best ISA.
+void ProjectPinhole(const PinholeParams& k, const float* px, const float* py, const float* pz,
+                    Projection* out);
+void ProjectRefractive(const RefractiveParams& m, const float* px, const float* py, const float* pz,
+                       Projection* out);
+// The same with a chosen supported ISA (for tests and benchmarks: all must give the same bits).
+void ProjectPinhole(Isa isa, const PinholeParams& k, const float* px, const float* py,
+                    const float* pz, Projection* out);
+void ProjectRefractive(Isa isa, const RefractiveParams& m, const float* px, const float* py,
+                       const float* pz, Projection* out);
+
+// TsdfVolume::Integrate's voxel update (tsdf.cpp), for kLanes consecutive voxels of a block.
+struct VoxelUpdateParams {
+  const float* ray_distance = nullptr;      // the frame's, row-major
+  float width = 0, u_last = 0, v_last = 0;  // image width, width - 1, height - 1
+  float truncation = 0, inv_truncation = 0, max_weight = 0;
+  float infinity = std::numeric_limits<float>::infinity();
+};
+// Updates tsdf[k], weight[k] for the lanes k where the projection is in view, its nearest pixel's
+// distance d valid (0 < d < inf) and the voxel's sdf = d - distance >= -truncation: the mean with
+// min(1, sdf / truncation) and the weight + 1, capped. Returns those lanes' bits.
+std::uint64_t UpdateVoxels(const VoxelUpdateParams& p, const Projection& projection, float* tsdf,
+                           float* weight);
+std::uint64_t UpdateVoxels(Isa isa, const VoxelUpdateParams& p, const Projection& projection,
+                           float* tsdf, float* weight);
 
 class PinholeProjector {
  public:
   explicit PinholeProjector(const Intrinsics& k) : params_(k) {}
-  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection8* out) const {
-    ProjectPinhole8(params_, px.data(), py.data(), pz.data(), out);
+  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection* out) const {
+    ProjectPinhole(params_, px.data(), py.data(), pz.data(), out);
   }
 
  private:
@@ -81,8 +106,8 @@ class PinholeProjector {
 class RefractiveProjector {
  public:
   explicit RefractiveProjector(const RefractiveModel& model) : params_(model) {}
-  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection8* out) const {
-    ProjectRefractive8(params_, px.data(), py.data(), pz.data(), out);
+  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection* out) const {
+    ProjectRefractive(params_, px.data(), py.data(), pz.data(), out);
   }
 
  private:
@@ -92,7 +117,7 @@ class RefractiveProjector {
 class ModelProjector {
  public:
   explicit ModelProjector(const ProjectiveModel& model) : model_(&model) {}
-  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection8* out) const {
+  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection* out) const {
     for (int k = 0; k < kLanes; ++k)
       out->ok[k] = model_->Project(Eigen::Vector3f(px[k], py[k], pz[k]), &out->u[k], &out->v[k],
                                    &out->distance[k]);
@@ -112,7 +137,7 @@ class LevelProjector {
         scale_(static_cast<float>(1 << level.level())),
         u_end_(static_cast<float>(level.width()) - 0.5f),
         v_end_(static_cast<float>(level.height()) - 0.5f) {}
-  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection8* out) const {
+  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection* out) const {
     base_.Project(px, py, pz, out);
     for (int k = 0; k < kLanes; ++k) {
       const float lu = (out->u[k] + 0.5f) / scale_ - 0.5f, lv = (out->v[k] + 0.5f) / scale_ - 0.5f;

@@ -122,16 +122,36 @@ void MarkSegmentBlocks(const Eigen::Vector3f& a, const Eigen::Vector3f& b, int n
   }
 }
 
-// Integrate projects every voxel of the touched blocks, ~10^6 per frame, a row of 8 at a time
-// (projectors.h: the model's projection in float, vectorised for the pinhole and the refractive
-// model; tsdf_test and refractive_projector_test compare them with the models' Project()).
-static_assert(TsdfVolume::kBlockSide == fusion_detail::kLanes);
+// Integrate projects and updates every voxel of the touched blocks, ~10^6 per frame, four rows of
+// 8 at a time (projectors.h: the model's projection in float, vectorised for the pinhole and the
+// refractive model, and the voxel update; tsdf_test and refractive_fusion_test compare them with
+// the models' Project()).
+constexpr int kRowsPerBatch = fusion_detail::kLanes / TsdfVolume::kBlockSide;
+static_assert(kRowsPerBatch * TsdfVolume::kBlockSide == fusion_detail::kLanes &&
+              TsdfVolume::kBlockSide % kRowsPerBatch == 0);
+// Projects rows y0 .. y0 + kRowsPerBatch - 1 of slice z of a block whose first voxel centre is at
+// first; the columns of step are the steps of +1 voxel in x, y and z. Voxel (x, y, z) is at
+// (first + y step_y + z step_z) + x step_x, whatever the batching.
 template <typename Projector>
-void ProjectRow(const Projector& projector, const Eigen::Vector3f& first, const Eigen::Vector3f& dx,
-                fusion_detail::Projection8* out) {
+void ProjectRows(const Projector& projector, const Eigen::Vector3f& first,
+                 const Eigen::Matrix3f& step, int y0, int z, fusion_detail::Projection* out) {
+  using fusion_detail::kLanes;
   using fusion_detail::Lane;
-  const Lane i = Lane::LinSpaced(0.0f, static_cast<float>(TsdfVolume::kBlockSide - 1));
-  projector.Project(first.x() + i * dx.x(), first.y() + i * dx.y(), first.z() + i * dx.z(), out);
+  static const Lane x = [] {
+    Lane i;
+    for (int k = 0; k < kLanes; ++k) i[k] = static_cast<float>(k % TsdfVolume::kBlockSide);
+    return i;
+  }();
+  Lane ox, oy, oz;
+  for (int r = 0; r < kRowsPerBatch; ++r) {
+    const Eigen::Vector3f row =
+        first + static_cast<float>(y0 + r) * step.col(1) + static_cast<float>(z) * step.col(2);
+    ox.segment<TsdfVolume::kBlockSide>(r * TsdfVolume::kBlockSide).setConstant(row.x());
+    oy.segment<TsdfVolume::kBlockSide>(r * TsdfVolume::kBlockSide).setConstant(row.y());
+    oz.segment<TsdfVolume::kBlockSide>(r * TsdfVolume::kBlockSide).setConstant(row.z());
+  }
+  const Eigen::Vector3f dx = step.col(0);
+  projector.Project(ox + x * dx.x(), oy + x * dx.y(), oz + x * dx.z(), out);
 }
 
 }  // namespace
@@ -364,8 +384,14 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
   // Columns: the camera-frame step of +1 voxel in world x, y, z.
   const Eigen::Matrix3f step =
       (camera_from_world.rotation.toRotationMatrix() * voxel_size_m_).cast<float>();
-  const float inv_truncation = 1.0f / truncation;
-  const float max_weight = options_.max_weight;
+  fusion_detail::VoxelUpdateParams voxel_update;
+  voxel_update.ray_distance = ray_distance.data();
+  voxel_update.width = static_cast<float>(width);
+  voxel_update.u_last = static_cast<float>(width - 1);
+  voxel_update.v_last = static_cast<float>(height - 1);
+  voxel_update.truncation = truncation;
+  voxel_update.inv_truncation = 1.0f / truncation;
+  voxel_update.max_weight = options_.max_weight;
   const auto integrate = [&](const auto& project) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, touched.size()), [&](const auto& range) {
       for (std::size_t k = range.begin(); k < range.end(); ++k) {
@@ -379,31 +405,14 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
         const Eigen::Vector3f first_centre_c = (camera_from_world * first_centre_w).cast<float>();
         Block& block = *blocks_[index];
         for (int z = 0; z < kSide; ++z)
-          for (int y = 0; y < kSide; ++y) {
-            std::uint64_t observed = 0;
-            const Eigen::Vector3f row = first_centre_c + static_cast<float>(y) * step.col(1) +
-                                        static_cast<float>(z) * step.col(2);
-            const int first = (z * kSide + y) * kSide;
-            fusion_detail::Projection8 projection;
-            ProjectRow(project, row, step.col(0), &projection);
-            for (int x = 0; x < kSide; ++x) {
-              if (!projection.ok[x]) continue;
-              const float pu = projection.u[x], pv = projection.v[x];
-              const float voxel_distance = projection.distance[x];
-              const int iu = std::min(static_cast<int>(pu + 0.5f), width - 1);  // nearest pixel
-              const int iv = std::min(static_cast<int>(pv + 0.5f), height - 1);
-              const float measured = ray_distance[static_cast<std::size_t>(iv) * width + iu];
-              if (!(measured > 0.0f && measured < kInf)) continue;
-              const float sdf = measured - voxel_distance;
-              if (sdf < -truncation) continue;
-              const float tsdf = std::min(1.0f, sdf * inv_truncation);
-              float& mean = block.tsdf[first + x];
-              float& weight = block.weight[first + x];
-              mean = weight > 0.0f ? mean + (tsdf - mean) / (weight + 1.0f) : tsdf;
-              weight = std::min(weight + 1.0f, max_weight);
-              observed |= std::uint64_t{1} << x;
-            }
-            block.observed[z] |= observed << (8 * y);
+          for (int y0 = 0; y0 < kSide; y0 += kRowsPerBatch) {
+            const int first = (z * kSide + y0) * kSide;
+            fusion_detail::Projection projection;
+            ProjectRows(project, first_centre_c, step, y0, z, &projection);
+            const std::uint64_t observed = fusion_detail::UpdateVoxels(
+                voxel_update, projection, block.tsdf + first, block.weight + first);
+            // The batch's rows are consecutive: bit x of observed is voxel (x mod 8, y0 + x / 8).
+            block.observed[z] |= observed << (8 * y0);
           }
       }
     });

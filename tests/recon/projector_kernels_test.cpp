@@ -1,8 +1,14 @@
-// Fusion's projection kernels (recon/src/projectors.h, internal to recon/): the dispatching
-// kernels (AVX2 where the CPU has it) against the SSE2 ones, bit for bit.
+// Fusion's projection kernels (recon/src/projectors.h, internal to recon/): every instruction set
+// this CPU supports (AVX2, AVX-512) against SSE2, bit for bit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <bit>
+#include <cmath>
 #include <cstring>
+#include <iostream>
+#include <limits>
+#include <vector>
 
 #include "../../recon/src/projectors.h"
 #include "aquatof/core/rng.h"
@@ -10,10 +16,12 @@
 namespace aquatof {
 namespace {
 
-using fusion_detail::Projection8;
+using fusion_detail::Isa;
+using fusion_detail::kLanes;
+using fusion_detail::Projection;
 
-bool SameBits(const Projection8& a, const Projection8& b) {
-  for (int k = 0; k < fusion_detail::kLanes; ++k)
+bool SameBits(const Projection& a, const Projection& b) {
+  for (int k = 0; k < kLanes; ++k)
     if (a.ok[k] != b.ok[k] || std::memcmp(&a.u[k], &b.u[k], sizeof(float)) != 0 ||
         std::memcmp(&a.v[k], &b.v[k], sizeof(float)) != 0 ||
         std::memcmp(&a.distance[k], &b.distance[k], sizeof(float)) != 0)
@@ -22,10 +30,19 @@ bool SameBits(const Projection8& a, const Projection8& b) {
 }
 
 // Oracle: the kernels' construction (projector_kernels.inc): the same IEEE-754 operations in the
-// same order for both instruction sets, no contraction, so the same bits for every point:
-// random points in front of the camera and around it (behind, inside the housing, out of view,
-// on the axis). On a CPU without AVX2 both sides are the SSE2 kernel and this holds trivially.
-TEST(ProjectorKernels, Avx2AndSse2GiveTheSameBits) {
+// same order for all instruction sets, no contraction, so the same bits for every point: random
+// points in front of the camera and around it (behind, inside the housing, out of view, on the
+// axis). An ISA the CPU lacks is skipped (and said so); the dispatching kernel (the widest ISA)
+// is compared too.
+TEST(ProjectorKernels, EveryInstructionSetGivesTheSameBitsAsSse2) {
+  std::vector<Isa> isas;
+  for (Isa isa : {Isa::kAvx2, Isa::kAvx512}) {
+    if (fusion_detail::IsaSupported(isa))
+      isas.push_back(isa);
+    else
+      std::cout << fusion_detail::IsaName(isa) << " is not supported here: not compared\n";
+  }
+  EXPECT_TRUE(fusion_detail::IsaSupported(fusion_detail::BestIsa()));
   FlatPort::Options o;
   o.tilt_rad = Eigen::Vector2d(0.04, -0.03);
   o.port.n_phase = 1.4831;
@@ -44,28 +61,113 @@ TEST(ProjectorKernels, Avx2AndSse2GiveTheSameBits) {
   for (const RefractiveCamera* camera : {&tilted, &straight}) {
     const RefractiveModel model(*camera);
     const fusion_detail::RefractiveParams refractive(model);
-    for (int batch = 0; batch < 20000; ++batch) {
-      float px[8], py[8], pz[8];
-      for (int i = 0; i < 8; ++i) {
-        const std::uint64_t n = static_cast<std::uint64_t>(batch) * 24 + 3 * i;
+    for (int batch = 0; batch < 10000; ++batch) {
+      float px[kLanes], py[kLanes], pz[kLanes];
+      for (int i = 0; i < kLanes; ++i) {
+        const std::uint64_t n = static_cast<std::uint64_t>(batch) * 3 * kLanes + 3 * i;
         px[i] = static_cast<float>(1.6 * rng.Uniform(n) - 0.8);
         py[i] = static_cast<float>(1.4 * rng.Uniform(n + 1) - 0.7);
         pz[i] = static_cast<float>(2.2 * rng.Uniform(n + 2) - 0.2);
       }
       if (batch % 100 == 0) px[0] = py[0] = 0.0f;  // on the axis
-      Projection8 a, b;
-      fusion_detail::ProjectRefractive8(refractive, px, py, pz, &a);
-      fusion_detail::ProjectRefractive8Sse2(refractive, px, py, pz, &b);
-      ASSERT_TRUE(SameBits(a, b)) << "refractive, batch " << batch;
-      fusion_detail::ProjectPinhole8(pinhole, px, py, pz, &a);
-      fusion_detail::ProjectPinhole8Sse2(pinhole, px, py, pz, &b);
-      ASSERT_TRUE(SameBits(a, b)) << "pinhole, batch " << batch;
-      for (int i = 0; i < 8; ++i) ok += a.ok[i];
-      lanes += 8;
+      Projection sse2_refractive, sse2_pinhole, a;
+      fusion_detail::ProjectRefractive(Isa::kSse2, refractive, px, py, pz, &sse2_refractive);
+      fusion_detail::ProjectPinhole(Isa::kSse2, pinhole, px, py, pz, &sse2_pinhole);
+      for (Isa isa : isas) {
+        fusion_detail::ProjectRefractive(isa, refractive, px, py, pz, &a);
+        ASSERT_TRUE(SameBits(a, sse2_refractive))
+            << fusion_detail::IsaName(isa) << " refractive, batch " << batch;
+        fusion_detail::ProjectPinhole(isa, pinhole, px, py, pz, &a);
+        ASSERT_TRUE(SameBits(a, sse2_pinhole))
+            << fusion_detail::IsaName(isa) << " pinhole, batch " << batch;
+      }
+      fusion_detail::ProjectRefractive(refractive, px, py, pz, &a);
+      ASSERT_TRUE(SameBits(a, sse2_refractive)) << "dispatching refractive, batch " << batch;
+      for (int i = 0; i < kLanes; ++i) ok += sse2_refractive.ok[i];
+      lanes += kLanes;
     }
   }
   EXPECT_GT(ok, lanes / 10);  // a good share of the points is in view
   EXPECT_LT(ok, lanes);       // and some are not
+}
+
+// Oracle: the update's rule (projectors.h, as TsdfVolume::Integrate applied it voxel by voxel
+// before it was vectorised), written out per voxel in scalar float: random projections in and out
+// of view, onto pixels with valid, zero and infinite distances, voxels in front of, within and
+// behind the truncation band, first observations (weight 0, NaN mean) and capped weights. Every
+// instruction set must give these bits and lanes.
+TEST(ProjectorKernels, VoxelUpdateFollowsItsRuleOnEveryInstructionSet) {
+  constexpr int kWidth = 64, kHeight = 48;
+  const RandomStream rng(7, 0x0dd, 0);
+  std::vector<float> distance(kWidth * kHeight);
+  for (std::size_t i = 0; i < distance.size(); ++i) {
+    const double r = rng.Uniform(i);
+    distance[i] = r < 0.1   ? 0.0f
+                  : r < 0.2 ? std::numeric_limits<float>::infinity()
+                            : static_cast<float>(0.4 + 0.3 * rng.Uniform(i + 100000));
+  }
+  fusion_detail::VoxelUpdateParams p;
+  p.ray_distance = distance.data();
+  p.width = kWidth;
+  p.u_last = kWidth - 1;
+  p.v_last = kHeight - 1;
+  p.truncation = 0.0104f;
+  p.inv_truncation = 1.0f / p.truncation;
+  p.max_weight = 8.0f;
+  long updated = 0, lanes = 0;
+  for (int batch = 0; batch < 2000; ++batch) {
+    Projection projection;
+    float tsdf[kLanes], weight[kLanes];
+    for (int k = 0; k < kLanes; ++k) {
+      const std::uint64_t n = (static_cast<std::uint64_t>(batch) * kLanes + k) * 8 + 200000;
+      projection.ok[k] = rng.Uniform(n) < 0.8;
+      // In view: within [-0.5, size - 0.5) as the projectors give; out of view: anything.
+      projection.u[k] = projection.ok[k] ? static_cast<float>(-0.5 + kWidth * rng.Uniform(n + 1))
+                                         : static_cast<float>(1e6 * (rng.Uniform(n + 1) - 0.5));
+      projection.v[k] = projection.ok[k] ? static_cast<float>(-0.5 + kHeight * rng.Uniform(n + 2))
+                                         : std::numeric_limits<float>::quiet_NaN();
+      projection.distance[k] = static_cast<float>(0.38 + 0.34 * rng.Uniform(n + 3));
+      const double w = rng.Uniform(n + 4);
+      weight[k] = w < 0.3 ? 0.0f : w < 0.5 ? p.max_weight : static_cast<float>(std::floor(8 * w));
+      tsdf[k] = weight[k] > 0.0f ? static_cast<float>(2 * rng.Uniform(n + 5) - 1)
+                                 : std::numeric_limits<float>::quiet_NaN();
+    }
+    float want_tsdf[kLanes], want_weight[kLanes];
+    std::uint64_t want_bits = 0;
+    for (int k = 0; k < kLanes; ++k) {
+      want_tsdf[k] = tsdf[k];
+      want_weight[k] = weight[k];
+      if (!projection.ok[k]) continue;
+      const int iu = std::min(static_cast<int>(projection.u[k] + 0.5f), kWidth - 1);
+      const int iv = std::min(static_cast<int>(projection.v[k] + 0.5f), kHeight - 1);
+      const float measured = distance[static_cast<std::size_t>(iv) * kWidth + iu];
+      if (!(measured > 0.0f && measured < std::numeric_limits<float>::infinity())) continue;
+      const float sdf = measured - projection.distance[k];
+      if (sdf < -p.truncation) continue;
+      const float t = std::min(1.0f, sdf * p.inv_truncation);
+      want_tsdf[k] = weight[k] > 0.0f ? tsdf[k] + (t - tsdf[k]) / (weight[k] + 1.0f) : t;
+      want_weight[k] = std::min(weight[k] + 1.0f, p.max_weight);
+      want_bits |= std::uint64_t{1} << k;
+    }
+    updated += std::popcount(want_bits);
+    lanes += kLanes;
+    for (Isa isa : {Isa::kSse2, Isa::kAvx2, Isa::kAvx512}) {
+      if (!fusion_detail::IsaSupported(isa)) continue;
+      float got_tsdf[kLanes], got_weight[kLanes];
+      std::copy(tsdf, tsdf + kLanes, got_tsdf);
+      std::copy(weight, weight + kLanes, got_weight);
+      const std::uint64_t bits =
+          fusion_detail::UpdateVoxels(isa, p, projection, got_tsdf, got_weight);
+      ASSERT_EQ(bits, want_bits) << fusion_detail::IsaName(isa) << ", batch " << batch;
+      ASSERT_EQ(std::memcmp(got_tsdf, want_tsdf, sizeof got_tsdf), 0)
+          << fusion_detail::IsaName(isa) << ", batch " << batch;
+      ASSERT_EQ(std::memcmp(got_weight, want_weight, sizeof got_weight), 0)
+          << fusion_detail::IsaName(isa) << ", batch " << batch;
+    }
+  }
+  // Every case occurs: some lanes are updated, most are not (out of view, invalid pixel, behind).
+  EXPECT_GT(updated, lanes / 20);
+  EXPECT_LT(updated, lanes / 2);
 }
 
 }  // namespace

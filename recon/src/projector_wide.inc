@@ -1,0 +1,90 @@
+// The vector type the projection kernels (projector_kernels.inc) are written against: kLanes
+// float lanes as kRegisters native registers, each operation applied register by register.
+// Independent registers let the CPU overlap their dependency chains (the kernels are long chains
+// of divisions, square roots and table lookups). Included by projectors.cpp inside each ISA's
+// namespace, after that namespace has defined its native register types R (float) and RI (int32),
+// kRegisters, and the native operations N*: NLoad, NStore, NSet, NAdd, NSub, NMul, NDiv, NSqrt,
+// NMin, NAnd, NOr, NNot, NGt, NGe, NLt, NLe (all-ones / all-zeros lanes), NSelect, NTruncate,
+// NToFloat and NGather.
+
+static_assert(kLanes % kRegisters == 0);
+constexpr int kRegisterLanes = kLanes / kRegisters;
+
+struct V {
+  R r[kRegisters];
+};
+struct I {
+  RI r[kRegisters];
+};
+
+template <typename Out, typename F>
+inline Out EachRegister(F&& f) {
+  Out out;
+  for (int k = 0; k < kRegisters; ++k) out.r[k] = f(k);
+  return out;
+}
+
+inline V Load(const float* p) {
+  return EachRegister<V>([&](int k) { return NLoad(p + k * kRegisterLanes); });
+}
+inline void Store(float* p, V x) {
+  for (int k = 0; k < kRegisters; ++k) NStore(p + k * kRegisterLanes, x.r[k]);
+}
+inline V Set(float s) {
+  const R x = NSet(s);
+  return EachRegister<V>([&](int) { return x; });
+}
+inline V operator+(V a, V b) {
+  return EachRegister<V>([&](int k) { return NAdd(a.r[k], b.r[k]); });
+}
+inline V operator-(V a, V b) {
+  return EachRegister<V>([&](int k) { return NSub(a.r[k], b.r[k]); });
+}
+inline V operator*(V a, V b) {
+  return EachRegister<V>([&](int k) { return NMul(a.r[k], b.r[k]); });
+}
+inline V operator/(V a, V b) {
+  return EachRegister<V>([&](int k) { return NDiv(a.r[k], b.r[k]); });
+}
+inline V Sqrt(V a) {
+  return EachRegister<V>([&](int k) { return NSqrt(a.r[k]); });
+}
+inline V Min(V a, V b) {
+  return EachRegister<V>([&](int k) { return NMin(a.r[k], b.r[k]); });
+}
+// Comparisons give masks: lanes of all ones (true) or all zeros (false; also for NaN).
+inline V Gt(V a, V b) {
+  return EachRegister<V>([&](int k) { return NGt(a.r[k], b.r[k]); });
+}
+inline V Ge(V a, V b) {
+  return EachRegister<V>([&](int k) { return NGe(a.r[k], b.r[k]); });
+}
+inline V Lt(V a, V b) {
+  return EachRegister<V>([&](int k) { return NLt(a.r[k], b.r[k]); });
+}
+inline V Le(V a, V b) {
+  return EachRegister<V>([&](int k) { return NLe(a.r[k], b.r[k]); });
+}
+inline V And(V a, V b) {
+  return EachRegister<V>([&](int k) { return NAnd(a.r[k], b.r[k]); });
+}
+inline V Or(V a, V b) {
+  return EachRegister<V>([&](int k) { return NOr(a.r[k], b.r[k]); });
+}
+inline V Not(V a) {
+  return EachRegister<V>([&](int k) { return NNot(a.r[k]); });
+}
+// mask ? a : b.
+inline V Select(V mask, V a, V b) {
+  return EachRegister<V>([&](int k) { return NSelect(mask.r[k], a.r[k], b.r[k]); });
+}
+// Table indices.
+inline I Truncate(V a) {
+  return EachRegister<I>([&](int k) { return NTruncate(a.r[k]); });
+}
+inline V ToFloat(I a) {
+  return EachRegister<V>([&](int k) { return NToFloat(a.r[k]); });
+}
+inline V Gather(const float* table, I index) {
+  return EachRegister<V>([&](int k) { return NGather(table, index.r[k]); });
+}
