@@ -382,8 +382,10 @@ void BM_VoxelKernels(benchmark::State& state, fusion_detail::Isa isa) {
       const std::size_t slot = (b * fusion_detail::kLanes) % TsdfVolume::kBlockVoxels;
       fusion_detail::Projection projection;
       fusion_detail::ProjectRefractive(isa, params, &px[k], &py[k], &pz[k], &projection);
-      updated += static_cast<std::uint64_t>(std::popcount(fusion_detail::UpdateVoxels(
-          isa, update, projection, tsdf.data() + slot, weight.data() + slot)));
+      updated += static_cast<std::uint64_t>(
+          std::popcount(fusion_detail::UpdateVoxels(isa, update, projection, tsdf.data() + slot,
+                                                    weight.data() + slot)
+                            .updated));
     }
   }
   const double ns =

@@ -154,9 +154,9 @@ void Refractive(const RefractiveParams& m, const float* px, const float* py, con
 // TsdfVolume::Integrate's update of kLanes voxels (tsdf.cpp) from their projection: the nearest
 // pixel's measured ray distance, the truncated signed distance, the running mean and the capped
 // weight, on the lanes where the voxel is in view, the pixel valid, and the voxel not more than
-// the truncation distance behind the measurement. Returns those lanes as bits.
-std::uint64_t Update(const VoxelUpdateParams& p, const Projection& projection, float* tsdf,
-                     float* weight) {
+// the truncation distance behind the measurement. Returns those lanes, and the negative ones.
+VoxelUpdateBits Update(const VoxelUpdateParams& p, const Projection& projection, float* tsdf,
+                       float* weight) {
   float in_view[kLanes];
   for (int k = 0; k < kLanes; ++k) in_view[k] = projection.ok[k] ? 1.0f : 0.0f;
   const V ok = Gt(Load(in_view), Set(0.0f));
@@ -171,11 +171,16 @@ std::uint64_t Update(const VoxelUpdateParams& p, const Projection& projection, f
   const V t = Min(sdf * p.inv_truncation, Set(1.0f));
   const V mean = Load(tsdf), w = Load(weight);
   const V w1 = w + 1.0f;
-  Store(tsdf, Select(update, Select(Gt(w, Set(0.0f)), mean + (t - mean) / w1, t), mean));
+  const V new_mean = Select(update, Select(Gt(w, Set(0.0f)), mean + (t - mean) / w1, t), mean);
+  Store(tsdf, new_mean);
   Store(weight, Select(update, Min(w1, Set(p.max_weight)), w));
-  float updated[kLanes];
+  float updated[kLanes], negative[kLanes];
   Store(updated, Select(update, Set(1.0f), Set(0.0f)));
-  std::uint64_t bits = 0;
-  for (int k = 0; k < kLanes; ++k) bits |= static_cast<std::uint64_t>(updated[k] != 0.0f) << k;
+  Store(negative, Select(Lt(new_mean, Set(0.0f)), Set(1.0f), Set(0.0f)));  // false for NaN
+  VoxelUpdateBits bits;
+  for (int k = 0; k < kLanes; ++k) {
+    bits.updated |= static_cast<std::uint64_t>(updated[k] != 0.0f) << k;
+    bits.negative |= static_cast<std::uint64_t>(negative[k] != 0.0f) << k;
+  }
   return bits;
 }

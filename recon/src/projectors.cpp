@@ -315,8 +315,8 @@ void ProjectRefractive(Isa isa, const RefractiveParams& m, const float* px, cons
   }
 }
 
-std::uint64_t UpdateVoxels(Isa isa, const VoxelUpdateParams& p, const Projection& projection,
-                           float* tsdf, float* weight) {
+VoxelUpdateBits UpdateVoxels(Isa isa, const VoxelUpdateParams& p, const Projection& projection,
+                             float* tsdf, float* weight) {
   switch (isa) {
 #ifdef AQUATOF_PROJECTORS_X86
     case Isa::kAvx512:
@@ -329,8 +329,8 @@ std::uint64_t UpdateVoxels(Isa isa, const VoxelUpdateParams& p, const Projection
   }
 }
 
-std::uint64_t UpdateVoxels(const VoxelUpdateParams& p, const Projection& projection, float* tsdf,
-                           float* weight) {
+VoxelUpdateBits UpdateVoxels(const VoxelUpdateParams& p, const Projection& projection, float* tsdf,
+                             float* weight) {
   return UpdateVoxels(BestIsa(), p, projection, tsdf, weight);
 }
 

@@ -86,11 +86,16 @@ struct VoxelUpdateParams {
 };
 // Updates tsdf[k], weight[k] for the lanes k where the projection is in view, its nearest pixel's
 // distance d valid (0 < d < inf) and the voxel's sdf = d - distance >= -truncation: the mean with
-// min(1, sdf / truncation) and the weight + 1, capped. Returns those lanes' bits.
-std::uint64_t UpdateVoxels(const VoxelUpdateParams& p, const Projection& projection, float* tsdf,
-                           float* weight);
-std::uint64_t UpdateVoxels(Isa isa, const VoxelUpdateParams& p, const Projection& projection,
-                           float* tsdf, float* weight);
+// min(1, sdf / truncation) and the weight + 1, capped. Returns those lanes' bits (updated), and
+// the bits of the lanes whose tsdf is negative afterwards (negative).
+struct VoxelUpdateBits {
+  std::uint64_t updated = 0, negative = 0;
+};
+VoxelUpdateBits UpdateVoxels(const VoxelUpdateParams& p, const Projection& projection, float* tsdf,
+                             float* weight);
+VoxelUpdateBits UpdateVoxels(Isa isa, const VoxelUpdateParams& p, const Projection& projection,
+                             float* tsdf, float* weight);
+static_assert(kLanes <= 64);
 
 class PinholeProjector {
  public:

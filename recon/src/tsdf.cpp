@@ -129,6 +129,7 @@ void MarkSegmentBlocks(const Eigen::Vector3f& a, const Eigen::Vector3f& b, int n
 constexpr int kRowsPerBatch = fusion_detail::kLanes / TsdfVolume::kBlockSide;
 static_assert(kRowsPerBatch * TsdfVolume::kBlockSide == fusion_detail::kLanes &&
               TsdfVolume::kBlockSide % kRowsPerBatch == 0);
+constexpr std::uint64_t kBatchBits = (std::uint64_t{1} << fusion_detail::kLanes) - 1;
 // Projects rows y0 .. y0 + kRowsPerBatch - 1 of slice z of a block whose first voxel centre is at
 // first; the columns of step are the steps of +1 voxel in x, y and z. Voxel (x, y, z) is at
 // (first + y step_y + z step_z) + x step_x, whatever the batching.
@@ -182,14 +183,14 @@ TsdfVolume::TsdfVolume(const TsdfOptions& options) : options_(options) {
                                  static_cast<std::size_t>(blocks_per_side_);
   blocks_.assign(num_blocks, nullptr);
   valid_bricks_.assign(num_blocks, 0);
-  empty_distance_.assign(num_blocks, 255);
+  crossing_distance_.assign(num_blocks, 255);
 }
 
 void TsdfVolume::Reset() {
   storage_.clear();
   std::fill(blocks_.begin(), blocks_.end(), nullptr);
   std::fill(valid_bricks_.begin(), valid_bricks_.end(), std::uint64_t{0});
-  std::fill(empty_distance_.begin(), empty_distance_.end(), std::uint8_t{255});
+  std::fill(crossing_distance_.begin(), crossing_distance_.end(), std::uint8_t{255});
   valid_min_.setConstant(1 << 20);
   valid_max_.setConstant(-1);
 }
@@ -216,9 +217,10 @@ void TsdfVolume::UpdateValidCells(const std::vector<std::size_t>& block_indices)
       const std::size_t index = block_indices[k];
       const int bx = static_cast<int>(index % un), by = static_cast<int>(index / un % un),
                 bz = static_cast<int>(index / (un * un));
-      // The observed masks of this block and its neighbours at +(dx, dy, dz), dx, dy, dz in
-      // {0, 1}; zero outside the volume or where unallocated.
+      // The observed and negative masks of this block and its neighbours at +(dx, dy, dz), dx,
+      // dy, dz in {0, 1}; zero outside the volume or where unallocated.
       const std::uint64_t* observed[2][2][2];
+      const std::uint64_t* negative[2][2][2];
       static const std::uint64_t kNone[kSide] = {};
       for (int dz = 0; dz < 2; ++dz)
         for (int dy = 0; dy < 2; ++dy)
@@ -226,59 +228,75 @@ void TsdfVolume::UpdateValidCells(const std::vector<std::size_t>& block_indices)
             const int x = bx + dx, y = by + dy, z = bz + dz;
             const Block* b = x < n && y < n && z < n ? blocks_[BlockIndex(x, y, z)] : nullptr;
             observed[dz][dy][dx] = b != nullptr ? b->observed : kNone;
+            negative[dz][dy][dx] = b != nullptr ? b->negative : kNone;
           }
-      // Per slice: voxels observed together with their +x, +y and +x+y neighbours.
-      std::uint64_t square[kSide + 1];
-      for (int s = 0; s <= kSide; ++s) {
+      // Per slice, for the cells' 4 voxels (x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1): all
+      // observed (square), and any negative (any_negative).
+      const auto plus_x = [&](std::uint64_t m, std::uint64_t next) {
+        return ((m >> 1) & kNotLastColumn) | ((next & kFirstColumn) << 7);
+      };
+      const auto corners = [&](const std::uint64_t* const(&masks)[2][2][2], int s,
+                               std::uint64_t out[4]) {
         const int dz = s / kSide, z = s % kSide;
-        const std::uint64_t a = observed[dz][0][0][z], b = observed[dz][0][1][z];
-        const std::uint64_t c = observed[dz][1][0][z], d = observed[dz][1][1][z];
+        const std::uint64_t a = masks[dz][0][0][z], b = masks[dz][0][1][z];
+        const std::uint64_t c = masks[dz][1][0][z], d = masks[dz][1][1][z];
         const std::uint64_t plus_y = (a >> 8) | (c << 56);  // (x, y + 1); row 7 from c's row 0
         const std::uint64_t plus_y_of_b = (b >> 8) | (d << 56);
-        const auto plus_x = [&](std::uint64_t m, std::uint64_t next) {
-          return ((m >> 1) & kNotLastColumn) | ((next & kFirstColumn) << 7);
-        };
-        square[s] = a & plus_x(a, b) & plus_y & plus_x(plus_y, plus_y_of_b);
+        out[0] = a;
+        out[1] = plus_x(a, b);
+        out[2] = plus_y;
+        out[3] = plus_x(plus_y, plus_y_of_b);
+      };
+      std::uint64_t square[kSide + 1], any_negative[kSide + 1];
+      for (int s = 0; s <= kSide; ++s) {
+        std::uint64_t o[4], g[4];
+        corners(observed, s, o);
+        corners(negative, s, g);
+        square[s] = o[0] & o[1] & o[2] & o[3];
+        any_negative[s] = g[0] | g[1] | g[2] | g[3];
       }
       std::uint64_t bricks = 0;
+      bool crossing = false;
       for (int z = 0; z < kSide; ++z) {
         // Cells with first voxel (x, y, z): the squares of slices z and z + 1 observed.
         const std::uint64_t cells = square[z] & square[z + 1];
         if (cells == 0) continue;
+        crossing = crossing || (cells & (any_negative[z] | any_negative[z + 1])) != 0;
         for (int y2 = 0; y2 < 4; ++y2)
           for (int x2 = 0; x2 < 4; ++x2)
             if (cells & (std::uint64_t{0x0303} << (16 * y2 + 2 * x2)))
               bricks |= std::uint64_t{1} << (x2 + 4 * y2 + 16 * (z >> 1));
       }
-      gained[k] = valid_bricks_[index] == 0 && bricks != 0;
+      gained[k] = static_cast<std::uint8_t>((valid_bricks_[index] == 0 && bricks != 0) |
+                                            (crossing && crossing_distance_[index] != 0) << 1);
       valid_bricks_[index] = bricks;
     }
   });
-  std::vector<std::size_t> new_blocks;
+  std::vector<std::size_t> new_crossings;
   for (std::size_t k = 0; k < block_indices.size(); ++k) {
-    if (!gained[k]) continue;
     const std::size_t index = block_indices[k];
-    new_blocks.push_back(index);
+    if (gained[k] & 2) new_crossings.push_back(index);
+    if (!(gained[k] & 1)) continue;
     const Eigen::Vector3i b(static_cast<int>(index % un), static_cast<int>(index / un % un),
                             static_cast<int>(index / (un * un)));
     valid_min_ = valid_min_.cwiseMin(b);
     valid_max_ = valid_max_.cwiseMax(b);
   }
-  if (!new_blocks.empty()) UpdateEmptySpaceDistance(new_blocks);
+  if (!new_crossings.empty()) UpdateCrossingDistance(new_crossings);
 }
 
 // Breadth-first search from the new blocks over the 26-neighbourhood: one step per block is one
 // unit of Chebyshev distance, so the search, relaxing only what it improves, leaves the exact
-// distance to the nearest block with a valid cell. Its cost is that of the cells that got closer to
-// such a block, small once a scene is under way.
-void TsdfVolume::UpdateEmptySpaceDistance(const std::vector<std::size_t>& new_blocks) {
+// distance to the nearest block with a valid cell with a negative voxel. Its cost is that of the
+// blocks that got closer to such a block, small once a scene is under way.
+void TsdfVolume::UpdateCrossingDistance(const std::vector<std::size_t>& new_blocks) {
   const int n = blocks_per_side_;
   const std::size_t un = static_cast<std::size_t>(n);
   std::vector<std::size_t> queue(new_blocks);
-  for (std::size_t index : queue) empty_distance_[index] = 0;
+  for (std::size_t index : queue) crossing_distance_[index] = 0;
   for (std::size_t head = 0; head < queue.size(); ++head) {
     const std::size_t index = queue[head];
-    const int next = empty_distance_[index] + 1;
+    const int next = crossing_distance_[index] + 1;
     const int x = static_cast<int>(index % un), y = static_cast<int>(index / un % un),
               z = static_cast<int>(index / (un * un));
     for (int dz = -1; dz <= 1; ++dz)
@@ -287,8 +305,8 @@ void TsdfVolume::UpdateEmptySpaceDistance(const std::vector<std::size_t>& new_bl
           const int nx = x + dx, ny = y + dy, nz = z + dz;
           if (nx < 0 || ny < 0 || nz < 0 || nx >= n || ny >= n || nz >= n) continue;
           const std::size_t neighbour = BlockIndex(nx, ny, nz);
-          if (empty_distance_[neighbour] <= next) continue;
-          empty_distance_[neighbour] = static_cast<std::uint8_t>(next);  // n <= 128: no overflow
+          if (crossing_distance_[neighbour] <= next) continue;
+          crossing_distance_[neighbour] = static_cast<std::uint8_t>(next);  // n <= 128: no overflow
           queue.push_back(neighbour);
         }
   }
@@ -318,9 +336,12 @@ void TsdfVolume::SetVoxel(int x, int y, int z, const TsdfVoxel& voxel) {
   block->tsdf[i] = voxel.weight > 0.0f ? voxel.tsdf : kNaN;
   block->weight[i] = voxel.weight;
   const std::uint64_t bit = std::uint64_t{1} << ((y & 7) * 8 + (x & 7));
-  const bool observed = voxel.weight > 0.0f;
-  if (observed == ((block->observed[z & 7] & bit) != 0)) return;
-  block->observed[z & 7] ^= bit;
+  const bool observed = voxel.weight > 0.0f, negative = observed && voxel.tsdf < 0.0f;
+  if (observed == ((block->observed[z & 7] & bit) != 0) &&
+      negative == ((block->negative[z & 7] & bit) != 0))
+    return;
+  block->observed[z & 7] = observed ? block->observed[z & 7] | bit : block->observed[z & 7] & ~bit;
+  block->negative[z & 7] = negative ? block->negative[z & 7] | bit : block->negative[z & 7] & ~bit;
   // The cells with this voxel as a corner: in its block and the -x, -y, -z neighbours. A weight
   // set back to 0 can leave the raycaster's skip data conservative (see valid_bricks_).
   std::vector<std::size_t> affected;
@@ -409,10 +430,12 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
             const int first = (z * kSide + y0) * kSide;
             fusion_detail::Projection projection;
             ProjectRows(project, first_centre_c, step, y0, z, &projection);
-            const std::uint64_t observed = fusion_detail::UpdateVoxels(
+            const fusion_detail::VoxelUpdateBits bits = fusion_detail::UpdateVoxels(
                 voxel_update, projection, block.tsdf + first, block.weight + first);
-            // The batch's rows are consecutive: bit x of observed is voxel (x mod 8, y0 + x / 8).
-            block.observed[z] |= observed << (8 * y0);
+            // The batch's rows are consecutive: bit x is voxel (x mod 8, y0 + x / 8).
+            block.observed[z] |= bits.updated << (8 * y0);
+            block.negative[z] = (block.negative[z] & ~(kBatchBits << (8 * y0))) | bits.negative
+                                                                                      << (8 * y0);
           }
       }
     });
@@ -583,7 +606,8 @@ TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
   struct March {
     Eigen::Vector3f g0, gd, inv_gd;
     float t, t_far;
-    float t_previous = 0.0f, f_previous = 0.0f;  // the last valid sample, if have_previous
+    // The last valid sample, if have_previous (f_previous NaN: not sampled, after a jump).
+    float t_previous = 0.0f, f_previous = 0.0f;
     bool have_previous = false;
     bool hit = false;
     int u;
@@ -598,24 +622,35 @@ TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
     const int y = static_cast<int>(std::clamp(g.y(), 0.0f, last));
     const int z = static_cast<int>(std::clamp(g.z(), 0.0f, last));
     const std::size_t index = BlockIndex(x >> 3, y >> 3, z >> 3);
-    // Leaves the cube [lo, hi) (voxel-centre coordinates, per axis) the ray is in.
-    const auto leave = [&](const int lo[3], const int hi[3]) {
+    // The time at which the ray leaves the cube [lo, hi) (voxel-centre coordinates, per axis).
+    const auto exit_time = [&](const int lo[3], const int hi[3]) {
       float t_exit = kInf;
       for (int k = 0; k < 3; ++k)
         if (m.gd[k] != 0.0f)
           t_exit = std::min(
               t_exit, (static_cast<float>(m.gd[k] > 0.0f ? hi[k] : lo[k]) - m.g0[k]) * m.inv_gd[k]);
-      m.t = std::max(t_exit, m.t) + eps;
+      return std::max(t_exit, m.t);
+    };
+    // Leaves a cube in which every sample is invalid.
+    const auto leave = [&](const int lo[3], const int hi[3]) {
+      m.t = exit_time(lo, hi) + eps;
       m.have_previous = false;
       return m.t <= m.t_far;
     };
-    if (const int e = empty_distance_[index]; e != 0) {
-      // No block within Chebyshev distance e - 1 of this one has a valid cell: leave that cube
-      // of blocks, [8 (b - e + 1), 8 (b + e)).
+    if (const int e = crossing_distance_[index]; e != 0) {
+      // No block within Chebyshev distance e - 1 of this one has a valid cell with a negative
+      // voxel: every sample whose first voxel is in that cube of blocks, [8 (b - e + 1),
+      // 8 (b + e)), is positive or invalid, so no crossing ends there. Leave it; the bracket of a
+      // crossing right after it starts half a voxel before its exit (sampled if it is needed).
       const int lo[3] = {kSide * ((x >> 3) - e + 1), kSide * ((y >> 3) - e + 1),
                          kSide * ((z >> 3) - e + 1)};
       const int hi[3] = {kSide * ((x >> 3) + e), kSide * ((y >> 3) + e), kSide * ((z >> 3) + e)};
-      return leave(lo, hi);
+      const float t_exit = exit_time(lo, hi);
+      m.t_previous = std::max(m.t, t_exit - 0.5f * voxel);
+      m.f_previous = kNaN;
+      m.have_previous = true;
+      m.t = t_exit + eps;
+      return m.t <= m.t_far;
     }
     const std::uint64_t bricks = valid_bricks_[index];
     if (!(bricks & kOctantBricks[Octant(x, y, z)])) {
@@ -640,10 +675,16 @@ TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
       m.t += voxel;
       return m.t <= m.t_far;
     }
-    if (m.have_previous && m.f_previous > 0.0f && f < 0.0f) {
-      m.hit = true;
-      *f_after = f;
-      return false;
+    if (m.have_previous && f < 0.0f) {
+      // After a jump over a crossing-free cube, the bracket's start is sampled now: positive or
+      // invalid (no bracket then).
+      if (std::isnan(m.f_previous) && !Sample(m.g0 + m.t_previous * m.gd, &m.f_previous))
+        m.f_previous = kNaN;
+      if (m.f_previous > 0.0f) {
+        m.hit = true;
+        *f_after = f;
+        return false;
+      }
     }
     m.have_previous = true;
     m.t_previous = m.t;

@@ -114,7 +114,7 @@ TEST(ProjectorKernels, VoxelUpdateFollowsItsRuleOnEveryInstructionSet) {
   p.truncation = 0.0104f;
   p.inv_truncation = 1.0f / p.truncation;
   p.max_weight = 8.0f;
-  long updated = 0, lanes = 0;
+  long updated = 0, negatives = 0, lanes = 0;
   for (int batch = 0; batch < 2000; ++batch) {
     Projection projection;
     float tsdf[kLanes], weight[kLanes];
@@ -133,7 +133,7 @@ TEST(ProjectorKernels, VoxelUpdateFollowsItsRuleOnEveryInstructionSet) {
                                  : std::numeric_limits<float>::quiet_NaN();
     }
     float want_tsdf[kLanes], want_weight[kLanes];
-    std::uint64_t want_bits = 0;
+    std::uint64_t want_bits = 0, want_negative = 0;
     for (int k = 0; k < kLanes; ++k) {
       want_tsdf[k] = tsdf[k];
       want_weight[k] = weight[k];
@@ -149,16 +149,20 @@ TEST(ProjectorKernels, VoxelUpdateFollowsItsRuleOnEveryInstructionSet) {
       want_weight[k] = std::min(weight[k] + 1.0f, p.max_weight);
       want_bits |= std::uint64_t{1} << k;
     }
+    for (int k = 0; k < kLanes; ++k)
+      if (want_tsdf[k] < 0.0f) want_negative |= std::uint64_t{1} << k;
     updated += std::popcount(want_bits);
+    negatives += std::popcount(want_negative);
     lanes += kLanes;
     for (Isa isa : {Isa::kSse2, Isa::kAvx2, Isa::kAvx512}) {
       if (!fusion_detail::IsaSupported(isa)) continue;
       float got_tsdf[kLanes], got_weight[kLanes];
       std::copy(tsdf, tsdf + kLanes, got_tsdf);
       std::copy(weight, weight + kLanes, got_weight);
-      const std::uint64_t bits =
+      const fusion_detail::VoxelUpdateBits bits =
           fusion_detail::UpdateVoxels(isa, p, projection, got_tsdf, got_weight);
-      ASSERT_EQ(bits, want_bits) << fusion_detail::IsaName(isa) << ", batch " << batch;
+      ASSERT_EQ(bits.updated, want_bits) << fusion_detail::IsaName(isa) << ", batch " << batch;
+      ASSERT_EQ(bits.negative, want_negative) << fusion_detail::IsaName(isa) << ", batch " << batch;
       ASSERT_EQ(std::memcmp(got_tsdf, want_tsdf, sizeof got_tsdf), 0)
           << fusion_detail::IsaName(isa) << ", batch " << batch;
       ASSERT_EQ(std::memcmp(got_weight, want_weight, sizeof got_weight), 0)
@@ -168,6 +172,7 @@ TEST(ProjectorKernels, VoxelUpdateFollowsItsRuleOnEveryInstructionSet) {
   // Every case occurs: some lanes are updated, most are not (out of view, invalid pixel, behind).
   EXPECT_GT(updated, lanes / 20);
   EXPECT_LT(updated, lanes / 2);
+  EXPECT_GT(negatives, lanes / 20);  // and some are negative afterwards
 }
 
 }  // namespace

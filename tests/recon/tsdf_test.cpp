@@ -256,21 +256,24 @@ TEST(Tsdf, RaycastMatchesTheAnalyticSphere) {
 
 // Oracle: the exact signed distance of a small sphere (radius 3 cm, off-centre in an otherwise
 // empty volume, so rays cross it in empty-space jumps), written voxel by voxel as a TSDF with
-// the interior beyond the truncation left unobserved, as integration leaves it. Trilinear
-// interpolation of |p - c| - R errs by ~h^2 / (8 R) = 0.01 voxel; allowed 0.1 voxel along the
-// normal. The central-difference gradient of the interpolated field errs by O(h^2 / R^2) in
-// angle: allowed 1 degree.
-TEST(Tsdf, RaycastOfAnExactSdfSphere) {
+// the interior beyond the truncation left unobserved, as integration leaves it; with
+// free_space_voxels > 0, the observed box around it reaches that much farther sideways and toward
+// the camera, observed free space (tsdf 1) that rays cross in jumps over cubes of blocks without
+// a negative sample. Trilinear interpolation of |p - c| - R errs by ~h^2 / (8 R) = 0.01 voxel;
+// allowed 0.1 voxel along the normal. The central-difference gradient of the interpolated field
+// errs by O(h^2 / R^2) in angle: allowed 1 degree.
+void CheckRaycastOfAnExactSdfSphere(int free_space_voxels) {
   TsdfVolume volume{TsdfOptions{}};
   const double voxel = volume.voxel_size_m(), truncation = volume.truncation_m();
   const Eigen::Vector3d centre(0.1, -0.05, 0.45);
   const double radius = 0.03;
   const Eigen::Vector3d origin = volume.options().origin_m;
   const int reach = static_cast<int>(std::ceil((radius + 2 * truncation) / voxel));
+  const int side = reach + free_space_voxels;
   const Eigen::Vector3i c = ((centre - origin) / voxel).cast<int>();
-  for (int z = c.z() - reach; z <= c.z() + reach; ++z)
-    for (int y = c.y() - reach; y <= c.y() + reach; ++y)
-      for (int x = c.x() - reach; x <= c.x() + reach; ++x) {
+  for (int z = c.z() - side; z <= c.z() + reach; ++z)
+    for (int y = c.y() - side; y <= c.y() + side; ++y)
+      for (int x = c.x() - side; x <= c.x() + side; ++x) {
         const Eigen::Vector3d p = origin + voxel * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
         const double sdf = (p - centre).norm() - radius;
         if (sdf < -truncation) continue;
@@ -317,11 +320,21 @@ TEST(Tsdf, RaycastOfAnExactSdfSphere) {
       worst_angle_deg = std::max(worst_angle_deg, angle_deg);
       if (error > 0.1 * voxel || angle_deg > 1.0) ++bad_hits;
     }
-  std::printf("exact sphere: %d hits (worst %.4f voxel along the normal, %.3f deg), %d misses\n",
-              hits, worst_error / voxel, worst_angle_deg, misses);
+  std::printf(
+      "exact sphere, %d voxels of free space: %d hits (worst %.4f voxel along the normal, %.3f "
+      "deg), %d misses\n",
+      free_space_voxels, hits, worst_error / voxel, worst_angle_deg, misses);
   EXPECT_GT(hits, 1500);  // the sphere spans ~1770 pixels
   EXPECT_EQ(bad_hits, 0);
   EXPECT_EQ(bad_misses, 0);
+}
+
+TEST(Tsdf, RaycastOfAnExactSdfSphere) {
+  CheckRaycastOfAnExactSdfSphere(0);
+}
+
+TEST(Tsdf, RaycastOfAnExactSdfSphereBehindObservedFreeSpace) {
+  CheckRaycastOfAnExactSdfSphere(16);  // 2 blocks
 }
 
 // Oracle: closed form. A slab of eight observed voxel layers (tsdf +0.35, +0.25, ... along z:

@@ -131,13 +131,14 @@ class TsdfVolume {
   // A block's voxels, x fastest, then y, then z. Structure of arrays: the raycaster reads only
   // tsdf. tsdf is NaN exactly where weight is 0, so a trilinear sample is valid (all 8 voxels
   // observed) iff it is not NaN.
-  // Beside the voxels, per z slice of the block, the bit mask of its observed voxels (weight > 0),
-  // bit (y & 7) * 8 + (x & 7): UpdateValidCells derives from it where a trilinear sample can be
-  // valid.
+  // Beside the voxels, per z slice of the block, the bit masks of its observed voxels (weight > 0)
+  // and of those with tsdf < 0, bit (y & 7) * 8 + (x & 7): UpdateValidCells derives from them
+  // where a trilinear sample can be valid, and where it can be negative.
   struct Block {
     float tsdf[kBlockVoxels];
     float weight[kBlockVoxels];
     std::uint64_t observed[kBlockSide] = {};
+    std::uint64_t negative[kBlockSide] = {};
   };
   static int LocalIndex(int x, int y, int z) { return ((z & 7) * 8 + (y & 7)) * 8 + (x & 7); }
   static int Octant(int x, int y, int z) { return ((x >> 2) & 1) | ((y >> 1) & 2) | (z & 4); }
@@ -154,10 +155,11 @@ class TsdfVolume {
   Block* AllocateBlock(std::size_t block_index);
   // Recomputes valid_bricks_ of each listed block from the observed masks of the block and its
   // +x, +y, +z neighbours (a cell, the 8 voxels of a trilinear sample, is valid if all are
-  // observed); then the empty-space distance and the box of the blocks that gained their first
-  // valid cell.
+  // observed), and whether it has a valid cell with a negative voxel; then the box of the blocks
+  // that gained their first valid cell and the crossing distance from those that gained their
+  // first such cell.
   void UpdateValidCells(const std::vector<std::size_t>& block_indices);
-  void UpdateEmptySpaceDistance(const std::vector<std::size_t>& new_blocks);
+  void UpdateCrossingDistance(const std::vector<std::size_t>& new_blocks);
   bool Sample(const Eigen::Vector3f& g, float* tsdf) const;
   bool SampleCell(const Eigen::Vector3f& g, int x, int y, int z, const Block* block,
                   float* tsdf) const;
@@ -175,11 +177,14 @@ class TsdfVolume {
   // is invalid. Apart from the blocks: a step reads it without touching the block's voxels.
   std::vector<std::uint64_t> valid_bricks_;
   std::vector<std::unique_ptr<Block>> storage_;  // owns the allocated blocks
-  // Per block: Chebyshev distance, in blocks, to the nearest block with a valid cell (0 = has one,
-  // 255 = none has), kept exact by UpdateEmptySpaceDistance as blocks gain valid cells (a lower
-  // bound after SetVoxel back to weight 0). The raycaster jumps over the cube this guarantees, in
-  // which every sample is invalid (and tests it first: 0 only if the block is allocated).
-  std::vector<std::uint8_t> empty_distance_;
+  // Per block: Chebyshev distance, in blocks, to the nearest block with a valid cell one of whose
+  // voxels is negative (0 = has one, 255 = none has), or has had one: such a cell is where a
+  // sample can be negative, so a zero crossing can only be found there. Kept exact by
+  // UpdateCrossingDistance as blocks gain such cells (a lower bound once a block's cells turn all
+  // positive again, or after SetVoxel). The raycaster jumps over the cube this guarantees, in
+  // which every sample is positive or invalid (and tests it first: 0 only if the block is
+  // allocated).
+  std::vector<std::uint8_t> crossing_distance_;
   // Bounding box of the blocks with a valid cell, in block coordinates (empty: min > max). Rays
   // are clipped to it first.
   Eigen::Vector3i valid_min_ = Eigen::Vector3i::Constant(1 << 20);
