@@ -34,26 +34,42 @@ inline V operator/(float s, V a) {
 }
 
 // PinholeModel::Project: DistortNormalized term by term, the same image bounds.
-inline void PixelOf(const PinholeParams& k, V x, V y, float* pu, float* pv) {
+struct Pixel {
+  V u, v;
+};
+inline Pixel PixelOf(const PinholeParams& k, V x, V y) {
   const V r2 = x * x + y * y;
   const V radial = 1.0f + r2 * (k.k1 + r2 * (k.k2 + r2 * k.k3));
   const V xd = x * radial + (2.0f * k.p1) * x * y + k.p2 * (r2 + 2.0f * x * x);
   const V yd = y * radial + k.p1 * (r2 + 2.0f * y * y) + (2.0f * k.p2) * x * y;
-  Store(pu, k.fx * xd + k.cx);
-  Store(pv, k.fy * yd + k.cy);
+  return {k.fx * xd + k.cx, k.fy * yd + k.cy};
 }
 
-inline bool InImage(const PinholeParams& k, float pu, float pv) {
-  return pu >= -0.5f && pu < k.u_end && pv >= -0.5f && pv < k.v_end;
+// -0.5 <= u < width - 0.5 and the same for v (false for NaN).
+inline V InImage(const PinholeParams& k, const Pixel& p) {
+  return And(And(Ge(p.u, Set(-0.5f)), Lt(p.u, Set(k.u_end))),
+             And(Ge(p.v, Set(-0.5f)), Lt(p.v, Set(k.v_end))));
+}
+
+inline void StorePixel(const Pixel& p, Projection* out) {
+  Store(out->u, p.u);
+  Store(out->v, p.v);
+}
+
+inline void StoreMask(V mask, bool* out) {
+  float lanes[kLanes];
+  Store(lanes, Select(mask, Set(1.0f), Set(0.0f)));
+  for (int k = 0; k < kLanes; ++k) out[k] = lanes[k] != 0.0f;
 }
 
 void Pinhole(const PinholeParams& k, const float* px, const float* py, const float* pz,
              Projection* out) {
   const V x = Load(px), y = Load(py), z = Load(pz);
   const V inv_z = 1.0f / z;
-  PixelOf(k, x * inv_z, y * inv_z, out->u, out->v);
+  const Pixel pixel = PixelOf(k, x * inv_z, y * inv_z);
+  StorePixel(pixel, out);
   Store(out->distance, Sqrt(x * x + y * y + z * z));
-  for (int i = 0; i < kLanes; ++i) out->ok[i] = pz[i] > 1e-6f && InImage(k, out->u[i], out->v[i]);
+  StoreMask(And(Gt(z, Set(1e-6f)), InImage(k, pixel)), out->ok);
 }
 
 // RefractiveModel::Project step by step (divisions shared where the double path divides twice by
@@ -96,10 +112,7 @@ void Refractive(const RefractiveParams& m, const float* px, const float* py, con
   const V r11 = Gather(m.sine, Truncate(index + static_cast<float>(m.nq + 1)));
   const V interpolated =
       (1.0f - a) * ((1.0f - b) * r00 + b * r01) + a * ((1.0f - b) * r10 + b * r11);
-  float valid[kLanes];
-  Store(valid, Select(And(in_water, Or(in_view, Not(off_axis))), Set(1.0f), Set(0.0f)));
-  bool ok[kLanes];
-  for (int k = 0; k < kLanes; ++k) ok[k] = valid[k] != 0.0f;
+  const V valid = And(in_water, Or(in_view, Not(off_axis)));
   // One Newton step of F(s) = g tan(a) + t tan(p) + w tan(o) - rho (FlatPort::SolveAirSine):
   // tan = s / r and dtan/ds = n^2 / r^3 with r = sqrt(n^2 - s^2).
   V s = Select(guess, interpolated, Set(0.0f));
@@ -132,23 +145,22 @@ void Refractive(const RefractiveParams& m, const float* px, const float* py, con
     xn = dx * inv_dz;
     yn = dy * inv_dz;
   }
-  PixelOf(m.camera, xn, yn, out->u, out->v);
+  const Pixel pixel = PixelOf(m.camera, xn, yn);
+  StorePixel(pixel, out);
   // Distance along the water ray from its exit point.
   const V exit_rho = m.gap * s * inv_c + m.thickness * s / Sqrt(m.n_port2 - s2);
   const V along = rho - exit_rho;
   Store(out->distance, Sqrt(along * along + water * water));
   // The housing frame: the ray must cross the inner face inside the window.
-  float dzs[kLanes], lateral_x[kLanes], lateral_y[kLanes];
+  V good = And(And(valid, Gt(dz, Set(1e-9f))), InImage(m.camera, pixel));
   const V r_inner = m.gap * tan_per_rho;
-  Store(dzs, dz);
-  Store(lateral_x, qx * r_inner);
-  Store(lateral_y, qy * r_inner);
-  for (int k = 0; k < kLanes; ++k) {
-    bool good = ok[k] && dzs[k] > 1e-9f && InImage(m.camera, out->u[k], out->v[k]);
-    if (good && m.half_window_w > 0.0f && std::abs(lateral_x[k]) > m.half_window_w) good = false;
-    if (good && m.half_window_h > 0.0f && std::abs(lateral_y[k]) > m.half_window_h) good = false;
-    out->ok[k] = good;
-  }
+  // |lateral| > half window (false for NaN, as std::abs(NaN) > h).
+  const auto outside = [](V lateral, float half) {
+    return Or(Gt(lateral, Set(half)), Lt(lateral, Set(-half)));
+  };
+  if (m.half_window_w > 0.0f) good = And(good, Not(outside(qx * r_inner, m.half_window_w)));
+  if (m.half_window_h > 0.0f) good = And(good, Not(outside(qy * r_inner, m.half_window_h)));
+  StoreMask(good, out->ok);
 }
 
 // TsdfVolume::Integrate's update of kLanes voxels (tsdf.cpp) from their projection: the nearest
