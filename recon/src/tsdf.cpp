@@ -211,6 +211,8 @@ void TsdfVolume::UpdateValidCells(const std::vector<std::size_t>& block_indices)
   const std::size_t un = static_cast<std::size_t>(n);
   constexpr std::uint64_t kNotLastColumn = 0x7f7f7f7f7f7f7f7fULL;  // x < 7 in every row
   constexpr std::uint64_t kFirstColumn = 0x0101010101010101ULL;    // x = 0 in every row
+  // Per listed block: bit 0 set if it gained its first valid cell, bit 1 its first valid cell
+  // with a negative voxel.
   std::vector<std::uint8_t> gained(block_indices.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, block_indices.size()), [&](const auto& r) {
     for (std::size_t k = r.begin(); k < r.end(); ++k) {
@@ -433,9 +435,10 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
             const fusion_detail::VoxelUpdateBits bits = fusion_detail::UpdateVoxels(
                 voxel_update, projection, block.tsdf + first, block.weight + first);
             // The batch's rows are consecutive: bit x is voxel (x mod 8, y0 + x / 8).
-            block.observed[z] |= bits.updated << (8 * y0);
-            block.negative[z] = (block.negative[z] & ~(kBatchBits << (8 * y0))) | bits.negative
-                                                                                      << (8 * y0);
+            const int shift = 8 * y0;
+            block.observed[z] |= bits.updated << shift;
+            block.negative[z] =
+                (block.negative[z] & ~(kBatchBits << shift)) | (bits.negative << shift);
           }
       }
     });
