@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/core/utility.hpp>
 
 #include "aquatof/core/constants.h"
 #include "aquatof/core/error.h"
@@ -36,6 +38,27 @@ Calibration CalibratePinhole(const std::vector<BoardView>& views, int width, int
   int flags = 0;
   if (options.fix_k3) flags |= cv::CALIB_FIX_K3;
   if (options.zero_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
+  // calibrateCamera's last digits are not reproducible: the same views gave fx =
+  // 485.09962265594487 on a process's first call and ...593953 on later ones, or either under
+  // load, and the thesis pipeline's tracking turns that into another mesh (EndToEnd's thesis
+  // flatness 2.32 or 2.26 mm). Part of it is OpenCV's thread-local random generator
+  // (cv::theRNG()), which calibrateCamera draws from, and its threads: it runs here on one OpenCV
+  // thread from OpenCV's default seed, and the caller's generator and thread count are restored
+  // afterwards. That made EndToEnd's result the same in 10 runs under load (7 of 14 differed
+  // before); some dependence remains (two calls in one test process can still differ in the
+  // 14th digit), so this is a mitigation, not a guarantee.
+  struct Deterministic {
+    cv::RNG saved = cv::theRNG();
+    int threads = cv::getNumThreads();
+    Deterministic() {
+      cv::setNumThreads(1);
+      cv::theRNG() = cv::RNG();
+    }
+    ~Deterministic() {
+      cv::theRNG() = saved;
+      cv::setNumThreads(threads);
+    }
+  } deterministic;
   const double rms = cv::calibrateCamera(
       object, image, cv::Size(width, height), camera_matrix, dist, rvecs, tvecs, std_intrinsics,
       std_extrinsics, per_view, flags,
