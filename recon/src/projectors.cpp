@@ -287,46 +287,42 @@ Isa BestIsa() {
   return best;
 }
 
+namespace {
+
+// The kernels of one instruction set.
+struct Kernels {
+  void (*pinhole)(const PinholeParams&, const float*, const float*, const float*, Projection*);
+  void (*refractive)(const RefractiveParams&, const float*, const float*, const float*,
+                     Projection*);
+  VoxelUpdateBits (*update)(const VoxelUpdateParams&, const Projection&, float*, float*);
+};
+
+const Kernels& KernelsFor(Isa isa) {
+  static const Kernels sse2_kernels{&sse2::Pinhole, &sse2::Refractive, &sse2::Update};
+#ifdef AQUATOF_PROJECTORS_X86
+  static const Kernels avx2_kernels{&avx2::Pinhole, &avx2::Refractive, &avx2::Update};
+  static const Kernels avx512_kernels{&avx512::Pinhole, &avx512::Refractive, &avx512::Update};
+  if (isa == Isa::kAvx512) return avx512_kernels;
+  if (isa == Isa::kAvx2) return avx2_kernels;
+#endif
+  return sse2_kernels;
+}
+
+}  // namespace
+
 void ProjectPinhole(Isa isa, const PinholeParams& k, const float* px, const float* py,
                     const float* pz, Projection* out) {
-  switch (isa) {
-#ifdef AQUATOF_PROJECTORS_X86
-    case Isa::kAvx512:
-      return avx512::Pinhole(k, px, py, pz, out);
-    case Isa::kAvx2:
-      return avx2::Pinhole(k, px, py, pz, out);
-#endif
-    default:
-      return sse2::Pinhole(k, px, py, pz, out);
-  }
+  KernelsFor(isa).pinhole(k, px, py, pz, out);
 }
 
 void ProjectRefractive(Isa isa, const RefractiveParams& m, const float* px, const float* py,
                        const float* pz, Projection* out) {
-  switch (isa) {
-#ifdef AQUATOF_PROJECTORS_X86
-    case Isa::kAvx512:
-      return avx512::Refractive(m, px, py, pz, out);
-    case Isa::kAvx2:
-      return avx2::Refractive(m, px, py, pz, out);
-#endif
-    default:
-      return sse2::Refractive(m, px, py, pz, out);
-  }
+  KernelsFor(isa).refractive(m, px, py, pz, out);
 }
 
 VoxelUpdateBits UpdateVoxels(Isa isa, const VoxelUpdateParams& p, const Projection& projection,
                              float* tsdf, float* weight) {
-  switch (isa) {
-#ifdef AQUATOF_PROJECTORS_X86
-    case Isa::kAvx512:
-      return avx512::Update(p, projection, tsdf, weight);
-    case Isa::kAvx2:
-      return avx2::Update(p, projection, tsdf, weight);
-#endif
-    default:
-      return sse2::Update(p, projection, tsdf, weight);
-  }
+  return KernelsFor(isa).update(p, projection, tsdf, weight);
 }
 
 VoxelUpdateBits UpdateVoxels(const VoxelUpdateParams& p, const Projection& projection, float* tsdf,
