@@ -348,7 +348,7 @@ void BM_VoxelKernels(benchmark::State& state, fusion_detail::Isa isa) {
   const auto& model = dynamic_cast<const RefractiveModel&>(*s.model);
   const fusion_detail::RefractiveParams params(model);
   const std::vector<float>& distance = s.distance[0].distance;
-  const float truncation = static_cast<float>(4.0 / TsdfOptions{}.voxels_per_m);
+  const float truncation = static_cast<float>(TsdfVolume(TsdfOptions{}).truncation_m());
   std::vector<float> px, py, pz;
   for (int v = 0; v < model.height(); ++v)
     for (int u = 0; u < model.width(); ++u) {
@@ -364,14 +364,8 @@ void BM_VoxelKernels(benchmark::State& state, fusion_detail::Isa isa) {
       pz.push_back(p.z());
     }
   const std::size_t batches = px.size() / fusion_detail::kLanes;
-  fusion_detail::VoxelUpdateParams update;
-  update.ray_distance = distance.data();
-  update.width = static_cast<float>(model.width());
-  update.u_last = static_cast<float>(model.width() - 1);
-  update.v_last = static_cast<float>(model.height() - 1);
-  update.truncation = truncation;
-  update.inv_truncation = 1.0f / truncation;
-  update.max_weight = TsdfOptions{}.max_weight;
+  const fusion_detail::VoxelUpdateParams update(distance.data(), model.width(), model.height(),
+                                                truncation, TsdfOptions{}.max_weight);
   std::vector<float> tsdf(TsdfVolume::kBlockVoxels, std::nanf("")),
       weight(TsdfVolume::kBlockVoxels, 0.0f);
   std::uint64_t updated = 0;

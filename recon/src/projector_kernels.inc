@@ -178,7 +178,8 @@ VoxelUpdateBits Update(const VoxelUpdateParams& p, const Projection& projection,
   const V iv = Min(ToFloat(Truncate(Load(projection.v) + 0.5f)), Set(p.v_last));
   const V measured = Gather(p.ray_distance, Truncate(Select(ok, iv * p.width + iu, Set(0.0f))));
   const V sdf = measured - Load(projection.distance);
-  const V valid = And(Gt(measured, Set(0.0f)), Lt(measured, Set(p.infinity)));
+  const V valid =
+      And(Gt(measured, Set(0.0f)), Lt(measured, Set(std::numeric_limits<float>::infinity())));
   const V update = And(And(ok, valid), Not(Lt(sdf, Set(-p.truncation))));
   const V t = Min(sdf * p.inv_truncation, Set(1.0f));
   const V mean = Load(tsdf), w = Load(weight);

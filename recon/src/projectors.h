@@ -21,7 +21,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <type_traits>
 #include <vector>
 
@@ -79,10 +78,20 @@ void ProjectRefractive(Isa isa, const RefractiveParams& m, const float* px, cons
 
 // TsdfVolume::Integrate's voxel update (tsdf.cpp), for kLanes consecutive voxels of a block.
 struct VoxelUpdateParams {
-  const float* ray_distance = nullptr;      // the frame's, row-major
-  float width = 0, u_last = 0, v_last = 0;  // image width, width - 1, height - 1
-  float truncation = 0, inv_truncation = 0, max_weight = 0;
-  float infinity = std::numeric_limits<float>::infinity();
+  // `distances`: the frame's ray distances, row-major, image_width x image_height; truncation_m
+  // in metres.
+  VoxelUpdateParams(const float* distances, int image_width, int image_height, float truncation_m,
+                    float weight_cap)
+      : ray_distance(distances),
+        width(static_cast<float>(image_width)),
+        u_last(static_cast<float>(image_width - 1)),
+        v_last(static_cast<float>(image_height - 1)),
+        truncation(truncation_m),
+        inv_truncation(1.0f / truncation_m),
+        max_weight(weight_cap) {}
+  const float* ray_distance;
+  float width, u_last, v_last;  // image width, width - 1, height - 1
+  float truncation, inv_truncation, max_weight;
 };
 // Updates tsdf[k], weight[k] for the lanes k where the projection is in view, its nearest pixel's
 // distance d valid (0 < d < inf) and the voxel's sdf = d - distance >= -truncation: the mean with

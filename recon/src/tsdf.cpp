@@ -407,14 +407,8 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
   // Columns: the camera-frame step of +1 voxel in world x, y, z.
   const Eigen::Matrix3f step =
       (camera_from_world.rotation.toRotationMatrix() * voxel_size_m_).cast<float>();
-  fusion_detail::VoxelUpdateParams voxel_update;
-  voxel_update.ray_distance = ray_distance.data();
-  voxel_update.width = static_cast<float>(width);
-  voxel_update.u_last = static_cast<float>(width - 1);
-  voxel_update.v_last = static_cast<float>(height - 1);
-  voxel_update.truncation = truncation;
-  voxel_update.inv_truncation = 1.0f / truncation;
-  voxel_update.max_weight = options_.max_weight;
+  const fusion_detail::VoxelUpdateParams voxel_update(ray_distance.data(), width, height,
+                                                      truncation, options_.max_weight);
   const auto integrate = [&](const auto& project) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, touched.size()), [&](const auto& range) {
       for (std::size_t k = range.begin(); k < range.end(); ++k) {

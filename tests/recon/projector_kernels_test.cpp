@@ -106,14 +106,7 @@ TEST(ProjectorKernels, VoxelUpdateFollowsItsRuleOnEveryInstructionSet) {
                   : r < 0.2 ? std::numeric_limits<float>::infinity()
                             : static_cast<float>(0.4 + 0.3 * rng.Uniform(i + 100000));
   }
-  fusion_detail::VoxelUpdateParams p;
-  p.ray_distance = distance.data();
-  p.width = kWidth;
-  p.u_last = kWidth - 1;
-  p.v_last = kHeight - 1;
-  p.truncation = 0.0104f;
-  p.inv_truncation = 1.0f / p.truncation;
-  p.max_weight = 8.0f;
+  const fusion_detail::VoxelUpdateParams p(distance.data(), kWidth, kHeight, 0.0104f, 8.0f);
   long updated = 0, negatives = 0, lanes = 0;
   for (int batch = 0; batch < 2000; ++batch) {
     Projection projection;

@@ -59,12 +59,12 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c, b
 
 // The flat port a calibration's housing describes: `base` (which supplies what a calibration does
 // not hold, e.g. a dataset's window) with the calibrated air gap, thickness, tilt and indices.
+FlatPort::Options PortOptionsFromHousing(const CalibrationHousing& h,
+                                         FlatPort::Options base = FlatPort::Options{});
+
 // What a refractive calibration takes as known of a housing `o`: the port's thickness and the
 // port's and water's indices. The air gap and the port normal, which it estimates, keep
 // CalibrationHousing's defaults (the truth of a simulated housing does not leak into a start).
 CalibrationHousing NominalHousing(const FlatPort::Options& o);
-
-FlatPort::Options PortOptionsFromHousing(const CalibrationHousing& h,
-                                         FlatPort::Options base = FlatPort::Options{});
 
 }  // namespace aquatof
