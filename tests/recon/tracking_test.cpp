@@ -60,6 +60,19 @@ TrackingRun RenderAndTrack(const TempDir& tmp, const std::string& scene_yaml) {
   return run;
 }
 
+// A scene under water behind the default housing (2 mm air gap, 3 mm Perspex), scanned hand-held
+// (3 cm/s, 3 deg/s) with noise on: `objects` is the scene's objects list, YAML.
+std::string UnderWaterHandHeldScene(const std::string& objects, int frames) {
+  return "format: aquatof-scene/1\n"
+         "housing: {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}}\n"
+         "medium: {kind: water}\n"
+         "objects:\n" +
+         objects + "camera:\n  trajectory: handheld\n  frames: " + std::to_string(frames) +
+         "\n"
+         "  handheld: {speed_m_per_s: 0.03, angular_speed_deg_per_s: 3, smoothing_s: 0.5}\n"
+         "render: {samples_per_pixel: 4, noise: true, seed: 7}\n";
+}
+
 TEST(Tracking, ExactPipelineRecoversAHandHeldHouseScan) {
   // Oracle: the ground-truth trajectory of the rendered scan (groundtruth.txt). The first pose
   // anchors the fusion frame, so the estimate is compared without alignment. A 3D-printed house
@@ -67,15 +80,10 @@ TEST(Tracking, ExactPipelineRecoversAHandHeldHouseScan) {
   // ATE RMSE < 5 mm (issue 3).
   TempDir tmp;
   const TrackingRun run = RenderAndTrack(
-      tmp,
-      "format: aquatof-scene/1\n"
-      "housing: {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}}\n"
-      "medium: {kind: water}\n"
-      "objects:\n  - asset: builtin:house\n"
-      "    pose: {translation_m: [0.0, 0.0, 0.5], rotation_deg: [0, 25, 0]}\n"
-      "camera:\n  trajectory: handheld\n  frames: 100\n"
-      "  handheld: {speed_m_per_s: 0.03, angular_speed_deg_per_s: 3, smoothing_s: 0.5}\n"
-      "render: {samples_per_pixel: 4, noise: true, seed: 7}\n");
+      tmp, UnderWaterHandHeldScene(
+               "  - asset: builtin:house\n"
+               "    pose: {translation_m: [0.0, 0.0, 0.5], rotation_deg: [0, 25, 0]}\n",
+               100));
   RecordProperty("ate_rmse_mm", std::to_string(1e3 * run.ate_m));
   RecordProperty("path_length_mm", std::to_string(1e3 * run.path_m));
   ASSERT_EQ(run.frames, 100);
@@ -93,18 +101,12 @@ TEST(Tracking, ExactPipelineTracksADarkHouseUnderWaterAtTheDefaultNormalAngle) {
   // frame tracks: no resets, ATE RMSE < 5 mm (issue 3; 3.6 mm measured).
   TempDir tmp;
   const TrackingRun run = RenderAndTrack(
-      tmp,
-      "format: aquatof-scene/1\n"
-      "housing: {air_gap_m: 0.002, port: {material: pmma, thickness_m: 0.003}}\n"
-      "medium: {kind: water}\n"
-      "objects:\n"
-      "  - asset: builtin:pool_wall\n    pose: {translation_m: [0, 0, 0.62]}\n"
-      "  - asset: builtin:house\n"
-      "    pose: {translation_m: [0.0, 0.0, 0.55], rotation_deg: [0, 25, 0]}\n"
-      "    nir_albedo: 0.2\n"
-      "camera:\n  trajectory: handheld\n  frames: 20\n"
-      "  handheld: {speed_m_per_s: 0.03, angular_speed_deg_per_s: 3, smoothing_s: 0.5}\n"
-      "render: {samples_per_pixel: 4, noise: true, seed: 7}\n");
+      tmp, UnderWaterHandHeldScene(
+               "  - asset: builtin:pool_wall\n    pose: {translation_m: [0, 0, 0.62]}\n"
+               "  - asset: builtin:house\n"
+               "    pose: {translation_m: [0.0, 0.0, 0.55], rotation_deg: [0, 25, 0]}\n"
+               "    nir_albedo: 0.2\n",
+               20));
   RecordProperty("ate_rmse_mm", std::to_string(1e3 * run.ate_m));
   ASSERT_EQ(run.frames, 20);
   ASSERT_EQ(run.estimated_frames, run.frames);
