@@ -1,11 +1,14 @@
 #include "aquatof/core/fs.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cerrno>
+#include <climits>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <system_error>
 
@@ -48,7 +51,141 @@ InputError AlreadyExists(const fs::path& path) {
   return InputError(path.string(), 0, "", "already exists; use --force to overwrite");
 }
 
+// The first line of a small file, without its line end ("" if it cannot be read).
+std::string FirstLineOf(const fs::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+// The start time of process `pid` in clock ticks after boot (/proc/PID/stat field 22), if the
+// process exists and /proc shows it.
+std::optional<unsigned long long> ProcessStartTicks(long long pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat;
+  if (!std::getline(in, stat)) return std::nullopt;
+  // Field 2, the command name, is in parentheses and may hold spaces and parentheses itself:
+  // the fields after it are counted from the last ')'. Field 3 is the first after it.
+  const std::size_t close = stat.rfind(')');
+  if (close == std::string::npos) return std::nullopt;
+  std::istringstream fields(stat.substr(close + 1));
+  std::string field;
+  for (int k = 3; k < 22; ++k) fields >> field;
+  unsigned long long ticks = 0;
+  if (!(fields >> ticks)) return std::nullopt;
+  return ticks;
+}
+
+std::string HostName() {
+  char name[HOST_NAME_MAX + 1] = {};
+  if (::gethostname(name, sizeof name - 1) != 0) return "";
+  return name;
+}
+
+std::string PidNamespace() {
+  std::error_code ec;
+  const fs::path target = fs::read_symlink("/proc/self/ns/pid", ec);
+  return ec ? std::string() : target.string();
+}
+
+bool IsStagingName(const std::string& name) {
+  return name.size() > 1 && name[0] == '.' && name.find(".staging-", 1) != std::string::npos;
+}
+
 }  // namespace
+
+StagingOwner StagingOwner::OfThisProcess() {
+  StagingOwner o;
+  o.host = HostName();
+  o.boot_id = FirstLineOf("/proc/sys/kernel/random/boot_id");
+  o.pid_namespace = PidNamespace();
+  o.pid = static_cast<long long>(::getpid());
+  o.start_ticks = ProcessStartTicks(o.pid).value_or(0);
+  return o;
+}
+
+std::string StagingOwner::ToText() const {
+  std::ostringstream s;
+  s << "aquatof-staging-owner/1\n"
+    << "host " << host << "\n"
+    << "boot_id " << boot_id << "\n"
+    << "pid_namespace " << pid_namespace << "\n"
+    << "pid " << pid << "\n"
+    << "start_ticks " << start_ticks << "\n";
+  return s.str();
+}
+
+bool StagingOwner::FromText(const std::string& text, StagingOwner* out) {
+  std::istringstream lines(text);
+  std::string line;
+  if (!std::getline(lines, line) || line != "aquatof-staging-owner/1") return false;
+  StagingOwner o;
+  int seen = 0;
+  while (std::getline(lines, line)) {
+    const std::size_t space = line.find(' ');
+    if (space == std::string::npos) return false;
+    const std::string key = line.substr(0, space), value = line.substr(space + 1);
+    std::istringstream number(value);
+    if (key == "host") {
+      o.host = value;
+    } else if (key == "boot_id") {
+      o.boot_id = value;
+    } else if (key == "pid_namespace") {
+      o.pid_namespace = value;
+    } else if (key == "pid") {
+      if (!(number >> o.pid) || !number.eof()) return false;
+    } else if (key == "start_ticks") {
+      if (!(number >> o.start_ticks) || !number.eof()) return false;
+    } else {
+      return false;
+    }
+    ++seen;
+  }
+  if (seen != 5) return false;
+  *out = o;
+  return true;
+}
+
+bool StagingOwner::ProvablyGone() const {
+  if (host.empty() || boot_id.empty() || pid_namespace.empty() || pid <= 0 || start_ticks == 0)
+    return false;
+  const StagingOwner self = OfThisProcess();
+  // Another host (or another boot, or another pid namespace: pids mean something else there).
+  if (self.start_ticks == 0 || host != self.host || boot_id != self.boot_id ||
+      pid_namespace != self.pid_namespace)
+    return false;
+  if (pid > INT_MAX) return false;  // not a pid this process could have written
+  // kill(pid, 0) sees every process of the namespace, also where /proc hides other users'
+  // (hidepid): EPERM means it exists.
+  if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) return true;
+  const std::optional<unsigned long long> started = ProcessStartTicks(pid);
+  return started && *started != start_ticks;
+}
+
+std::vector<fs::path> RemoveAbandonedStagingDirectories(const fs::path& parent) {
+  std::vector<fs::path> abandoned, removed;
+  std::error_code ec;
+  fs::directory_iterator it(parent.empty() ? fs::path(".") : parent, ec);
+  for (; !ec && it != fs::directory_iterator(); it.increment(ec)) {
+    const fs::path& dir = it->path();
+    if (!IsStagingName(dir.filename().string())) continue;
+    std::error_code status_ec;
+    if (!fs::is_directory(fs::symlink_status(dir, status_ec))) continue;
+    std::ifstream in(dir / kStagingOwnerFile, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    StagingOwner owner;
+    if (in && StagingOwner::FromText(text.str(), &owner) && owner.ProvablyGone())
+      abandoned.push_back(dir);
+  }
+  for (const fs::path& dir : abandoned) {
+    std::error_code remove_ec;
+    fs::remove_all(dir, remove_ec);
+    if (!remove_ec) removed.push_back(dir);
+  }
+  return removed;
+}
 
 void CreateParentDirectories(const fs::path& path) {
   const fs::path parent = path.parent_path();
@@ -123,12 +260,20 @@ StagedDirectory::StagedDirectory(const fs::path& final_dir, bool force)
   std::error_code ec;
   if (!force_ && fs::exists(fs::symlink_status(final_, ec))) throw AlreadyExists(final_);
   CreateParentDirectories(final_);
+  RemoveAbandonedStagingDirectories(final_.parent_path());
   // create_directory() reports false when the name is taken (e.g. left over by a crashed
   // process that had the same pid), so a few attempts always find a fresh one.
   for (int attempt = 0; attempt < 100; ++attempt) {
     const fs::path candidate = HiddenSibling(final_, "staging");
     if (fs::create_directory(candidate, ec)) {
       staging_ = candidate;
+      std::ofstream owner(staging_ / kStagingOwnerFile, std::ios::binary | std::ios::trunc);
+      owner << StagingOwner::OfThisProcess().ToText();
+      owner.close();
+      if (!owner) {
+        fs::remove_all(staging_, ec);
+        throw RuntimeError("cannot write " + (staging_ / kStagingOwnerFile).string());
+      }
       return;
     }
     if (ec) {
@@ -147,6 +292,13 @@ StagedDirectory::~StagedDirectory() {
 void StagedDirectory::Commit() {
   if (committed_) throw RuntimeError("StagedDirectory::Commit called twice for " + final_.string());
   std::error_code ec;
+  // The owner record is not part of the output. (A kill between here and the rename leaves a
+  // staging directory without a record, which is kept: only a provably abandoned one goes.)
+  fs::remove(staging_ / kStagingOwnerFile, ec);
+  if (ec) {
+    throw RuntimeError("cannot remove " + (staging_ / kStagingOwnerFile).string() + ": " +
+                       ec.message());
+  }
   fs::path trash;
   if (fs::exists(fs::symlink_status(final_, ec))) {
     // Someone may have created it since the constructor checked.

@@ -3,25 +3,33 @@
 // the dataset layout, and determinism. Oracles: the contracts of design.md; for the depth values,
 // the closed form of a wall at 0.5 m behind the default housing (the group path); for
 // determinism, the bytes of another run.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "aquatof/core/config.h"
 #include "aquatof/core/image_io.h"
 #include "aquatof/core/mesh.h"
 #include "common/test_util.h"
+
+extern char** environ;
 
 namespace aquatof {
 namespace {
@@ -437,6 +445,55 @@ TEST_F(Cli, SeedChangesTheNoise) {
   EXPECT_EQ(Json::parse(ReadText(a / "dataset.json")).at("seed"), 5);
   EXPECT_EQ(Json::parse(ReadText(b / "dataset.json")).at("seed"), 6);
   EXPECT_FALSE(ReadText(a / "depth" / "000000.png") == ReadText(b / "depth" / "000000.png"));
+}
+
+// The first hidden staging sibling of `out` in `parent` that holds a first frame, if any.
+std::optional<fs::path> StagingWithAFrame(const fs::path& parent) {
+  for (const auto& entry : fs::directory_iterator(parent)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(".out.staging-", 0) == 0 && fs::exists(entry.path() / "depth" / "000000.png"))
+      return entry.path();
+  }
+  return std::nullopt;
+}
+
+TEST_F(Cli, AKilledRenderShowsNothingAndTheNextRunRemovesItsStagingDirectory) {
+  // Oracle: design.md's "written to a temporary sibling and renamed when complete" and fs.h's
+  // rule for abandoned staging directories (this host, owner provably gone).
+  const fs::path scene = fs::path(AQUATOF_SOURCE_DIR) / "scenes" / "pool_wall.yaml";
+  const std::string binary = AQUATOF_BINARY, out_arg = out().string();
+  const char* argv[] = {binary.c_str(), "render", scene.c_str(), "--out", out_arg.c_str(),
+                        "--frames",     "1000",   "--threads",   "1",     nullptr};
+  posix_spawn_file_actions_t quiet;
+  posix_spawn_file_actions_init(&quiet);
+  posix_spawn_file_actions_addopen(&quiet, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&quiet, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, argv[0], &quiet, nullptr, const_cast<char**>(argv), environ), 0);
+  posix_spawn_file_actions_destroy(&quiet);
+  // Kill it once it has written a frame (the deadline only guards against a hang).
+  std::optional<fs::path> staging;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+  while (!(staging = StagingWithAFrame(dir())) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  kill(pid, SIGKILL);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(staging) << "the render wrote no frame";
+  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "it finished first";
+  EXPECT_FALSE(fs::exists(out())) << "a partial dataset under the final name";
+  ASSERT_TRUE(fs::is_directory(*staging)) << "a killed process cannot clean up";
+  EXPECT_NE(ReadText(*staging / ".aquatof-staging-owner").find("pid " + std::to_string(pid)),
+            std::string::npos);
+
+  const RunResult r = Render(WriteScene(kWallScene), "--frames 2 --ideal");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_FALSE(fs::exists(*staging)) << "the abandoned staging directory is still there";
+  for (const auto& entry : fs::directory_iterator(dir()))
+    EXPECT_NE(entry.path().filename().string().rfind(".out.", 0), 0u) << entry.path();
+  EXPECT_EQ(Json::parse(ReadText(out() / "dataset.json")).at("frames").size(), 2u);
+  EXPECT_TRUE(fs::is_regular_file(out() / "depth" / "000001.png"));
+  EXPECT_FALSE(fs::exists(out() / ".aquatof-staging-owner"));
 }
 
 // The demo is experiment E2 at demo size (issue 4): the table of the stages, the results and

@@ -4,8 +4,11 @@
 #include "aquatof/core/fs.h"
 
 #include <gtest/gtest.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <set>
 #include <string>
 #include <thread>
@@ -13,6 +16,8 @@
 
 #include "aquatof/core/error.h"
 #include "common/test_util.h"
+
+extern char** environ;
 
 namespace aquatof {
 namespace {
@@ -29,6 +34,7 @@ class FsTestBase : public ::testing::Test {
 };
 
 class StagedDirectoryTest : public FsTestBase {};
+class AbandonedStagingTest : public FsTestBase {};
 class AtomicFileTest : public FsTestBase {};
 
 void ExpectOneLineNaming(const std::exception& e, const fs::path& path) {
@@ -121,6 +127,129 @@ TEST_F(StagedDirectoryTest, TrailingSeparatorNamesTheSameDirectory) {
   EXPECT_EQ(staged.final_path(), root_ / "out");
   staged.Commit();
   EXPECT_TRUE(fs::is_directory(root_ / "out"));
+}
+
+// A process id that no process has any more: a child that has exited and been reaped. (If the
+// kernel hands the pid out again before the test checks it, the new process's start time
+// differs from the recorded one, and the owner is still provably gone.)
+long long PidOfAFinishedChild() {
+  const char* argv[] = {"/bin/true", nullptr};
+  pid_t pid = 0;
+  EXPECT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, const_cast<char**>(argv), environ), 0);
+  int status = 0;
+  EXPECT_EQ(waitpid(pid, &status, 0), pid);
+  return static_cast<long long>(pid);
+}
+
+// A staging directory as a run with `owner` would have left it, with some content.
+fs::path MakeStaging(const fs::path& parent, const std::string& name, const StagingOwner& owner) {
+  const fs::path dir = parent / name;
+  fs::create_directories(dir / "depth");
+  WriteText(dir / "depth" / "000000.png", "partial");
+  WriteText(dir / kStagingOwnerFile, owner.ToText());
+  return dir;
+}
+
+TEST_F(StagedDirectoryTest, StagingHoldsAnOwnerRecordOfThisProcessUntilCommit) {
+  StagedDirectory staged(root_ / "out", /*force=*/false);
+  StagingOwner owner;
+  ASSERT_TRUE(StagingOwner::FromText(ReadFile(staged.staging() / kStagingOwnerFile), &owner));
+  const StagingOwner self = StagingOwner::OfThisProcess();
+  EXPECT_EQ(owner.pid, static_cast<long long>(::getpid()));
+  EXPECT_EQ(owner.host, self.host);
+  EXPECT_EQ(owner.boot_id, self.boot_id);
+  EXPECT_EQ(owner.pid_namespace, self.pid_namespace);
+  EXPECT_EQ(owner.start_ticks, self.start_ticks);
+  EXPECT_FALSE(owner.host.empty() || owner.boot_id.empty() || owner.pid_namespace.empty());
+  EXPECT_GT(owner.start_ticks, 0u);
+  EXPECT_FALSE(owner.ProvablyGone());  // this process runs
+  WriteText(staged.staging() / "data.txt", "new");
+  staged.Commit();
+  EXPECT_EQ(ListEntries(root_ / "out"), std::vector<std::string>{"data.txt"});
+}
+
+TEST_F(AbandonedStagingTest, ADeadOwnerOnThisHostIsRemovedByTheNextRun) {
+  // Oracle: fs.h's rule. A dead pid on this host, and this process's own pid with another start
+  // time (the pid of a dead owner reused by a process that started later), are both gone.
+  StagingOwner dead = StagingOwner::OfThisProcess();
+  dead.pid = PidOfAFinishedChild();
+  StagingOwner reused = StagingOwner::OfThisProcess();
+  reused.start_ticks += 1;
+  MakeStaging(root_, ".out.staging-" + std::to_string(dead.pid) + "-0", dead);
+  MakeStaging(root_, ".other.staging-1-3", reused);
+  WriteText(root_ / "kept.txt", "unrelated");
+  {
+    StagedDirectory staged(root_ / "out", /*force=*/false);
+    // Only the new staging directory and the unrelated file remain.
+    const std::vector<std::string> names = ListEntries(root_);
+    ASSERT_EQ(names.size(), 2u);
+    EXPECT_EQ(names[0], staged.staging().filename().string());
+    EXPECT_EQ(names[1], "kept.txt");
+    staged.Commit();
+  }
+  EXPECT_EQ(ListEntries(root_), (std::vector<std::string>{"kept.txt", "out"}));
+}
+
+TEST_F(AbandonedStagingTest, LiveOwnersOtherHostsAndUnprovableOnesAreKept) {
+  // Oracle: fs.h's rule: only an owner of this host that provably no longer runs is gone.
+  const StagingOwner self = StagingOwner::OfThisProcess();
+  const long long dead_pid = PidOfAFinishedChild();
+  StagingOwner other_host = self, other_boot = self, other_namespace = self, unknown = self;
+  other_host.host += ".elsewhere";
+  other_boot.boot_id = "00000000-0000-0000-0000-000000000000";
+  other_namespace.pid_namespace = "pid:[1]";
+  unknown.start_ticks = 0;
+  for (StagingOwner* o : {&other_host, &other_boot, &other_namespace, &unknown}) o->pid = dead_pid;
+  std::vector<std::string> kept = {
+      MakeStaging(root_, ".out.staging-live-0", self).filename().string(),
+      MakeStaging(root_, ".out.staging-host-0", other_host).filename().string(),
+      MakeStaging(root_, ".out.staging-boot-0", other_boot).filename().string(),
+      MakeStaging(root_, ".out.staging-ns-0", other_namespace).filename().string(),
+      MakeStaging(root_, ".out.staging-unknown-0", unknown).filename().string()};
+  // Without a record, with a malformed one, and a file (not a directory) of the pattern.
+  fs::create_directory(root_ / ".out.staging-norecord-0");
+  kept.push_back(".out.staging-norecord-0");
+  StagingOwner dead = self;
+  dead.pid = dead_pid;
+  const fs::path truncated = MakeStaging(root_, ".out.staging-truncated-0", dead);
+  std::string text = dead.ToText();
+  WriteText(truncated / kStagingOwnerFile, text.substr(0, text.rfind("start_ticks")));
+  kept.push_back(truncated.filename().string());
+  WriteText(root_ / ".out.staging-file-0", dead.ToText());
+  kept.push_back(".out.staging-file-0");
+  std::sort(kept.begin(), kept.end());
+
+  EXPECT_TRUE(RemoveAbandonedStagingDirectories(root_).empty());
+  EXPECT_EQ(ListEntries(root_), kept);
+  { StagedDirectory staged(root_ / "out", /*force=*/false); }  // a run into the same parent
+  EXPECT_EQ(ListEntries(root_), kept);
+  for (const std::string& name : kept) {
+    if (fs::exists(root_ / name / "depth")) {
+      EXPECT_EQ(ReadFile(root_ / name / "depth" / "000000.png"), "partial") << name;
+    }
+  }
+}
+
+TEST_F(AbandonedStagingTest, OwnerRecordRoundTripsAndRejectsIncompleteText) {
+  StagingOwner o;
+  o.host = "node07.cluster";
+  o.boot_id = "6c1f0e0a-5d1b-4a55-9d0c-2b8f3e1f6a77";
+  o.pid_namespace = "pid:[4026531836]";
+  o.pid = 4242;
+  o.start_ticks = 123456789;
+  StagingOwner back;
+  ASSERT_TRUE(StagingOwner::FromText(o.ToText(), &back));
+  EXPECT_EQ(back.host, o.host);
+  EXPECT_EQ(back.boot_id, o.boot_id);
+  EXPECT_EQ(back.pid_namespace, o.pid_namespace);
+  EXPECT_EQ(back.pid, o.pid);
+  EXPECT_EQ(back.start_ticks, o.start_ticks);
+  const std::string text = o.ToText();
+  for (const std::string& bad :
+       {std::string(), text.substr(text.find('\n') + 1), text.substr(0, text.rfind("start")),
+        text + "extra 1\n",
+        text.substr(0, text.find("pid 4242")) + "pid 42x" + text.substr(text.find("\nstart"))})
+    EXPECT_FALSE(StagingOwner::FromText(bad, &back)) << bad;
 }
 
 TEST_F(AtomicFileTest, WriteFileAtomicRefusesExistingWithoutForce) {

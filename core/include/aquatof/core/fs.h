@@ -3,6 +3,7 @@
 // everything is written to a temporary sibling, then renamed into place.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace aquatof {
 
@@ -11,6 +12,11 @@ namespace aquatof {
 // hidden staging sibling ".NAME.staging-PID-N"; content goes into staging(); Commit() renames it
 // to the final path (replacing an old one only then); if the object is destroyed without
 // Commit(), the staging directory is removed. File system failures throw RuntimeError.
+//
+// A process killed while writing cannot remove its staging directory, so each one holds an
+// owner record (kStagingOwnerFile, removed just before the rename) and the constructor first
+// removes the staging siblings, of any NAME in the same parent, whose owner is provably gone:
+// RemoveAbandonedStagingDirectories.
 class StagedDirectory {
  public:
   StagedDirectory(const std::filesystem::path& final_dir, bool force);
@@ -28,6 +34,39 @@ class StagedDirectory {
   bool force_ = false;
   bool committed_ = false;
 };
+
+// The process that owns a staging directory. A pid alone does not identify a process on a
+// shared file system (another host's pid, a pid reused after the owner died), so the record
+// also holds the host name, the kernel's boot id, the pid namespace and the process's start
+// time (clock ticks after boot, /proc/PID/stat field 22). Empty strings / 0: unknown.
+struct StagingOwner {
+  std::string host;
+  std::string boot_id;
+  std::string pid_namespace;
+  long long pid = 0;
+  unsigned long long start_ticks = 0;
+
+  static StagingOwner OfThisProcess();
+  // The record's text ("aquatof-staging-owner/1", then one "key value" line per field).
+  std::string ToText() const;
+  // False (and `out` unchanged) if `text` is not a complete record.
+  static bool FromText(const std::string& text, StagingOwner* out);
+  // True only if the owner ran on this host (same host name, boot and pid namespace, all
+  // known) and no longer runs: no process has its pid, or the one that has it started at
+  // another time (the pid was reused). A live owner, another host's, or one that cannot be
+  // checked is not gone.
+  bool ProvablyGone() const;
+};
+
+// The owner record's name inside a staging directory.
+inline constexpr const char* kStagingOwnerFile = ".aquatof-staging-owner";
+
+// Removes the staging directories ".NAME.staging-*" in `parent` whose owner record says their
+// owner is provably gone (StagingOwner::ProvablyGone); those of live owners, of other hosts and
+// those without a readable record are left alone. Returns the directories removed; never throws
+// (a directory that cannot be removed is left for the next run).
+std::vector<std::filesystem::path> RemoveAbandonedStagingDirectories(
+    const std::filesystem::path& parent);
 
 // Writes `contents` to a temporary sibling of `path` and renames it into place, creating
 // missing parent directories. Refuses an existing file unless `force` (InputError); write
