@@ -15,16 +15,12 @@
 #include "aquatof/core/error.h"
 #include "aquatof/core/rng.h"
 #include "embree_errors.h"
+#include "random_streams.h"
 
 namespace aquatof {
 namespace {
 
 constexpr float kMaxRayDistance_m = 50.0f;
-// Stream identifiers of the counter-based RNG (conventions.md section 5).
-constexpr std::uint64_t kStreamSamples = 1;
-constexpr std::uint64_t kStreamNoise = 2;
-constexpr std::uint64_t kStreamParticles = 3;
-constexpr std::uint64_t kStreamMultipath = 4;
 
 double RadicalInverse2(std::uint32_t i) {
   i = (i << 16) | (i >> 16);
@@ -143,8 +139,59 @@ struct Renderer::Impl {
     Eigen::Vector3d ToWorld(const Eigen::Vector3d& p) const { return r_wc * p + t_wc; }
     Eigen::Vector3d ToCamera(const Eigen::Vector3d& p) const { return r_cw * p + t_cw; }
   };
+  const FlatPort& port() const { return camera->port(); }
+
+  // What every sample of one pixel shares.
+  struct PixelContext {
+    int u, v;
+    std::size_t idx;    // in the frame's channels
+    std::uint64_t key;  // render_streams::PixelKey
+    const RefractiveCamera::PixelRay& centre;
+    const FramePose& pose;
+    double cam_factor, emit_factor;  // per-pixel radiometry of the co-located direct return
+  };
+  // The sum of a pixel's returns over its samples: a phasor per modulation frequency and the
+  // signal (electrons) they carry; every return adds (physics.md).
+  struct PhasorAccumulator {
+    PhasorTriple sum{};
+    double dc = 0;
+    void Add(const PhasorTriple& phasor, double strength) {
+      for (int f = 0; f < kNumFrequencies; ++f) sum[f] += phasor[f];
+      dc += strength;
+    }
+  };
+  struct SubPixelPattern;
+
+  // A pixel: its ground truth, then per sample the ray, what it ends at (a particle or a
+  // surface, with the surface's interreflection) and the backscatter in front of it, then the
+  // sensor noise and the decoder.
   void RenderPixel(int u, int v, int frame_index, const FramePose& pose, RTCScene particle_scene,
                    const std::vector<std::uint8_t>& particle_mask, RenderedFrame* out) const;
+  // The pixel-centre ray's hit, written to the true_x/y/z channels.
+  Hit TraceGroundTruth(const PixelContext& px, RenderedFrame* out) const;
+  // Sample i's ray through the port (the pixel-centre trace for the centre sample).
+  void TraceSampleRay(const PixelContext& px, const SubPixelPattern& pattern, int i,
+                      RefractiveCamera::SampleRay* ray) const;
+  // The return of a particle nearer than end_s (the surface's distance) on the sample's ray:
+  // its distance, or nothing if no particle is hit.
+  std::optional<double> ParticleReturn(const PixelContext& px,
+                                       const RefractiveCamera::SampleRay& ray, double end_s,
+                                       RTCScene particle_scene, PhasorAccumulator* acc) const;
+  // The direct return of the surface the sample's ray hits; returns its one-way group path.
+  double SurfaceReturn(const PixelContext& px, const RefractiveCamera::SampleRay& ray,
+                       const Eigen::Vector3d& dir_w, const Hit& surface,
+                       PhasorAccumulator* acc) const;
+  // One diffuse interreflection bounce off that surface (multipath), path_m its direct path.
+  void Interreflection(const PixelContext& px, int sample, const Eigen::Vector3d& org_w,
+                       const Eigen::Vector3d& dir_w, const Hit& surface, double path_m,
+                       PhasorAccumulator* acc) const;
+  // --ideal without --raw: the single noiseless return, decoded exactly.
+  DecodedPixel DecodeIdeal(const PixelContext& px, const PhasorAccumulator& acc,
+                           double path_m) const;
+  // The mean over the samples, the sensor's correlation samples with noise, the decoder; keeps
+  // the correlation samples with --raw.
+  DecodedPixel AddNoiseAndDecode(const PixelContext& px, int frame_index, PhasorAccumulator acc,
+                                 RenderedFrame* out) const;
 };
 
 Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
@@ -267,7 +314,7 @@ RTCScene Renderer::Impl::BuildParticles(int frame_index,
                                         std::vector<std::uint8_t>* pixel_mask) const {
   const Eigen::Vector3d size = particle_box.sizes();
   const double volume = size.prod();
-  const RandomStream rng(seed, kStreamParticles, static_cast<std::uint64_t>(frame_index));
+  const RandomStream rng = render_streams::Particles(seed, frame_index);
   const std::uint64_t count = rng.Poisson(0, particles.density_per_m3 * volume);
   RTCScene s = rtcNewScene(device);
   if (count > 0) {
@@ -320,219 +367,256 @@ RTCScene Renderer::Impl::BuildParticles(int frame_index,
   return s;
 }
 
+// The sub-pixel sampling pattern of one pixel. Samples form a Hammersley set over the pixel's
+// footprint (box filter), toroidally shifted so that one randomly chosen sample lands exactly on
+// the pixel centre; that sample reuses the pixel-centre ray already traced for the ground truth.
+// Wrapped into the footprint [-1/2, 1/2)^2, such a set is not centred: for spp a power of two
+// its mean offset is -1/(2 spp) px in u and v (one sample sits on the footprint's lower edge),
+// which would translate every image by +1/(2 spp) px. Pixels therefore alternate, in a
+// checkerboard, between the set and its point reflection through the centre: any two
+// neighbours together are centred for any spp, and the centre sample stays on the centre. (A
+// random choice per pixel is centred too, but adds more corner-detection noise: 0.11-0.12 px
+// against 0.08-0.11 px for 3 noisy board views.)
+struct Renderer::Impl::SubPixelPattern {
+  int spp = 1;
+  int centre_sample = 0;
+  double rot_u = 0, rot_v = 0, reflect = 1;
+
+  SubPixelPattern(const RandomStream& rng, int samples, int u, int v)
+      : spp(samples),
+        centre_sample(
+            std::min(spp - 1, static_cast<int>(rng.Uniform(0) * static_cast<double>(spp)))),
+        rot_u(0.5 - (centre_sample + 0.5) / spp),
+        rot_v(0.5 - RadicalInverse2(static_cast<std::uint32_t>(centre_sample))),
+        reflect(((u + v) & 1) != 0 ? -1.0 : 1.0) {}
+
+  // Offset of sample i from the pixel centre, in pixels.
+  void Offset(int i, double* du, double* dv) const {
+    *du = 0;
+    *dv = 0;
+    if (spp == 1) return;
+    const double a = (i + 0.5) / spp + rot_u;
+    const double b = RadicalInverse2(static_cast<std::uint32_t>(i)) + rot_v;
+    *du = reflect * (a - std::floor(a) - 0.5);
+    *dv = reflect * (b - std::floor(b) - 0.5);
+  }
+};
+
+Hit Renderer::Impl::TraceGroundTruth(const PixelContext& px, RenderedFrame* out) const {
+  Hit h;
+  if (px.centre.trace.status != RayStatus::kOk) return h;
+  h = Intersect(scene, px.pose.ToWorld(px.centre.trace.exit_point),
+                px.pose.r_wc * px.centre.trace.direction_out, 0.0f, kMaxRayDistance_m);
+  if (h.hit) {
+    const Eigen::Vector3d p =
+        px.centre.trace.exit_point + static_cast<double>(h.t) * px.centre.trace.direction_out;
+    out->true_x[px.idx] = static_cast<float>(p.x());
+    out->true_y[px.idx] = static_cast<float>(p.y());
+    out->true_z[px.idx] = static_cast<float>(p.z());
+  }
+  return h;
+}
+
+void Renderer::Impl::TraceSampleRay(const PixelContext& px, const SubPixelPattern& pattern, int i,
+                                    RefractiveCamera::SampleRay* ray) const {
+  if (i == pattern.centre_sample) {
+    ray->status = px.centre.trace.status;
+    ray->exit_point = px.centre.trace.exit_point;
+    ray->direction_out = px.centre.trace.direction_out;
+    ray->group_path_to_exit_m = px.centre.trace.group_path_to_exit_m;
+    return;
+  }
+  double du = 0, dv = 0;
+  pattern.Offset(i, &du, &dv);
+  // Fresnel transmittance is taken per pixel (camera_factor, emitter_factor).
+  camera->TraceSample(px.u, px.v, du, dv, ray);
+}
+
+std::optional<double> Renderer::Impl::ParticleReturn(const PixelContext& px,
+                                                     const RefractiveCamera::SampleRay& ray,
+                                                     double end_s, RTCScene particle_scene,
+                                                     PhasorAccumulator* acc) const {
+  const float tfar = static_cast<float>(std::min(end_s, particle_max_m));
+  const Hit p = Intersect(particle_scene, ray.exit_point, ray.direction_out, 0.0f, tfar);
+  if (!p.hit) return std::nullopt;
+  const double s = static_cast<double>(p.t);
+  const Eigen::Vector3d point = ray.exit_point + s * ray.direction_out;
+  const Illumination e = radiometry->EmitterAt(point);
+  double cos_in = e.lit ? p.normal.dot(e.direction_to_emitter) : 0.0;
+  if (p.normal.dot(ray.direction_out) > 0) cos_in = -cos_in;  // normal facing the camera
+  if (cos_in > 0) {
+    const double strength = px.cam_factor * particles.nir_albedo * cos_in / kPi * e.irradiance *
+                            std::exp(-port().outside().attenuation_per_m() * s);
+    const double round_trip = e.path_m + ray.group_path_to_exit_m + port().OutsidePath(s);
+    acc->Add((*phasors)(0.5 * round_trip, strength), strength);
+  }
+  return s;
+}
+
+double Renderer::Impl::SurfaceReturn(const PixelContext& px, const RefractiveCamera::SampleRay& ray,
+                                     const Eigen::Vector3d& dir_w, const Hit& surface,
+                                     PhasorAccumulator* acc) const {
+  const double s = static_cast<double>(surface.t);
+  const double rho = static_cast<double>(albedo[surface.geom][surface.prim]);
+  const double cos_in = std::abs(surface.normal.dot(dir_w));
+  // The spreading's angular dependence is that of the pixel centre (it changes by < 0.5 % across
+  // a pixel); its dependence on the distance s is the sample's own.
+  const double spreading = port().Spreading(px.centre.trace, s);
+  const double strength =
+      radiometry->SurfaceStrength(px.cam_factor, px.emit_factor, rho, cos_in, s, spreading);
+  const double path = ray.group_path_to_exit_m + port().OutsidePath(s);
+  acc->Add((*phasors)(path, strength), strength);
+  return path;
+}
+
+void Renderer::Impl::Interreflection(const PixelContext& px, int sample,
+                                     const Eigen::Vector3d& org_w, const Eigen::Vector3d& dir_w,
+                                     const Hit& surface, double path_m,
+                                     PhasorAccumulator* acc) const {
+  // One diffuse bounce: a cosine-weighted direction from the hit X to a surface Y lit by the
+  // (co-located) emitter; X's radiance estimate is rho_X * L_Y.
+  const double rho = static_cast<double>(albedo[surface.geom][surface.prim]);
+  if (!(rho > 0)) return;
+  const double s = static_cast<double>(surface.t);
+  const double c_att = port().outside().attenuation_per_m();
+  const RandomStream mp = render_streams::Interreflection(seed, px.key, sample);
+  Eigen::Vector3d n = surface.normal;
+  if (n.dot(dir_w) > 0) n = -n;
+  const double r1 = mp.Uniform(0), r2 = mp.Uniform(1);
+  const double radius = std::sqrt(r1), phi = 2.0 * kPi * r2;
+  const Eigen::Vector3d t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+  const Eigen::Vector3d omega = radius * std::cos(phi) * t1 + radius * std::sin(phi) * t2 +
+                                std::sqrt(std::max(0.0, 1.0 - r1)) * n;
+  const Eigen::Vector3d x_w = org_w + s * dir_w;
+  const Hit y = Intersect(scene, x_w + 1e-5 * n, omega, 0.0f, kMaxRayDistance_m);
+  if (!y.hit) return;
+  const Eigen::Vector3d y_w = x_w + 1e-5 * n + static_cast<double>(y.t) * omega;
+  const Eigen::Vector3d y_c = px.pose.ToCamera(y_w);
+  const Illumination e = radiometry->ColocatedEmitterAt(y_c);
+  if (!e.lit) return;
+  const Eigen::Vector3d to_emitter_w = px.pose.r_wc * e.direction_to_emitter;
+  Eigen::Vector3d ny = y.normal;
+  if (ny.dot(omega) > 0) ny = -ny;
+  const double cos_y = ny.dot(to_emitter_w);
+  // Visibility of Y from the port: no occluder between Y and where its emitter ray leaves the
+  // port.
+  const Eigen::Vector3d exit_w =
+      px.pose.ToWorld(port().Connect(Eigen::Vector3d::Zero(), y_c, true).trace.exit_point);
+  const double to_exit = (exit_w - y_w).norm();
+  if (!(cos_y > 0) ||
+      Occluded(scene, y_w, (exit_w - y_w) / to_exit, static_cast<float>(to_exit * 0.999)))
+    return;
+  const double rho_y = static_cast<double>(albedo[y.geom][y.prim]);
+  const double radiance_y = rho_y * e.irradiance * cos_y / kPi;
+  const double strength = px.cam_factor * std::exp(-c_att * s) * rho * radiance_y *
+                          std::exp(-c_att * static_cast<double>(y.t));
+  const double round_trip = e.path_m + port().OutsidePath(static_cast<double>(y.t)) + path_m;
+  acc->Add((*phasors)(0.5 * round_trip, strength), strength);
+}
+
+DecodedPixel Renderer::Impl::DecodeIdeal(const PixelContext& px, const PhasorAccumulator& acc,
+                                         double path_m) const {
+  // --ideal: one noiseless return (no backscatter, particles or multipath), which the decoder
+  // returns exactly (core/tof tests); skip the correlations. IdealRender.ShortcutIsTheDecoder
+  // checks this against the full decode that --raw runs.
+  DecodedPixel decoded;
+  const double a = noise_options.modulation_contrast * acc.dc / noise_options.gain_e_per_dn;
+  decoded.amplitude_dn.fill(a);
+  decoded.mean_amplitude_dn = a;
+  decoded.path_m = path_m;
+  const double z = path_m * px.centre.z_per_path;
+  if (!(acc.dc > 0))
+    decoded.reason = InvalidReason::kNoReturn;
+  else if (z < decoder.min_z_m)
+    decoded.reason = InvalidReason::kTooNear;
+  else if (z > decoder.max_z_m)
+    decoded.reason = InvalidReason::kTooFar;
+  else {
+    decoded.reason = InvalidReason::kValid;
+    decoded.z_m = z;
+  }
+  return decoded;
+}
+
+DecodedPixel Renderer::Impl::AddNoiseAndDecode(const PixelContext& px, int frame_index,
+                                               PhasorAccumulator acc, RenderedFrame* out) const {
+  const double inv = 1.0 / spp;
+  for (auto& p : acc.sum) p *= inv;
+  acc.dc *= inv;
+  const RandomStream noise_rng = render_streams::SensorNoise(seed, frame_index, px.key);
+  const Correlations corr = MakeCorrelations(acc.sum, acc.dc, noise_options, noise, noise_rng);
+  if (settings.raw) {
+    for (int f = 0; f < kNumFrequencies; ++f)
+      for (int k = 0; k < kNumPhaseSteps; ++k)
+        out->raw[static_cast<std::size_t>(f * kNumPhaseSteps + k)][px.idx] =
+            static_cast<float>(corr.m[f][k] / noise_options.gain_e_per_dn);
+  }
+  return (*decode)(corr, px.centre.z_per_path);
+}
+
 void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose& pose,
                                  RTCScene particle_scene,
                                  const std::vector<std::uint8_t>& particle_mask,
                                  RenderedFrame* out) const {
   const std::size_t idx = out->index(u, v);
-  const RefractiveCamera::PixelRay& centre = camera->Pixel(u, v);
-  const FlatPort& port = camera->port();
-  const Eigen::Matrix3d& r_wc = pose.r_wc;
-
+  const PixelContext px{u,
+                        v,
+                        idx,
+                        render_streams::PixelKey(u, v),
+                        camera->Pixel(u, v),
+                        pose,
+                        static_cast<double>(camera_factor[idx]),
+                        static_cast<double>(emitter_factor[idx])};
   // Ground truth: the scene point hit by the pixel-centre ray (particles excluded).
-  Hit centre_hit;
-  if (centre.trace.status == RayStatus::kOk) {
-    const Hit h = Intersect(scene, pose.ToWorld(centre.trace.exit_point),
-                            r_wc * centre.trace.direction_out, 0.0f, kMaxRayDistance_m);
-    centre_hit = h;
-    if (h.hit) {
-      const Eigen::Vector3d p =
-          centre.trace.exit_point + static_cast<double>(h.t) * centre.trace.direction_out;
-      out->true_x[idx] = static_cast<float>(p.x());
-      out->true_y[idx] = static_cast<float>(p.y());
-      out->true_z[idx] = static_cast<float>(p.z());
-    }
-  }
-
-  const std::uint64_t pixel_key =
-      static_cast<std::uint64_t>(v) * 65536u + static_cast<std::uint64_t>(u);
-  // The sub-pixel sampling pattern (and the multipath directions below) are a fixed
-  // integration rule per pixel, not per frame: with noise and particles off, frames of a static
-  // scene are identical; temporal noise comes only from the sensor model.
-  const RandomStream sample_rng(seed, kStreamSamples, pixel_key);
-  // Samples: a Hammersley set over the pixel's footprint (box filter), toroidally shifted per
-  // pixel so that one randomly chosen sample lands exactly on the pixel centre; that sample
-  // reuses the pixel-centre ray already traced for the ground truth. Wrapped into the footprint
-  // [-1/2, 1/2)^2, such a set is not centred: for spp a power of two its mean offset is
-  // -1/(2 spp) px in u and v (one sample sits on the footprint's lower edge), which would
-  // translate every image by +1/(2 spp) px. Pixels therefore alternate, in a checkerboard,
-  // between the set and its point reflection through the centre: any two neighbours together
-  // are centred for any spp, and the centre sample stays on the centre. (A random choice per
-  // pixel is centred too, but adds more corner-detection noise: 0.11-0.12 px against 0.08-0.11
-  // px for 3 noisy board views.)
-  const int centre_sample =
-      std::min(spp - 1, static_cast<int>(sample_rng.Uniform(0) * static_cast<double>(spp)));
-  const double rot_u = 0.5 - (centre_sample + 0.5) / spp;
-  const double rot_v = 0.5 - RadicalInverse2(static_cast<std::uint32_t>(centre_sample));
-  const double reflect = ((u + v) & 1) != 0 ? -1.0 : 1.0;
-  const double cam_factor = static_cast<double>(camera_factor[idx]);
-  const double emit_factor = static_cast<double>(emitter_factor[idx]);
-  const double c_att = port.outside().attenuation_per_m();
-
-  PhasorTriple sum{};
-  double dc = 0;
-  double single_path = 0;  // the one return of an ideal pixel
+  const Hit centre_hit = TraceGroundTruth(px, out);
+  const SubPixelPattern pattern(render_streams::SamplePattern(seed, px.key), spp, u, v);
+  const bool trace_particles = particle_scene != nullptr && particle_mask[idx] != 0;
   // The backscatter varies on the table's 8-pixel scale; its grid weights are the pixel centre's
   // for all samples, the distance along each sample's ray is its own.
-  std::optional<BackscatterTable::Cursor> bs_cursor;
-  if (backscatter) bs_cursor.emplace(*backscatter, u, v);
+  std::optional<BackscatterTable::Cursor> backscatter_cursor;
+  if (backscatter) backscatter_cursor.emplace(*backscatter, u, v);
+
+  // Every sample's returns add, as phasors, to one accumulator: the particle or surface its ray
+  // ends at, the surface's interreflection, and the volume backscatter in front of either.
+  PhasorAccumulator acc;
+  double single_path = 0;  // the one return of an ideal pixel
   int blocked = 0;
   bool tir = false;
   for (int i = 0; i < spp; ++i) {
-    double du = 0, dv = 0;
-    if (spp > 1) {
-      du = (i + 0.5) / spp + rot_u;
-      dv = RadicalInverse2(static_cast<std::uint32_t>(i)) + rot_v;
-      du = reflect * (du - std::floor(du) - 0.5);
-      dv = reflect * (dv - std::floor(dv) - 0.5);
-    }
-    RefractiveCamera::SampleRay tr;
-    const bool at_centre = i == centre_sample;
-    if (at_centre) {
-      tr.status = centre.trace.status;
-      tr.exit_point = centre.trace.exit_point;
-      tr.direction_out = centre.trace.direction_out;
-      tr.group_path_to_exit_m = centre.trace.group_path_to_exit_m;
-      du = dv = 0;
-    } else {
-      // Fresnel transmittance is taken per pixel (camera_factor, emitter_factor).
-      camera->TraceSample(u, v, du, dv, &tr);
-    }
-    if (tr.status != RayStatus::kOk) {
+    RefractiveCamera::SampleRay ray;
+    TraceSampleRay(px, pattern, i, &ray);
+    if (ray.status != RayStatus::kOk) {
       ++blocked;
-      tir |= tr.status == RayStatus::kTotalInternalReflection;
+      tir |= ray.status == RayStatus::kTotalInternalReflection;
       continue;
     }
-    const Eigen::Vector3d org_w = pose.ToWorld(tr.exit_point);
-    const Eigen::Vector3d dir_w = r_wc * tr.direction_out;
-    const Hit surface =
-        at_centre ? centre_hit : Intersect(scene, org_w, dir_w, 0.0f, kMaxRayDistance_m);
+    const Eigen::Vector3d org_w = pose.ToWorld(ray.exit_point);
+    const Eigen::Vector3d dir_w = pose.r_wc * ray.direction_out;
+    const Hit surface = i == pattern.centre_sample
+                            ? centre_hit
+                            : Intersect(scene, org_w, dir_w, 0.0f, kMaxRayDistance_m);
     double end_s =
         surface.hit ? static_cast<double>(surface.t) : std::numeric_limits<double>::infinity();
-
-    bool particle_hit = false;
-    if (particle_scene && particle_mask[idx]) {
-      const float tfar = static_cast<float>(std::min(end_s, particle_max_m));
-      const Hit p = Intersect(particle_scene, tr.exit_point, tr.direction_out, 0.0f, tfar);
-      if (p.hit) {
-        particle_hit = true;
-        end_s = static_cast<double>(p.t);
-        const Eigen::Vector3d point = tr.exit_point + end_s * tr.direction_out;
-        const Illumination e = radiometry->EmitterAt(point);
-        double cos_in = e.lit ? p.normal.dot(e.direction_to_emitter) : 0.0;
-        if (p.normal.dot(tr.direction_out) > 0) cos_in = -cos_in;  // normal facing the camera
-        if (cos_in > 0) {
-          const double strength = cam_factor * particles.nir_albedo * cos_in / kPi * e.irradiance *
-                                  std::exp(-c_att * end_s);
-          const double round_trip = e.path_m + tr.group_path_to_exit_m + port.OutsidePath(end_s);
-          const PhasorTriple ph = (*phasors)(0.5 * round_trip, strength);
-          for (int f = 0; f < kNumFrequencies; ++f) sum[f] += ph[f];
-          dc += strength;
-        }
-      }
+    const std::optional<double> particle_s =
+        trace_particles ? ParticleReturn(px, ray, end_s, particle_scene, &acc) : std::nullopt;
+    if (particle_s) {
+      end_s = *particle_s;
+    } else if (surface.hit) {
+      single_path = SurfaceReturn(px, ray, dir_w, surface, &acc);
+      if (with_multipath) Interreflection(px, i, org_w, dir_w, surface, single_path, &acc);
     }
-    if (surface.hit && !particle_hit) {
-      const double s = static_cast<double>(surface.t);
-      const std::vector<float>& alb = albedo[surface.geom];
-      const double rho = static_cast<double>(alb[surface.prim]);
-      const double cos_in = std::abs(surface.normal.dot(dir_w));
-      // The spreading's angular dependence is that of the pixel centre (it changes by < 0.5 %
-      // across a pixel); its dependence on the distance s is the sample's own.
-      const double spreading = port.Spreading(centre.trace, s);
-      const double strength =
-          radiometry->SurfaceStrength(cam_factor, emit_factor, rho, cos_in, s, spreading);
-      const double path = tr.group_path_to_exit_m + port.OutsidePath(s);
-      single_path = path;
-      const PhasorTriple ph = (*phasors)(path, strength);
-      for (int f = 0; f < kNumFrequencies; ++f) sum[f] += ph[f];
-      dc += strength;
-
-      if (with_multipath && rho > 0) {
-        // One diffuse interreflection: a cosine-weighted direction from the hit X to a surface Y
-        // lit by the (co-located) emitter; X's radiance estimate is rho_X * L_Y.
-        const RandomStream mp(seed, kStreamMultipath,
-                              pixel_key * 64u + static_cast<std::uint64_t>(i));
-        Eigen::Vector3d n = surface.normal;
-        if (n.dot(dir_w) > 0) n = -n;
-        const double r1 = mp.Uniform(0), r2 = mp.Uniform(1);
-        const double radius = std::sqrt(r1), phi = 2.0 * kPi * r2;
-        const Eigen::Vector3d t1 = n.unitOrthogonal(), t2 = n.cross(t1);
-        const Eigen::Vector3d omega = radius * std::cos(phi) * t1 + radius * std::sin(phi) * t2 +
-                                      std::sqrt(std::max(0.0, 1.0 - r1)) * n;
-        const Eigen::Vector3d x_w = org_w + s * dir_w;
-        const Hit y = Intersect(scene, x_w + 1e-5 * n, omega, 0.0f, kMaxRayDistance_m);
-        if (y.hit) {
-          const Eigen::Vector3d y_w = x_w + 1e-5 * n + static_cast<double>(y.t) * omega;
-          const Eigen::Vector3d y_c = pose.ToCamera(y_w);
-          const Illumination e = radiometry->ColocatedEmitterAt(y_c);
-          if (e.lit) {
-            const Eigen::Vector3d to_emitter_w = r_wc * e.direction_to_emitter;
-            Eigen::Vector3d ny = y.normal;
-            if (ny.dot(omega) > 0) ny = -ny;
-            const double cos_y = ny.dot(to_emitter_w);
-            // Visibility of Y from the port: no occluder between Y and where its emitter ray
-            // leaves the port.
-            const Eigen::Vector3d exit_w = pose.ToWorld(
-                camera->port().Connect(Eigen::Vector3d::Zero(), y_c, true).trace.exit_point);
-            const double to_exit = (exit_w - y_w).norm();
-            if (cos_y > 0 && !Occluded(scene, y_w, (exit_w - y_w) / to_exit,
-                                       static_cast<float>(to_exit * 0.999))) {
-              const double rho_y = static_cast<double>(albedo[y.geom][y.prim]);
-              const double radiance_y = rho_y * e.irradiance * cos_y / kPi;
-              const double strength_mp = cam_factor * std::exp(-c_att * s) * rho * radiance_y *
-                                         std::exp(-c_att * static_cast<double>(y.t));
-              const double round_trip =
-                  e.path_m + port.OutsidePath(static_cast<double>(y.t)) + path;
-              const PhasorTriple pm = (*phasors)(0.5 * round_trip, strength_mp);
-              for (int f = 0; f < kNumFrequencies; ++f) sum[f] += pm[f];
-              dc += strength_mp;
-            }
-          }
-        }
-      }
-    }
-    if (backscatter) {
-      bs_cursor->Accumulate(std::min(end_s, backscatter->max_distance_m()), &sum, &dc);
-    }
+    if (backscatter_cursor)
+      backscatter_cursor->Accumulate(std::min(end_s, backscatter->max_distance_m()), &acc.sum,
+                                     &acc.dc);
   }
 
   DecodedPixel decoded;
-  if (blocked == spp) {
+  if (blocked == spp)
     decoded.reason = tir ? InvalidReason::kTotalInternalReflection : InvalidReason::kHousing;
-  } else if (settings.ideal && !settings.raw) {
-    // --ideal: one noiseless return (no backscatter, particles or multipath), which the decoder
-    // returns exactly (core/tof tests); skip the correlations. IdealRender.ShortcutIsTheDecoder
-    // checks this against the full decode that --raw runs.
-    const double a = noise_options.modulation_contrast * dc / noise_options.gain_e_per_dn;
-    decoded.amplitude_dn.fill(a);
-    decoded.mean_amplitude_dn = a;
-    decoded.path_m = single_path;
-    const double z = single_path * centre.z_per_path;
-    if (!(dc > 0))
-      decoded.reason = InvalidReason::kNoReturn;
-    else if (z < decoder.min_z_m)
-      decoded.reason = InvalidReason::kTooNear;
-    else if (z > decoder.max_z_m)
-      decoded.reason = InvalidReason::kTooFar;
-    else {
-      decoded.reason = InvalidReason::kValid;
-      decoded.z_m = z;
-    }
-  } else {
-    const double inv = 1.0 / spp;
-    for (auto& p : sum) p *= inv;
-    dc *= inv;
-    const RandomStream noise_rng(seed, kStreamNoise, static_cast<std::uint64_t>(frame_index),
-                                 pixel_key);
-    const Correlations corr = MakeCorrelations(sum, dc, noise_options, noise, noise_rng);
-    decoded = (*decode)(corr, centre.z_per_path);
-    if (settings.raw) {
-      for (int f = 0; f < kNumFrequencies; ++f)
-        for (int k = 0; k < kNumPhaseSteps; ++k)
-          out->raw[static_cast<std::size_t>(f * kNumPhaseSteps + k)][idx] =
-              static_cast<float>(corr.m[f][k] / noise_options.gain_e_per_dn);
-    }
-  }
+  else if (settings.ideal && !settings.raw)
+    decoded = DecodeIdeal(px, acc, single_path);
+  else
+    decoded = AddNoiseAndDecode(px, frame_index, acc, out);
   double z = decoded.reason == InvalidReason::kValid ? decoded.z_m : 0.0;
   if (!settings.ideal) z = std::round(z * 1000.0) / 1000.0;  // the device reports whole mm
   out->depth_m[idx] = static_cast<float>(z);
