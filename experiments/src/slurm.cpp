@@ -1,5 +1,5 @@
-// The Slurm backend of `aquatof sweep` (issue 6; experiments/README.md, "Running on a Slurm
-// cluster"). The unfinished cells go to Slurm as a job array whose task i runs
+// The Slurm backend of `aquatof sweep` (experiments/README.md, "Running on a Slurm cluster").
+// The unfinished cells go to Slurm as a job array whose task i runs
 // `aquatof sweep EXPERIMENT --cell OFFSET+i --out RESULTS`; the submitting process then polls
 // squeue until every task has ended, resubmits the cells without cell.json up to e.retries times
 // and reports the rest with the last line of their logs. Everything the backend writes is under
@@ -9,16 +9,11 @@
 // with the local backend.
 #include "aquatof/experiments/slurm.h"
 
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
-#include <cerrno>
 #include <chrono>
 #include <cstdlib>
-#include <cstring>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -29,15 +24,16 @@
 
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
+#include "process.h"
 #include "runner_util.h"
-
-extern char** environ;
 
 namespace aquatof {
 namespace {
 
+using runner::Capture;
 using runner::Duration;
 using runner::LastLine;
+using runner::Output;
 using runner::Trim;
 
 namespace fs = std::filesystem;
@@ -63,52 +59,6 @@ std::optional<fs::path> FindOnPath(const std::string& name) {
       return candidate;
   }
   return std::nullopt;
-}
-
-struct Output {
-  int exit_code = -1;  // -1: did not exit normally
-  std::string text;    // stdout and stderr
-};
-
-// Runs `args` (looked up on PATH) without a shell and returns its exit code and output.
-Output Capture(const std::vector<std::string>& args) {
-  std::array<int, 2> pipe_fds{};
-  if (pipe(pipe_fds.data()) != 0)
-    throw RuntimeError(std::string("cannot create a pipe: ") + std::strerror(errno));
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addclose(&fa, pipe_fds[0]);
-  posix_spawn_file_actions_adddup2(&fa, pipe_fds[1], 1);
-  posix_spawn_file_actions_adddup2(&fa, pipe_fds[1], 2);
-  posix_spawn_file_actions_addclose(&fa, pipe_fds[1]);
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, args[0].c_str(), &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  close(pipe_fds[1]);
-  Output out;
-  if (rc != 0) {
-    close(pipe_fds[0]);
-    out.text = "cannot start " + args[0] + ": " + std::strerror(rc);
-    return out;
-  }
-  std::array<char, 4096> buf{};
-  for (;;) {
-    const ssize_t n = read(pipe_fds[0], buf.data(), buf.size());
-    if (n > 0) {
-      out.text.append(buf.data(), static_cast<std::size_t>(n));
-    } else if (n == 0 || errno != EINTR) {
-      break;
-    }
-  }
-  close(pipe_fds[0]);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  out.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
 }
 
 std::string FirstLine(const std::string& s) {
