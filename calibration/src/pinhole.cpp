@@ -1,87 +1,302 @@
 #include "aquatof/calibration/pinhole.h"
 
+#include <Eigen/Dense>
+#include <array>
 #include <cmath>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core.hpp>
-#include <opencv2/core/utility.hpp>
+#include <map>
+#include <memory>
+#include <string>
 
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wconversion"
+#pragma GCC diagnostic ignored "-Wshadow"
+#pragma GCC diagnostic ignored "-Wold-style-cast"
+#pragma GCC diagnostic ignored "-Wdouble-promotion"
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+#pragma GCC diagnostic pop
+
+#include "aquatof/calibration/refractive_cost.h"
 #include "aquatof/core/constants.h"
 #include "aquatof/core/error.h"
 
 namespace aquatof {
+namespace {
 
-Calibration CalibratePinhole(const std::vector<BoardView>& views, int width, int height,
-                             const PinholeCalibrationOptions& options) {
-  options.Check();
-  std::vector<std::vector<cv::Point3f>> object;
-  std::vector<std::vector<cv::Point2f>> image;
-  std::vector<std::string> names;
+// The corner model of the refractive calibrator without the port: a board corner through the
+// pose block and the intrinsics block (refractive_cost.h's layouts) to a pixel; residual =
+// projected - observed, in pixels (unweighted, as OpenCV's calibrateCamera).
+struct PinholeCornerCost {
+  PinholeCornerCost(const Eigen::Vector3d& corner_in_board, const Eigen::Vector2d& observed_px)
+      : corner_in_board_(corner_in_board), observed_px_(observed_px) {}
+
+  template <typename T>
+  bool operator()(const T* intrinsics, const T* pose, T* residual) const {
+    const Eigen::Matrix<T, 3, 1> p = CameraFromBoardT(pose, corner_in_board_);
+    if (!(ScalarValue()(p.z()) > 0)) return false;
+    T u, v;
+    PixelFromUndistortedT(intrinsics, p.x() / p.z(), p.y() / p.z(), &u, &v);
+    residual[0] = u - T(observed_px_.x());
+    residual[1] = v - T(observed_px_.y());
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const Eigen::Vector3d& corner_in_board,
+                                     const Eigen::Vector2d& observed_px) {
+    return new ceres::AutoDiffCostFunction<PinholeCornerCost, 2, kIntrinsicsBlockSize,
+                                           kPoseBlockSize>(
+        new PinholeCornerCost(corner_in_board, observed_px));
+  }
+
+ private:
+  Eigen::Vector3d corner_in_board_;
+  Eigen::Vector2d observed_px_;
+};
+
+const char* const kIntrinsicKeys[kIntrinsicsBlockSize] = {"fx", "fy", "cx", "cy", "k1",
+                                                          "k2", "p1", "p2", "k3"};
+
+// The views a calibration can use: at least 6 corners, as many image as board points, the board
+// plane z = 0 (what the closed-form start needs).
+std::vector<BoardView> UsableViews(const std::vector<BoardView>& views) {
+  std::vector<BoardView> usable;
   for (const BoardView& v : views) {
     if (v.image_points.size() < 6 || v.image_points.size() != v.object_points.size()) continue;
-    object.emplace_back();
-    image.emplace_back();
-    for (std::size_t i = 0; i < v.image_points.size(); ++i) {
-      object.back().emplace_back(static_cast<float>(v.object_points[i].x()),
-                                 static_cast<float>(v.object_points[i].y()),
-                                 static_cast<float>(v.object_points[i].z()));
-      image.back().emplace_back(static_cast<float>(v.image_points[i].x()),
-                                static_cast<float>(v.image_points[i].y()));
-    }
-    names.push_back(v.name);
+    for (const Eigen::Vector3d& p : v.object_points)
+      if (p.z() != 0)
+        throw InputError("", 0, "",
+                         "board view " + v.name + ": the board points must lie in its z = 0 plane");
+    usable.push_back(v);
   }
-  if (object.size() < 3)
+  if (usable.size() < 3)
     throw InputError("", 0, "",
                      "too few usable board views for a calibration (need >= 3, have " +
-                         std::to_string(object.size()) + ")");
-  cv::Mat camera_matrix, dist, std_intrinsics, std_extrinsics, per_view;
-  std::vector<cv::Mat> rvecs, tvecs;
-  int flags = 0;
-  if (options.fix_k3) flags |= cv::CALIB_FIX_K3;
-  if (options.zero_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
-  // calibrateCamera's last digits are not reproducible: the same views gave fx =
-  // 485.09962265594487 on a process's first call and ...593953 on later ones, or either under
-  // load, and the thesis pipeline's tracking turns that into another mesh (EndToEnd's thesis
-  // flatness 2.32 or 2.26 mm). Part of it is OpenCV's thread-local random generator
-  // (cv::theRNG()), which calibrateCamera draws from, and its threads: it runs here on one OpenCV
-  // thread from OpenCV's default seed, and the caller's generator and thread count are restored
-  // afterwards. That made EndToEnd's result the same in 10 runs under load (7 of 14 differed
-  // before); some dependence remains (two calls in one test process can still differ in the
-  // 14th digit), so this is a mitigation, not a guarantee.
-  struct Deterministic {
-    cv::RNG saved = cv::theRNG();
-    int threads = cv::getNumThreads();
-    Deterministic() {
-      cv::setNumThreads(1);
-      cv::theRNG() = cv::RNG();
-    }
-    ~Deterministic() {
-      cv::theRNG() = saved;
-      cv::setNumThreads(threads);
-    }
-  } deterministic;
-  const double rms = cv::calibrateCamera(
-      object, image, cv::Size(width, height), camera_matrix, dist, rvecs, tvecs, std_intrinsics,
-      std_extrinsics, per_view, flags,
-      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-12));
+                         std::to_string(usable.size()) + ")");
+  return usable;
+}
+
+// Hartley's normalisation of 2-D points: centroid to the origin, mean distance sqrt(2).
+Eigen::Matrix3d Normalisation(const std::vector<Eigen::Vector2d>& points) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  double spread = 0;
+  for (const auto& p : points) spread += (p - mean).norm();
+  spread /= static_cast<double>(points.size());
+  const double s = spread > 0 ? std::sqrt(2.0) / spread : 1.0;
+  Eigen::Matrix3d t;
+  t << s, 0, -s * mean.x(), 0, s, -s * mean.y(), 0, 0, 1;
+  return t;
+}
+
+// The homography pixel ~ H (x, y, 1) of a view, from all its corners by the normalised direct
+// linear transform (no sample consensus: a pure function of the corners).
+Eigen::Matrix3d BoardHomography(const BoardView& view) {
+  std::vector<Eigen::Vector2d> board, image = view.image_points;
+  for (const Eigen::Vector3d& p : view.object_points) board.push_back(p.head<2>());
+  const Eigen::Matrix3d tb = Normalisation(board), ti = Normalisation(image);
+  Eigen::MatrixXd a(2 * board.size(), 9);
+  for (std::size_t i = 0; i < board.size(); ++i) {
+    const Eigen::Vector3d x = tb * board[i].homogeneous();
+    const Eigen::Vector3d y = ti * image[i].homogeneous();
+    const auto r = static_cast<Eigen::Index>(2 * i);
+    a.row(r) << x.transpose(), 0, 0, 0, -y.x() * x.transpose();
+    a.row(r + 1) << 0, 0, 0, x.transpose(), -y.y() * x.transpose();
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullV);
+  const Eigen::Matrix<double, 9, 1> h = svd.matrixV().col(8);
+  Eigen::Matrix3d hn;
+  hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
+  return ti.inverse() * hn * tb;
+}
+
+// Zhang's closed form with the principal point at the image centre and no distortion (the
+// start OpenCV's calibrateCamera uses): each homography's columns h1, h2 and diagonals
+// (h1 +- h2) / 2 are images of orthogonal directions, linear in 1 / fx^2 and 1 / fy^2.
+Intrinsics InitialIntrinsics(const std::vector<Eigen::Matrix3d>& homographies, int width,
+                             int height) {
+  Intrinsics k;
+  k.width_px = width;
+  k.height_px = height;
+  k.cx_px = 0.5 * (width - 1);
+  k.cy_px = 0.5 * (height - 1);
+  k.k1 = k.k2 = k.p1 = k.p2 = k.k3 = 0;
+  Eigen::Matrix3d centre = Eigen::Matrix3d::Identity();
+  centre(0, 2) = -k.cx_px;
+  centre(1, 2) = -k.cy_px;
+  Eigen::MatrixXd a(2 * homographies.size(), 2);
+  Eigen::VectorXd b(2 * homographies.size());
+  for (std::size_t i = 0; i < homographies.size(); ++i) {
+    const Eigen::Matrix3d hc = centre * homographies[i];
+    const Eigen::Vector3d h1 = hc.col(0).normalized(), h2 = hc.col(1).normalized();
+    const Eigen::Vector3d d1 = (0.5 * (h1 + h2)).normalized(), d2 = (0.5 * (h1 - h2)).normalized();
+    const auto r = static_cast<Eigen::Index>(2 * i);
+    a.row(r) << h1.x() * h2.x(), h1.y() * h2.y();
+    b(r) = -h1.z() * h2.z();
+    a.row(r + 1) << d1.x() * d2.x(), d1.y() * d2.y();
+    b(r + 1) = -d1.z() * d2.z();
+  }
+  const Eigen::Vector2d f = a.colPivHouseholderQr().solve(b);
+  k.fx_px = std::sqrt(std::abs(1.0 / f.x()));
+  k.fy_px = std::sqrt(std::abs(1.0 / f.y()));
+  return k;
+}
+
+// The camera_from_board pose a homography implies for intrinsics without distortion, as a pose
+// block (angle-axis, translation), with the board in front of the camera.
+std::array<double, kPoseBlockSize> InitialPose(const Eigen::Matrix3d& homography,
+                                               const Intrinsics& k) {
+  Eigen::Matrix3d kinv = Eigen::Matrix3d::Identity();
+  kinv(0, 0) = 1.0 / k.fx_px;
+  kinv(1, 1) = 1.0 / k.fy_px;
+  kinv(0, 2) = -k.cx_px / k.fx_px;
+  kinv(1, 2) = -k.cy_px / k.fy_px;
+  Eigen::Matrix3d m = kinv * homography;
+  double scale = 1.0 / m.col(0).norm();
+  if (m(2, 2) * scale < 0) scale = -scale;  // the board's origin at positive z
+  m *= scale;
+  Eigen::Matrix3d r;
+  r.col(0) = m.col(0);
+  r.col(1) = m.col(1);
+  r.col(2) = m.col(0).cross(m.col(1));
+  // The nearest rotation (the columns are orthonormal only without noise).
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  r = svd.matrixU() * svd.matrixV().transpose();
+  if (r.determinant() < 0) r = -r;
+  std::array<double, kPoseBlockSize> pose{};
+  ceres::RotationMatrixToAngleAxis(r.data(), pose.data());  // Eigen's column-major storage
+  pose[3] = m(0, 2);
+  pose[4] = m(1, 2);
+  pose[5] = m(2, 2);
+  return pose;
+}
+
+// The solver state: the intrinsics block and one pose block per view.
+struct PinholeState {
+  std::array<double, kIntrinsicsBlockSize> intrinsics{};
+  std::vector<std::array<double, kPoseBlockSize>> poses;
+};
+
+// One residual block per corner; the coefficients the options fix are held by a subset
+// manifold.
+void BuildProblem(const std::vector<BoardView>& views, const PinholeCalibrationOptions& options,
+                  PinholeState* s, ceres::Problem* problem) {
+  for (std::size_t v = 0; v < views.size(); ++v)
+    for (std::size_t i = 0; i < views[v].image_points.size(); ++i)
+      problem->AddResidualBlock(
+          PinholeCornerCost::Create(views[v].object_points[i], views[v].image_points[i]), nullptr,
+          s->intrinsics.data(), s->poses[v].data());
+  std::vector<int> fixed;
+  if (options.zero_tangential) {
+    fixed.push_back(6);
+    fixed.push_back(7);
+  }
+  if (options.fix_k3) fixed.push_back(8);
+  if (!fixed.empty())
+    problem->SetManifold(s->intrinsics.data(),
+                         new ceres::SubsetManifold(kIntrinsicsBlockSize, fixed));
+}
+
+// Levenberg-Marquardt on one thread (the result is a function of the views alone), converged to
+// the last digits (20-30 iterations from the closed-form start).
+ceres::Solver::Summary Solve(ceres::Problem* problem, PinholeState& s) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (auto& p : s.poses) ordering->AddElementToGroup(p.data(), 0);
+  ordering->AddElementToGroup(s.intrinsics.data(), 1);
+  so.linear_solver_ordering = ordering;
+  so.max_num_iterations = 200;
+  so.function_tolerance = 1e-16;
+  so.gradient_tolerance = 1e-16;
+  so.parameter_tolerance = 1e-16;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, problem, &summary);
+  return summary;
+}
+
+// Standard deviations of the intrinsics: the covariance of the least-squares estimate with the
+// poses marginalised, scaled by the residual variance sum(r^2) / (2 N - p) of the N corners and
+// p free parameters (Hartley & Zisserman, 2004, section 5.1.3). Fixed coefficients get 0; none
+// if the Jacobian is rank-deficient.
+std::map<std::string, double> IntrinsicsStd(ceres::Problem* problem, const PinholeState& s,
+                                            double sum_squares, std::size_t corners,
+                                            const PinholeCalibrationOptions& options) {
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.num_threads = 1;
+  ceres::Covariance covariance(co);
+  const std::vector<std::pair<const double*, const double*>> block = {
+      {s.intrinsics.data(), s.intrinsics.data()}};
+  std::map<std::string, double> sd;
+  if (!covariance.Compute(block, problem)) return sd;
+  std::array<double, kIntrinsicsBlockSize * kIntrinsicsBlockSize> c{};
+  covariance.GetCovarianceBlock(s.intrinsics.data(), s.intrinsics.data(), c.data());
+  const int fixed = (options.zero_tangential ? 2 : 0) + (options.fix_k3 ? 1 : 0);
+  const double free_parameters =
+      kIntrinsicsBlockSize - fixed + kPoseBlockSize * static_cast<double>(s.poses.size());
+  const double sigma2 = sum_squares / (2.0 * static_cast<double>(corners) - free_parameters);
+  for (int i = 0; i < kIntrinsicsBlockSize; ++i)
+    sd[kIntrinsicKeys[i]] = std::sqrt(
+        std::max(0.0, c[static_cast<std::size_t>(i * kIntrinsicsBlockSize + i)]) * sigma2);
+  return sd;
+}
+
+}  // namespace
+
+Calibration CalibratePinhole(const std::vector<BoardView>& input_views, int width, int height,
+                             const PinholeCalibrationOptions& options) {
+  options.Check();
+  // Set up: the closed-form start from the views' homographies.
+  const std::vector<BoardView> views = UsableViews(input_views);
+  std::vector<Eigen::Matrix3d> homographies;
+  for (const BoardView& v : views) homographies.push_back(BoardHomography(v));
+  const Intrinsics start = InitialIntrinsics(homographies, width, height);
+  PinholeState s;
+  s.intrinsics = {start.fx_px, start.fy_px, start.cx_px, start.cy_px, 0, 0, 0, 0, 0};
+  for (const Eigen::Matrix3d& h : homographies) s.poses.push_back(InitialPose(h, start));
+
+  // Add residuals, parameterise, solve.
+  ceres::Problem problem;
+  BuildProblem(views, options, &s, &problem);
+  const ceres::Solver::Summary summary = Solve(&problem, s);
+  if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable())
+    throw RuntimeError("the pinhole calibration failed: " + summary.message);
+
+  // Report: the intrinsics, their standard deviations, the RMS over all corners and per view.
   Calibration c;
   c.model = "pinhole";
+  const auto& q = s.intrinsics;
   c.intrinsics.width_px = width;
   c.intrinsics.height_px = height;
-  c.intrinsics.fx_px = camera_matrix.at<double>(0, 0);
-  c.intrinsics.fy_px = camera_matrix.at<double>(1, 1);
-  c.intrinsics.cx_px = camera_matrix.at<double>(0, 2);
-  c.intrinsics.cy_px = camera_matrix.at<double>(1, 2);
-  c.intrinsics.k1 = dist.at<double>(0);
-  c.intrinsics.k2 = dist.at<double>(1);
-  c.intrinsics.p1 = dist.at<double>(2);
-  c.intrinsics.p2 = dist.at<double>(3);
-  c.intrinsics.k3 = dist.at<double>(4);
-  const char* keys[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
-  for (int i = 0; i < 9; ++i) c.std[keys[i]] = std_intrinsics.at<double>(i);
-  c.rms_px = rms;
-  for (std::size_t i = 0; i < names.size(); ++i)
-    c.images.push_back(
-        {names[i], per_view.at<double>(static_cast<int>(i)), static_cast<int>(image[i].size())});
+  c.intrinsics.fx_px = q[0];
+  c.intrinsics.fy_px = q[1];
+  c.intrinsics.cx_px = q[2];
+  c.intrinsics.cy_px = q[3];
+  c.intrinsics.k1 = q[4];
+  c.intrinsics.k2 = q[5];
+  c.intrinsics.p1 = q[6];
+  c.intrinsics.p2 = q[7];
+  c.intrinsics.k3 = q[8];
+  double sum_squares = 0;
+  std::size_t corners = 0;
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    double view_squares = 0;
+    for (std::size_t i = 0; i < views[v].image_points.size(); ++i) {
+      double r[2] = {0, 0};
+      PinholeCornerCost(views[v].object_points[i], views[v].image_points[i])(s.intrinsics.data(),
+                                                                             s.poses[v].data(), r);
+      view_squares += r[0] * r[0] + r[1] * r[1];
+    }
+    const auto n = static_cast<int>(views[v].image_points.size());
+    c.images.push_back({views[v].name, std::sqrt(view_squares / n), n});
+    sum_squares += view_squares;
+    corners += views[v].image_points.size();
+  }
+  c.rms_px = std::sqrt(sum_squares / static_cast<double>(corners));
+  c.std = IntrinsicsStd(&problem, s, sum_squares, corners, options);
   return c;
 }
 

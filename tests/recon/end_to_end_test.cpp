@@ -5,10 +5,13 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <functional>
+#include <string>
 
 #include "aquatof/calibration/pinhole.h"
 #include "aquatof/core/calibration_file.h"
 #include "aquatof/core/dataset.h"
+#include "aquatof/core/fs.h"
 #include "aquatof/core/mesh.h"
 #include "aquatof/recon/pipeline.h"
 #include "aquatof/sim/builtin_assets.h"
@@ -58,8 +61,7 @@ TEST(EndToEnd, PoolWallErrorFallsRawThesisExact) {
   const Dataset dataset = ReadDataset(render.out);
 
   // The thesis's calibration: a pinhole fitted under water to board corners at ~0.5 m (its
-  // Table 4.2). The corners are exact projections through the true housing (calibration from
-  // rendered images is issue 5).
+  // Table 4.2). The corners are exact projections through the true housing.
   const RefractiveCamera truth_camera(dataset.intrinsics, dataset.MakePort());
   const std::vector<BoardView> views = SyntheticBoardViews(truth_camera, CheckerboardInnerCorners(),
                                                            CalibrationBoardPoses(0.5, 25, 20));
@@ -89,6 +91,24 @@ TEST(EndToEnd, PoolWallErrorFallsRawThesisExact) {
   EXPECT_LT(exact.mean_abs_m, 1.5e-3);
   EXPECT_GT(raw.flatness_m, thesis.flatness_m);
   EXPECT_GT(thesis.flatness_m, exact.flatness_m);
+
+  // Reproducible to the byte (the calibration is a function of the views alone; the tracking
+  // amplifies any last-digit difference into another mesh): the calibration again in this
+  // process, and the thesis pipeline with it, give the same files.
+  WriteCalibration(tmp.path() / "pinhole_again.json", CalibratePinhole(views, 512, 424, {}), false);
+  EXPECT_EQ(ReadFile(tmp.path() / "pinhole_again.json"), ReadFile(tmp.path() / "pinhole.json"));
+  ReconstructJob again;
+  again.dataset = render.out;
+  again.pipeline = "thesis";
+  again.out = tmp.path() / "recon_thesis_again";
+  again.calib = tmp.path() / "pinhole_again.json";
+  Reconstruct(again);
+  const std::string mesh = ReadFile(tmp.path() / "recon_thesis" / "mesh.ply");
+  EXPECT_TRUE(ReadFile(again.out / "mesh.ply") == mesh);
+  EXPECT_EQ(ReadFile(again.out / "trajectory.txt"),
+            ReadFile(tmp.path() / "recon_thesis" / "trajectory.txt"));
+  // For comparing separate runs: a hash of the thesis mesh.
+  RecordProperty("thesis_mesh_hash", std::to_string(std::hash<std::string>{}(mesh)));
 }
 
 }  // namespace

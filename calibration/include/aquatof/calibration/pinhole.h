@@ -1,8 +1,7 @@
 #pragma once
 // Pinhole + Brown-Conrady calibration the thesis's way (its section 3.3.1: a checkerboard,
 // OpenCV-style intrinsic calibration, also under water, where the pinhole absorbs the
-// refraction only near the calibration distance). This is the first piece of calibration/
-// (issue 5); here it calibrates from exact or detected board corners.
+// refraction only near the calibration distance), from exact or detected board corners.
 #include <Eigen/Core>
 #include <string>
 #include <vector>
@@ -25,8 +24,12 @@ struct PinholeCalibrationOptions {
   void Check() const {}
 };
 
-// OpenCV's calibrateCamera over the views (at least 3, each with >= 6 corners); InputError if
-// there are too few. The result's model is "pinhole", with per-image RMS and standard deviations.
+// The least-squares pinhole + Brown-Conrady fit of OpenCV's calibrateCamera (its model, its
+// closed-form start, its unweighted pixel residuals) over the views (at least 3, each with >= 6
+// corners of the board's z = 0 plane; InputError if there are too few), solved by Ceres on one
+// thread: the result is a function of the views alone, the same in every call and process.
+// The result's model is "pinhole", with per-image RMS and the intrinsics' standard deviations
+// (the covariance scaled by the residual variance).
 Calibration CalibratePinhole(const std::vector<BoardView>& views, int width, int height,
                              const PinholeCalibrationOptions& options);
 
