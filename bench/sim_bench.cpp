@@ -6,7 +6,7 @@
 // cores), and the ratio of that to the raw cost of one Embree primary ray traced the same way
 // (rtcIntersect1, both cores, the same scene, one ray per pixel of the same image), measured
 // first in the same run: sample_over_raw_ray = (cost of a sample) / (cost of a raw ray) and
-// physics_over_raw_ray = that minus one. Targets (issue 2): --ideal >= 30 frames/s; the physics
+// physics_over_raw_ray = that minus one. Targets: --ideal >= 30 frames/s; the physics
 // costs at most 2x the raw ray per sample. Use --benchmark_repetitions=3 on a shared machine.
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>

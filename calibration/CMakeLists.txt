@@ -1,6 +1,6 @@
-# aquatof_calibration: calibration of the camera in its housing (issue 5): the thesis's pinhole +
-# Brown-Conrady calibration (OpenCV), checkerboard detection in IR amplitude images, and the
-# refractive flat-port calibration (Ceres), image-only or with ToF range residuals, and the
+# aquatof_calibration: calibration of the camera in its housing: the thesis's pinhole +
+# Brown-Conrady calibration (Ceres), checkerboard detection in IR amplitude images (OpenCV), and
+# the refractive flat-port calibration (Ceres), image-only or with ToF range residuals, and the
 # `aquatof calibrate` job (calibrate_job.h).
 file(GLOB AQUATOF_CALIBRATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(aquatof_calibration ${AQUATOF_CALIBRATION_SOURCES})

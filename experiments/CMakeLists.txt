@@ -1,4 +1,4 @@
-# aquatof_experiments: the sweep runner of experiments/*.yaml (issue 4).
+# aquatof_experiments: the sweep runner of experiments/*.yaml.
 file(GLOB AQUATOF_EXPERIMENTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 if(TARGET aquatof_score)
   add_library(aquatof_experiments ${AQUATOF_EXPERIMENTS_SOURCES})

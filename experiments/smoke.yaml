@@ -2,7 +2,7 @@ format: aquatof-experiment/1
 name: smoke
 title: "Smoke: a tiny sweep for the backends"
 description: >
-  Eight small cells (issue 6): the pool wall at 0.5 m (scenes/smoke_wall.yaml, static camera,
+  Eight small cells: the pool wall at 0.5 m (scenes/smoke_wall.yaml, static camera,
   two noisy frames at one sample per pixel) in clear and slightly turbid water (b = 0 and
   0.5 /m) behind 3 and 6 mm Perspex, at two distances, reconstructed with exact (a 0.5 m TSDF
   volume) and scored against the wall. It checks that a backend runs every cell and collects

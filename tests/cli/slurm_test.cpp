@@ -1,4 +1,4 @@
-// `aquatof sweep --backend slurm` (issue 6) against a real single-node Slurm cluster that
+// `aquatof sweep --backend slurm` against a real single-node Slurm cluster that
 // tests/slurm/start_cluster.sh starts from Debian's slurm-wlm and munge (configuration, keys,
 // state and logs under the build directory, this host only) and stop_cluster.sh stops again.
 // Oracles: the local backend's bytes (summary.csv of experiments/smoke.yaml from

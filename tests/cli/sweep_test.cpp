@@ -1,4 +1,4 @@
-// End-to-end tests of `aquatof sweep` (issue 4, experiments/README.md): cells as child processes,
+// End-to-end tests of `aquatof sweep` (experiments/README.md): cells as child processes,
 // summary.csv, resumption, a failing cell that does not stop the sweep, determinism across --jobs
 // and --threads, and the bad-input contract. Oracles: the experiment's own grid (the true
 // distance of each cell is the pose it sets), the group index of water (reported / true Z near

@@ -1,5 +1,5 @@
 #pragma once
-// The Slurm backend of `aquatof sweep` (issue 6): the unfinished cells of an experiment are
+// The Slurm backend of `aquatof sweep`: the unfinished cells of an experiment are
 // submitted as one job array (sbatch --array); each task runs
 // `aquatof sweep EXPERIMENT --cell N --out RESULTS`, so results land in the same layout as with
 // the local backend, on a filesystem shared by the submitting host and the compute nodes.

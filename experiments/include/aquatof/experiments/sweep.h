@@ -1,5 +1,5 @@
 #pragma once
-// Experiments (issue 4): a grid of scene overrides, each grid point a "cell" that renders a
+// Experiments: a grid of scene overrides, each grid point a "cell" that renders a
 // dataset, measures its frames, reconstructs it with pipelines and scores the meshes against the
 // truth. Cells are independent, deterministic (the cell's seed is derived from the experiment's
 // seed and the cell index) and resumable (a cell with cell.json is done). `aquatof sweep` runs
@@ -67,7 +67,7 @@ struct Experiment {
   // Reference values from the thesis for the README table, as "column: text" pairs per row.
   std::vector<std::vector<std::pair<std::string, std::string>>> thesis_rows;
   std::string thesis_source;
-  // Resources per cell on a cluster (issue 6).
+  // Resources per cell on a cluster (the Slurm backend).
   std::string slurm_time = "00:30:00";
   int slurm_cpus = 2;
   std::string slurm_mem = "4G";
