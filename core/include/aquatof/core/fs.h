@@ -73,7 +73,9 @@ std::vector<std::filesystem::path> RemoveAbandonedStagingDirectories(
 // failures throw RuntimeError. (All writers in core/ use it or the same pattern.)
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents, bool force);
 // A unique temporary sibling name for `path` (same directory, hidden, with pid and a counter),
-// keeping the extension last: "dir/a.png" -> "dir/.a.tmp-PID-N.png". Nothing is created.
+// keeping the extension last: "dir/a.png" -> "dir/.a.tmp-PID-N.png". Nothing is created. (A
+// writer killed between writing and renaming leaves it; it has no room for an owner record, so
+// no run removes it, unless it is inside a staging directory, which goes with it.)
 std::filesystem::path TemporarySibling(const std::filesystem::path& path);
 // Creates the missing parent directories of `path` (nothing if it has no parent); throws
 // RuntimeError naming the directory that cannot be created.
