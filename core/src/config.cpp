@@ -59,6 +59,13 @@ bool IsUnder(const std::string& path, const std::string& prefix) {
           path[prefix.size()] == '.');
 }
 
+// An error in an override names it as "--set PATH"; the key is given only where it says more
+// than PATH does (a part of it, or a key inside the value it set).
+InputError OverrideError(const std::string& override_path, const std::string& key,
+                         const std::string& message) {
+  return InputError("--set " + override_path, 0, key == override_path ? "" : key, message);
+}
+
 }  // namespace
 
 ConfigDocument::ConfigDocument() : state_(std::make_shared<State>()) {}
@@ -109,12 +116,12 @@ void ConfigDocument::ApplyOverrides(const std::vector<std::string>& overrides) {
     try {
       value = YAML::Load(value_text);
     } catch (const YAML::ParserException& e) {
-      throw InputError("--set " + path, 0, path, "malformed value: " + OneLine(e.msg));
+      throw OverrideError(path, path, "malformed value: " + OneLine(e.msg));
     }
     std::vector<std::string> parts;
     std::stringstream ss(path);
     for (std::string p; std::getline(ss, p, '.');) {
-      if (p.empty()) throw InputError("--set " + path, 0, path, "empty key in path");
+      if (p.empty()) throw OverrideError(path, path, "empty key in path");
       parts.push_back(p);
     }
     YAML::Node node = state_->root;
@@ -128,11 +135,11 @@ void ConfigDocument::ApplyOverrides(const std::vector<std::string>& overrides) {
         try {
           idx = std::stoul(p);
         } catch (const std::exception&) {
-          throw InputError("--set " + path, 0, walked, "expected a list index");
+          throw OverrideError(path, walked, "expected a list index");
         }
         if (idx >= node.size())
-          throw InputError("--set " + path, 0, walked,
-                           "list index out of range (size " + std::to_string(node.size()) + ")");
+          throw OverrideError(path, walked,
+                              "list index out of range (size " + std::to_string(node.size()) + ")");
         if (last) {
           node[idx] = value;
         } else {
@@ -141,7 +148,7 @@ void ConfigDocument::ApplyOverrides(const std::vector<std::string>& overrides) {
         }
       } else {
         if (!node.IsMap() && !node.IsNull())
-          throw InputError("--set " + path, 0, walked, "cannot set a key inside a scalar");
+          throw OverrideError(path, walked, "cannot set a key inside a scalar");
         if (last) {
           node[p] = value;
         } else {
@@ -164,12 +171,11 @@ void ConfigDocument::RequireAllKeysRead() const {
         for (const auto& kv : node) {
           const std::string p = Join(path, kv.first.Scalar());
           if (!s.read.count(p)) {
-            bool overridden = false;
-            for (const auto& o : s.overridden) overridden |= IsUnder(p, o) || IsUnder(o, p);
-            std::string source = s.file;
+            const std::string* source = nullptr;
             for (const auto& o : s.overridden)
-              if (IsUnder(p, o) || IsUnder(o, p)) source = "--set " + o;
-            throw InputError(source, overridden ? 0 : LineOf(kv.first), p, "unknown key");
+              if (IsUnder(p, o) || IsUnder(o, p)) source = &o;
+            if (source != nullptr) throw OverrideError(*source, p, "unknown key");
+            throw InputError(s.file, LineOf(kv.first), p, "unknown key");
           }
           Walk(kv.second, p);
         }
@@ -193,20 +199,24 @@ ConfigNode::ConfigNode(std::shared_ptr<ConfigDocument::State> state, const YAML:
                        std::string path)
     : state_(std::move(state)), node_(std::make_shared<YAML::Node>(node)), path_(std::move(path)) {}
 
-int ConfigNode::line() const {
+const std::string* ConfigNode::Override() const {
   for (const auto& o : state_->overridden)
-    if (IsUnder(path_, o)) return 0;
-  return LineOf(*node_);
+    if (IsUnder(path_, o)) return &o;
+  return nullptr;
+}
+
+int ConfigNode::line() const {
+  return Override() != nullptr ? 0 : LineOf(*node_);
 }
 
 std::string ConfigNode::file() const {
-  for (const auto& o : state_->overridden)
-    if (IsUnder(path_, o)) return "--set " + o;
-  return state_->file;
+  const std::string* o = Override();
+  return o != nullptr ? "--set " + *o : state_->file;
 }
 
 void ConfigNode::Fail(const std::string& message) const {
-  throw InputError(file(), line(), path_, message);
+  if (const std::string* o = Override()) throw OverrideError(*o, path_, message);
+  throw InputError(state_->file, LineOf(*node_), path_, message);
 }
 
 bool ConfigNode::IsMap() const {

@@ -146,7 +146,7 @@ TEST_F(Cli, UnknownKeyFromAnOverride) {
   const fs::path scene = WriteScene(kWallScene);
   const RunResult r = Render(scene, "--frames 1 --set render.sed=3");
   ExpectBadInput(r);
-  EXPECT_EQ(Line(r), "aquatof: error: --set render.sed: render.sed: unknown key");
+  EXPECT_EQ(Line(r), "aquatof: error: --set render.sed: unknown key");
 }
 
 TEST_F(Cli, MalformedOverride) {

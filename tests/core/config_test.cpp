@@ -73,7 +73,32 @@ TEST(Config, ValueErrorsInOverridesNameTheOverride) {
   ConfigDocument doc = ConfigDocument::Parse("a: 1\n", "o.yaml");
   doc.ApplyOverrides({"a=oops"});
   EXPECT_EQ(ErrorOf([&] { doc.Root().GetDouble("a", 0); }),
-            "--set a: a: expected a number, got 'oops'");
+            "--set a: expected a number, got 'oops'");
+}
+
+// Oracle: the override's path is said once; a key is added only where it is not that path (a
+// key inside the value that was set, or the part of the path that is wrong).
+TEST(Config, OverrideErrorsSayTheKeyOnce) {
+  ConfigDocument doc = ConfigDocument::Parse("a: {b: 1}\nl: [1]\ns: 3\n", "o.yaml");
+  doc.ApplyOverrides({"a.b=x", "m={c: y}"});
+  const ConfigNode root = doc.Root();
+  EXPECT_EQ(ErrorOf([&] { root.Child("a").GetDouble("b", 0); }),
+            "--set a.b: expected a number, got 'x'");
+  EXPECT_EQ(ErrorOf([&] { root.Child("m").GetDouble("c", 0); }),
+            "--set m: m.c: expected a number, got 'y'");
+  EXPECT_EQ(ErrorOf([&] { doc.ApplyOverrides({"a.b=[1"}); }).rfind("--set a.b: malformed value", 0),
+            0u);
+  EXPECT_EQ(ErrorOf([&] { doc.ApplyOverrides({"a..b=1"}); }), "--set a..b: empty key in path");
+  EXPECT_EQ(ErrorOf([&] { doc.ApplyOverrides({"l.x=1"}); }), "--set l.x: expected a list index");
+  EXPECT_EQ(ErrorOf([&] { doc.ApplyOverrides({"l.3=1"}); }),
+            "--set l.3: list index out of range (size 1)");
+  EXPECT_EQ(ErrorOf([&] { doc.ApplyOverrides({"s.t.u=1"}); }),
+            "--set s.t.u: s.t: cannot set a key inside a scalar");
+
+  ConfigDocument unknown = ConfigDocument::Parse("a: 1\n", "o.yaml");
+  unknown.ApplyOverrides({"zz=1"});
+  unknown.Root().GetDouble("a", 0);
+  EXPECT_EQ(ErrorOf([&] { unknown.RequireAllKeysRead(); }), "--set zz: unknown key");
 }
 
 }  // namespace

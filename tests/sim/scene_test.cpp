@@ -390,14 +390,13 @@ TEST(SceneOverrides, ValueOverridesChangeTheParsedValues) {
 
 TEST(SceneOverrides, UnknownKeyFromAnOverrideNamesTheOverride) {
   EXPECT_EQ(ParseError(kDesignExample, {"housing.port.thicknes_m=0.004"}),
-            "--set housing.port.thicknes_m: housing.port.thicknes_m: unknown key");
+            "--set housing.port.thicknes_m: unknown key");
   EXPECT_EQ(ParseError(kMinimal, {"rendr.seed=2"}), "--set rendr.seed: rendr: unknown key");
 }
 
 TEST(SceneOverrides, BadValueFromAnOverrideNamesTheOverride) {
   EXPECT_EQ(ParseError(kMinimal, {"render.samples_per_pixel=0"}),
-            "--set render.samples_per_pixel: render.samples_per_pixel: value 0 must be in [1, "
-            "1024]");
+            "--set render.samples_per_pixel: value 0 must be in [1, 1024]");
 }
 
 TEST(SceneOverrides, MalformedOverride) {

@@ -54,7 +54,9 @@ class ConfigNode {
  public:
   const std::string& path() const { return path_; }
   int line() const;  // 1-based line of this node in its file, 0 if unknown (e.g. from --set)
-  std::string file() const;  // the file, or "--set PATH" for overridden nodes
+  // The file, or "--set PATH" for overridden nodes; their errors give the key only where it is
+  // not PATH itself ("--set render.seed: expected an integer, got 'x'").
+  std::string file() const;
 
   bool IsMap() const;
   bool IsSequence() const;
@@ -102,6 +104,7 @@ class ConfigNode {
   friend class ConfigDocument;
   ConfigNode(std::shared_ptr<ConfigDocument::State> state, const YAML::Node& node,
              std::string path);
+  const std::string* Override() const;  // the --set path this node lies under, if any
   std::shared_ptr<ConfigDocument::State> state_;
   std::shared_ptr<YAML::Node> node_;
   std::string path_;
