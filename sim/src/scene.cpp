@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 #include "aquatof/core/config.h"
 #include "aquatof/core/constants.h"
@@ -186,8 +187,19 @@ void ParseCamera(const ConfigNode& n, CameraDescription* c, const Scene& scene) 
   c->frames = static_cast<int>(n.GetIntIn("frames", c->frames, 1, 1000000));
   c->fps = n.GetDoubleIn("fps", c->fps, 0.1, 1000);
   if (auto p = n.Optional("pose")) c->world_from_camera = ParsePose(*p);
-  // Trajectory-specific keys are read only for their trajectory, so a key of another
-  // trajectory is reported as unknown.
+  // Trajectory-specific keys are read only for their trajectory; a key of another trajectory
+  // says whose it is rather than being just unknown.
+  static constexpr std::pair<const char*, TrajectoryKind> kTrajectoryKeys[] = {
+      {"end_pose", TrajectoryKind::kLinear},
+      {"orbit", TrajectoryKind::kOrbit},
+      {"handheld", TrajectoryKind::kHandheld},
+      {"path", TrajectoryKind::kFile}};
+  for (const auto& [key, owner] : kTrajectoryKeys) {
+    if (owner != c->trajectory && n.Has(key)) {
+      n.Child(key).Fail(std::string("belongs to trajectory '") + ToString(owner) +
+                        "', but camera.trajectory is '" + kind + "'");
+    }
+  }
   switch (c->trajectory) {
     case TrajectoryKind::kStatic:
       break;

@@ -264,16 +264,34 @@ TEST(SceneErrors, UnknownTrajectory) {
             "file)");
 }
 
-TEST(SceneErrors, KeyOfAnotherTrajectoryIsUnknown) {
-  // Oracle: scene.h, trajectory-specific keys are read only for their trajectory.
+TEST(SceneErrors, KeyOfAnotherTrajectoryNamesItsTrajectory) {
+  // Oracle: scene.h, trajectory-specific keys are read only for their trajectory; the message
+  // names the trajectory the key belongs to and the one chosen (static when none is given).
   EXPECT_EQ(ParseError(std::string(kMinimal) + "camera:\n"
                                                "  trajectory: static\n"
                                                "  orbit: {sweep_deg: 30}\n"),
-            "s.yaml:6: camera.orbit: unknown key");
+            "s.yaml:6: camera.orbit: belongs to trajectory 'orbit', but camera.trajectory is "
+            "'static'");
   EXPECT_EQ(ParseError(std::string(kMinimal) + "camera:\n"
                                                "  trajectory: orbit\n"
                                                "  handheld: {speed_m_per_s: 0.01}\n"),
-            "s.yaml:6: camera.handheld: unknown key");
+            "s.yaml:6: camera.handheld: belongs to trajectory 'handheld', but camera.trajectory "
+            "is 'orbit'");
+  EXPECT_EQ(ParseError(std::string(kMinimal) + "camera:\n"
+                                               "  frames: 2\n"
+                                               "  end_pose: {translation_m: [0, 0, 1]}\n"),
+            "s.yaml:6: camera.end_pose: belongs to trajectory 'linear', but camera.trajectory "
+            "is 'static'");
+  EXPECT_EQ(ParseError(std::string(kMinimal) + "camera:\n"
+                                               "  trajectory: handheld\n"
+                                               "  path: poses.txt\n"),
+            "s.yaml:6: camera.path: belongs to trajectory 'file', but camera.trajectory is "
+            "'handheld'");
+  // A key no trajectory has is still just unknown.
+  EXPECT_EQ(ParseError(std::string(kMinimal) + "camera:\n"
+                                               "  trajectory: orbit\n"
+                                               "  spiral: {turns: 2}\n"),
+            "s.yaml:6: camera.spiral: unknown key");
 }
 
 TEST(SceneErrors, LinearTrajectoryNeedsAnEndPose) {

@@ -117,6 +117,20 @@ TEST(Trajectory, OrbitKeepsDistanceAndLooksAtTheCentre) {
   }
 }
 
+// Oracle: the sweep direction scenes/README.md documents, in closed form. The default orbit
+// turns +30 deg about the up axis [0, -1, 0] (right-handed: counter-clockwise seen from above)
+// around the centre 0.5 m ahead, so a camera starting at the origin moves to its right (+x) to
+// (0.5 sin 30, 0, 0.5 - 0.5 cos 30) and looks back at the centre, along (-sin 30, 0, cos 30).
+TEST(Trajectory, DefaultOrbitMovesTheCameraToItsRight) {
+  CameraDescription c;
+  c.trajectory = TrajectoryKind::kOrbit;
+  const std::vector<TimedPose> poses = MakeTrajectory(c, 2, 1);
+  const double s = std::sin(kPi / 6), co = std::cos(kPi / 6);
+  const Rigid3& end = poses[1].world_from_camera;
+  EXPECT_LT((end.translation - Eigen::Vector3d(0.5 * s, 0, 0.5 - 0.5 * co)).norm(), 1e-12);
+  EXPECT_LT((end.rotation * Eigen::Vector3d::UnitZ() - Eigen::Vector3d(-s, 0, co)).norm(), 1e-12);
+}
+
 TEST(Trajectory, OneFrameIsTheStartPose) {
   CameraDescription c;
   c.trajectory = TrajectoryKind::kOrbit;
