@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdio>
 
 #include "aquatof/core/error.h"
@@ -23,12 +24,19 @@ void AddThreadsOption(CLI::App* sub, int* threads) {
       ->check(CLI::NonNegativeNumber);
 }
 
+namespace {
+// Whether a line rewritten in place ("\r...") is on the terminal without its newline yet
+// (atomic: a sweep may report progress from its worker threads).
+std::atomic<bool> g_line_open = false;
+}  // namespace
+
 std::function<void(int, int)> ProgressPrinter(const char* what) {
   const bool tty = isatty(fileno(stderr));
   return [tty, what](int done, int total) {
     if (tty) {
       std::fprintf(stderr, "\r%s: frame %d/%d", what, done, total);
-      if (done == total) std::fprintf(stderr, "\n");
+      g_line_open = done != total;
+      if (!g_line_open) std::fprintf(stderr, "\n");
     } else if (done == total || done % 10 == 0) {
       std::fprintf(stderr, "%s: frame %d/%d\n", what, done, total);
     }
@@ -36,11 +44,13 @@ std::function<void(int, int)> ProgressPrinter(const char* what) {
 }
 
 void PrintStatusLine(const std::string& line) {
-  std::fprintf(stderr, isatty(fileno(stderr)) ? "\r%s\033[K" : "%s\n", line.c_str());
+  const bool tty = isatty(fileno(stderr));
+  std::fprintf(stderr, tty ? "\r%s\033[K" : "%s\n", line.c_str());
+  g_line_open = tty;
 }
 
 void EndStatusLine() {
-  if (isatty(fileno(stderr))) std::fprintf(stderr, "\n");
+  if (g_line_open.exchange(false)) std::fprintf(stderr, "\n");
 }
 
 std::filesystem::path SelfExecutable() {

@@ -35,11 +35,13 @@ bool RegisterCommand(int order, std::function<std::unique_ptr<Command>()> make);
 // --threads on a subcommand, bound to the shared value.
 void AddThreadsOption(CLI::App* sub, int* threads);
 
-// A per-frame progress line on stderr ("\r" updates on a terminal, every 10th line otherwise).
+// A per-frame progress line on stderr ("\r" updates on a terminal, every 10th line otherwise);
+// the last frame ends the line.
 std::function<void(int, int)> ProgressPrinter(const char* what);
 
 // A status line on stderr (a sweep's progress bar): rewritten in place on a terminal, one line
-// per update otherwise. EndStatusLine() ends the line on a terminal (a no-op otherwise).
+// per update otherwise. EndStatusLine() ends a line left open on the terminal by either (a
+// no-op otherwise); main() calls it before an error message, so that starts on its own line.
 void PrintStatusLine(const std::string& line);
 void EndStatusLine();
 

@@ -76,9 +76,11 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < subs.size(); ++i)
       if (subs[i]->parsed()) return commands[i]->Run();
   } catch (const aquatof::InputError& e) {
+    aquatof::cli::EndStatusLine();
     std::fprintf(stderr, "aquatof: error: %s\n", OneLine(e.what()).c_str());
     return kExitBadInput;
   } catch (const std::exception& e) {
+    aquatof::cli::EndStatusLine();
     std::fprintf(stderr, "aquatof: failure: %s\n", OneLine(e.what()).c_str());
     return kExitRuntime;
   }

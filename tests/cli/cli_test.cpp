@@ -499,6 +499,31 @@ TEST_F(Cli, AKilledRenderShowsNothingAndTheNextRunRemovesItsStagingDirectory) {
 // The demo is experiment E2 at demo size (issue 4): the table of the stages, the results and
 // figures where it says. Oracle: the demo's contract, and the physics of the stages: the raw
 // pipeline keeps the water's ~1.34x range scale (tens of mm of bias at 0.5 m), exact removes it.
+// Oracle: the bytes a terminal receives (script(1) gives the run one; the terminal turns "\n"
+// into "\r\n"). The progress line is rewritten with "\r" and ended after the last frame; a run
+// that fails in the middle (the second depth PNG is corrupt) ends it before the error message.
+TEST_F(Cli, ProgressLinesEndBeforeTheNextOutput) {
+  const fs::path scene = WriteScene(kWallScene);
+  const auto on_terminal = [&](const std::string& args) {
+    return testing::RunCommand(
+        "script -qec \"'" + std::string(AQUATOF_BINARY) + "' " + args + "\" /dev/null </dev/null",
+        dir() / "logs");
+  };
+  const RunResult render = on_terminal("render '" + scene.string() + "' --out '" + out().string() +
+                                       "' --frames 2 --ideal");
+  ASSERT_EQ(render.exit_code, 0) << render.out;
+  EXPECT_NE(render.out.find("\rrender: frame 2/2\r\naquatof render: "), std::string::npos)
+      << render.out;
+
+  WriteText(out() / "depth" / "000001.png", "not a PNG\n");
+  const RunResult failed =
+      on_terminal("reconstruct '" + out().string() + "' --pipeline exact --out '" +
+                  (dir() / "rec").string() + "'");
+  EXPECT_EQ(failed.exit_code, 2) << failed.out;
+  EXPECT_NE(failed.out.find("\rreconstruct: frame 1/2\r\naquatof: error: "), std::string::npos)
+      << failed.out;
+}
+
 TEST_F(Cli, DemoRunsTheStagesAndPrintsTheTable) {
   const RunResult r = Aquatof("demo --out '" + out().string() + "' --frames 3");
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
