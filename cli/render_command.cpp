@@ -1,8 +1,11 @@
 // aquatof render SCENE --out DIR.
+#include <cstdint>
 #include <cstdio>
 #include <optional>
+#include <string>
 
 #include "aquatof/sim/dataset_writer.h"
+#include "aquatof/sim/render_checks.h"
 #include "aquatof/sim/scene.h"
 #include "command.h"
 
@@ -17,6 +20,24 @@ void PrintRenderSummary(const RenderSummary& s) {
   std::printf("  frames:            %d (%.2f s rendering, %.1f frames/s)\n", s.frames,
               s.seconds_rendering, s.frames / std::max(1e-9, s.seconds_rendering));
   std::printf("  valid pixels:      %.1f %% (mean over frames)\n", 100.0 * valid);
+  std::uint64_t pixels = 0;
+  for (const std::uint64_t n : s.pixels_by_reason) pixels += n;
+  std::string invalid;
+  for (int c = 1; c < kNumInvalidReasons; ++c) {
+    const std::uint64_t n = s.pixels_by_reason[static_cast<std::size_t>(c)];
+    if (n == 0) continue;
+    const double percent = 100.0 * static_cast<double>(n) / static_cast<double>(pixels);
+    char part[64];
+    if (percent < 0.05) {
+      std::snprintf(part, sizeof(part), "%s<0.1 %% %s", invalid.empty() ? "" : ", ",
+                    ReasonName(static_cast<InvalidReason>(c)).c_str());
+    } else {
+      std::snprintf(part, sizeof(part), "%s%.1f %% %s", invalid.empty() ? "" : ", ", percent,
+                    ReasonName(static_cast<InvalidReason>(c)).c_str());
+    }
+    invalid += part;
+  }
+  std::printf("  invalid pixels:    %s\n", invalid.empty() ? "none" : invalid.c_str());
   if (f0.centre_true_z_m > 0) {
     std::printf("  centre pixel, frame 0: reported Z %.3f m, true z %.3f m, true range %.3f m",
                 f0.centre_reported_z_m, f0.centre_true_z_m, f0.centre_true_range_m);
@@ -57,6 +78,9 @@ class RenderCommand : public Command {
     const RenderSummary s = RenderDataset(job_, ProgressPrinter("render"));
     std::printf("aquatof render: %s\n", scene_file_.c_str());
     PrintRenderSummary(s);
+    std::fflush(stdout);
+    for (const std::string& w : s.warnings)
+      std::fprintf(stderr, "aquatof: warning: %s\n", OneLine(w).c_str());
     return kExitOk;
   }
 

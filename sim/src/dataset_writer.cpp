@@ -201,6 +201,7 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
   settings.ideal = job.ideal;
   settings.raw = job.raw;
   const Renderer renderer(scene, meshes, settings);
+  std::vector<std::string> warnings = SceneWarnings(scene, meshes, poses);
 
   StagedDirectory dir(job.out, job.force);
   const std::filesystem::path& root = dir.staging();
@@ -251,6 +252,8 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
     fs.index = i;
     std::size_t valid = 0;
     for (float z : f.depth_m) valid += z > 0;
+    for (const float code : f.invalid_reason)
+      ++summary.pixels_by_reason[static_cast<std::size_t>(code)];
     fs.valid_fraction = static_cast<double>(valid) / static_cast<double>(f.depth_m.size());
     const std::size_t c = f.index(w / 2, h / 2);
     fs.centre_reported_z_m = f.depth_m[c];
@@ -267,6 +270,10 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
                   DatasetJson(scene, renderer, job, scene.render.seed, poses).dump(2) + "\n",
                   false);
   dir.Commit();
+  const std::vector<std::string> validity =
+      ValidityWarnings(summary.pixels_by_reason, scene, renderer.optics());
+  warnings.insert(warnings.end(), validity.begin(), validity.end());
+  summary.warnings = std::move(warnings);
   return summary;
 }
 

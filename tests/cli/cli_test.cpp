@@ -499,6 +499,33 @@ TEST_F(Cli, AKilledRenderShowsNothingAndTheNextRunRemovesItsStagingDirectory) {
 // The demo is experiment E2 at demo size (issue 4): the table of the stages, the results and
 // figures where it says. Oracle: the demo's contract, and the physics of the stages: the raw
 // pipeline keeps the water's ~1.34x range scale (tens of mm of bias at 0.5 m), exact removes it.
+// Oracle: the wall at 0.3 m under water reads about 0.3 x 1.34 = 0.40 m reported Z, below the
+// device's 0.5 m: every pixel is too near. The render succeeds (exit 0) and says so once, on
+// stderr, with the cause; the summary gives the breakdown.
+TEST_F(Cli, RenderWithNothingValidWarnsAndSucceeds) {
+  std::string text = kWallScene;
+  text.replace(text.find("[0, 0, 0.5]"), 11, "[0, 0, 0.3]");
+  const fs::path scene = WriteScene(text);
+  const RunResult r = Render(scene, "--frames 1 --ideal");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\n  invalid pixels:    100.0 % too near\n"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err,
+            "render: frame 1/1\n"
+            "aquatof: warning: only 0.00 % of the pixels are valid; most are too near (100.0 %): "
+            "the scene is closer than 0.50 m reported Z (~0.373 m true distance under water); "
+            "move the objects away or the camera back\n");
+  EXPECT_TRUE(fs::is_regular_file(out() / "exr" / "000000.exr"));
+}
+
+// Oracle: the wall at 0.5 m is valid almost everywhere (the closed form's 0.67 m reported Z).
+TEST_F(Cli, NormalRenderHasNoWarning) {
+  const fs::path scene = WriteScene(kWallScene);
+  const RunResult r = Render(scene, "--frames 1 --ideal");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "render: frame 1/1\n");
+  EXPECT_NE(r.out.find("\n  invalid pixels:    "), std::string::npos) << r.out;
+}
+
 // Oracle: the bytes a terminal receives (script(1) gives the run one; the terminal turns "\n"
 // into "\r\n"). The progress line is rewritten with "\r" and ended after the last frame; a run
 // that fails in the middle (the second depth PNG is corrupt) ends it before the error message.

@@ -35,6 +35,7 @@ enum class InvalidReason : std::uint8_t {
   kHousing = 7,       // the pixel's ray hits the housing frame instead of the window
   kTotalInternalReflection = 8,
 };
+inline constexpr int kNumInvalidReasons = 9;  // codes 0 .. 8
 const char* ToString(InvalidReason reason);
 
 struct ModulationOptions {

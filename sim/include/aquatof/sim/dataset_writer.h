@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "aquatof/sim/render_checks.h"
 #include "aquatof/sim/renderer.h"
 #include "aquatof/sim/scene.h"
 
@@ -40,6 +41,10 @@ struct RenderSummary {
   int frames = 0;
   double seconds_rendering = 0;
   std::vector<FrameSummary> per_frame;
+  ReasonCounts pixels_by_reason{};  // every frame's pixels by InvalidReason code (0: valid)
+  // render_checks.h: implausible object sizes or distances, almost no valid pixels. One line
+  // each, without a prefix; the render itself succeeded.
+  std::vector<std::string> warnings;
 };
 
 // Renders every frame and writes the dataset. `progress(done, total)` is called after each frame
