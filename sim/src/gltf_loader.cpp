@@ -111,9 +111,26 @@ bool HasUriScheme(const std::string& uri) {
   return true;
 }
 
-// Resolves a non-data URI against the scene directory; throws unless it lands inside the root.
-fs::path ResolveUriInside(const std::string& uri, const fs::path& scene_dir,
-                          const fs::path& allowed_root, const fs::path& file,
+// Where URIs may lead: the glTF file's own directory tree, and the caller's root.
+struct UriRoots {
+  fs::path asset_dir;     // canonical; URIs are relative to it
+  fs::path allowed_root;  // canonical
+
+  bool Contain(const fs::path& canonical_path) const {
+    return IsStrictlyInside(canonical_path, asset_dir) ||
+           IsStrictlyInside(canonical_path, allowed_root);
+  }
+  std::string Describe() const {
+    if (asset_dir == allowed_root || IsStrictlyInside(asset_dir, allowed_root)) {
+      return allowed_root.string();
+    }
+    return asset_dir.string() + " (the glTF file's directory) and " + allowed_root.string();
+  }
+};
+
+// Resolves a non-data URI against the glTF file's directory; throws unless it lands inside the
+// roots.
+fs::path ResolveUriInside(const std::string& uri, const UriRoots& roots, const fs::path& file,
                           const std::string& key) {
   const std::string decoded = UrlDecodeAsTinygltf(uri);
   if (decoded.empty()) Fail(file, key, "empty URI");
@@ -126,23 +143,23 @@ fs::path ResolveUriInside(const std::string& uri, const fs::path& scene_dir,
   if (relative.has_root_name() || relative.has_root_directory()) {
     Fail(file, key,
          "absolute URI \"" + uri + "\" is not allowed; URIs must be relative paths inside " +
-             allowed_root.string());
+             roots.Describe());
   }
   std::error_code error;
-  const fs::path resolved = fs::weakly_canonical(scene_dir / relative, error);
+  const fs::path resolved = fs::weakly_canonical(roots.asset_dir / relative, error);
   if (error) Fail(file, key, "cannot resolve URI \"" + uri + "\": " + error.message());
-  if (!IsStrictlyInside(resolved, allowed_root)) {
+  if (!roots.Contain(resolved)) {
     Fail(file, key,
          "URI \"" + uri + "\" resolves to " + resolved.string() + ", outside the allowed root " +
-             allowed_root.string());
+             roots.Describe());
   }
   return resolved;
 }
 
 // Checks the URIs of the raw JSON before tinygltf sees it: rejects policy violations with the
 // JSON path as key and returns the canonical buffer files that tinygltf may read.
-std::set<fs::path> ApproveExternalFiles(const Json& root, const fs::path& scene_dir,
-                                        const fs::path& allowed_root, const fs::path& file) {
+std::set<fs::path> ApproveExternalFiles(const Json& root, const UriRoots& roots,
+                                        const fs::path& file) {
   std::set<fs::path> approved;
   const auto uri_of = [](const Json& entry) -> const Json* {
     if (!entry.is_object()) return nullptr;
@@ -164,7 +181,7 @@ std::set<fs::path> ApproveExternalFiles(const Json& root, const fs::path& scene_
         }
         continue;
       }
-      const fs::path resolved = ResolveUriInside(text, scene_dir, allowed_root, file, key);
+      const fs::path resolved = ResolveUriInside(text, roots, file, key);
       std::error_code error;
       if (!fs::is_regular_file(resolved, error)) {
         Fail(file, key, "buffer file " + resolved.string() + " (URI \"" + text + "\") not found");
@@ -179,7 +196,7 @@ std::set<fs::path> ApproveExternalFiles(const Json& root, const fs::path& scene_
       if (uri == nullptr || !uri->is_string()) continue;
       const std::string text = uri->get<std::string>();
       if (text.rfind("data:", 0) == 0) continue;
-      ResolveUriInside(text, scene_dir, allowed_root, file, Key("images", i, "uri"));
+      ResolveUriInside(text, roots, file, Key("images", i, "uri"));
     }
   }
   return approved;
@@ -660,8 +677,8 @@ TriangleMesh LoadGltf(const std::filesystem::path& file, const std::filesystem::
     Fail(file, "", "files of 4 GiB or more are not supported");
   }
   // An empty root is the current directory, as parent_path() of a bare file name is empty.
-  const fs::path root_dir = CanonicalDirectory(allowed_root.empty() ? fs::path(".") : allowed_root);
-  const fs::path scene_dir = CanonicalDirectory(fs::absolute(file).parent_path());
+  const UriRoots roots{CanonicalDirectory(fs::absolute(file).parent_path()),
+                       CanonicalDirectory(allowed_root.empty() ? fs::path(".") : allowed_root)};
 
   // The JSON text: the whole file, or a GLB's first chunk (12-byte header, then length, 'JSON').
   const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
@@ -695,7 +712,7 @@ TriangleMesh LoadGltf(const std::filesystem::path& file, const std::filesystem::
   }
   if (!root.is_object()) Fail(file, "", "the glTF JSON root must be an object");
 
-  FsContext context{ApproveExternalFiles(root, scene_dir, root_dir, file)};
+  FsContext context{ApproveExternalFiles(root, roots, file)};
   CheckImageBufferViews(root, file);
 
   tinygltf::TinyGLTF loader;
@@ -708,13 +725,13 @@ TriangleMesh LoadGltf(const std::filesystem::path& file, const std::filesystem::
   bool loaded = false;
   try {
     if (binary) {
-      loaded =
-          loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
-                                      static_cast<unsigned int>(bytes.size()), scene_dir.string());
+      loaded = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
+                                           static_cast<unsigned int>(bytes.size()),
+                                           roots.asset_dir.string());
     } else {
       loaded = loader.LoadASCIIFromString(&model, &err, &warn, json_text.data(),
                                           static_cast<unsigned int>(json_text.size()),
-                                          scene_dir.string());
+                                          roots.asset_dir.string());
     }
   } catch (const std::exception& e) {
     Fail(file, "", std::string("tinygltf failed: ") + e.what());

@@ -285,6 +285,18 @@ Scene ParseDocument(ConfigDocument& doc, const std::filesystem::path& file,
     d.where = Where(o);
     d.asset = o.Child("asset").AsString();
     if (d.asset.empty()) o.Child("asset").Fail("must not be empty");
+    if (o.Has("frame")) {
+      const ConfigNode frame = o.Child("frame");
+      if (d.asset.rfind("builtin:", 0) == 0)
+        frame.Fail("applies to glTF files only (builtin assets are in the camera convention)");
+      const std::string name = frame.AsString();
+      if (name == "gltf")
+        d.frame = AssetFrame::kGltf;
+      else if (name == "camera")
+        d.frame = AssetFrame::kCamera;
+      else
+        frame.Fail("must be gltf (+Y up, the glTF spec's) or camera (+y down, +z forward)");
+    }
     if (auto p = o.Optional("pose")) d.world_from_object = ParsePose(*p);
     if (o.Has("nir_albedo")) d.nir_albedo = o.GetDoubleIn("nir_albedo", 0.5, 0, 1);
     scene.objects.push_back(d);

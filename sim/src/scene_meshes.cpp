@@ -23,6 +23,10 @@ std::vector<TriangleMesh> LoadSceneMeshes(const Scene& scene) {
         std::filesystem::path path = o.asset;
         if (path.is_relative()) path = scene.directory / path;
         mesh = LoadGltf(path, scene.directory, kDefaultAlbedo);
+        if (o.frame == AssetFrame::kGltf) {
+          const Eigen::Matrix3d object_from_gltf = ObjectFromGltf();
+          for (Eigen::Vector3d& v : mesh.vertices) v = object_from_gltf * v;
+        }
       }
     } catch (const InputError& e) {
       throw InputError(o.where, 0, key, e.what());

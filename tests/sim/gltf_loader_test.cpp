@@ -1,5 +1,6 @@
-// Tests of LoadGltf. Every glTF file is generated here, at test time, in a fresh temporary
-// directory; the oracles are closed-form transforms of a unit square.
+// Tests of LoadGltf and of glTF assets in scenes. Every glTF file is generated here, at test time,
+// in a fresh temporary directory; the oracles are closed-form transforms of a unit square, the
+// glTF 2.0 spec's axes (+Y up, +Z the asset's front) and the albedos written into the file.
 #include "aquatof/sim/gltf_loader.h"
 
 #include <gtest/gtest.h>
@@ -15,7 +16,9 @@
 #include <vector>
 
 #include "aquatof/core/error.h"
+#include "aquatof/sim/scene_meshes.h"
 #include "common/test_util.h"
+#include "sim_test_util.h"
 
 namespace aquatof {
 namespace {
@@ -537,6 +540,197 @@ TEST(GltfLoader, GlbWithEmbeddedBinChunk) {
   const Failure failure = LoadFailure(escaping_file, root);
   ExpectOneLineNaming(failure, escaping_file);
   EXPECT_EQ(failure.key, "buffers[0].uri");
+}
+
+// Oracle: the policy for a shared asset folder. The scene is in root/scenes/, the asset in
+// root/assets/boat/ with its buffers beside it and below it; every file exists and is valid, so
+// only the policy decides. Buffers may lie in the glTF file's own directory tree or in the
+// scene's; a ".." out of both, an absolute path and a symlink leading out are refused.
+TEST(GltfLoader, BuffersBesideTheGltfInASharedAssetFolder) {
+  TempDir dir;
+  const fs::path scenes = dir.path() / "scenes";
+  const fs::path boat = dir.path() / "assets" / "boat";
+  fs::create_directories(scenes);
+  WriteText(boat / "boat.bin", SquareBytes());
+  WriteText(boat / "parts" / "hull.bin", SquareBytes());
+  WriteText(dir.path() / "assets" / "other" / "other.bin", SquareBytes());
+  WriteText(scenes / "in_scene.bin", SquareBytes());
+  fs::create_symlink(dir.path() / "assets" / "other" / "other.bin", boat / "link.bin");
+
+  const std::vector<std::string> allowed = {"boat.bin", "parts/hull.bin", "parts/../boat.bin",
+                                            "../../scenes/in_scene.bin"};
+  for (std::size_t i = 0; i < allowed.size(); ++i) {
+    const fs::path file = boat / ("allowed" + std::to_string(i) + ".gltf");
+    WriteText(file, SquareDocument({{"byteLength", 60}, {"uri", allowed[i]}}).dump());
+    ExpectVerticesNear(LoadGltf(file, scenes, kDefaultAlbedo), kSquare, 0.0);
+  }
+  const std::vector<std::string> refused = {"../other/other.bin", "parts/../../other/other.bin",
+                                            "link.bin", (boat / "boat.bin").string(),
+                                            "%2E%2E/other/other.bin"};
+  for (std::size_t i = 0; i < refused.size(); ++i) {
+    const fs::path file = boat / ("refused" + std::to_string(i) + ".gltf");
+    WriteText(file, SquareDocument({{"byteLength", 60}, {"uri", refused[i]}}).dump());
+    const Failure failure = LoadFailure(file, scenes);
+    ExpectOneLineNaming(failure, file);
+    EXPECT_EQ(failure.key, "buffers[0].uri") << refused[i];
+    EXPECT_NE(failure.what.find(boat.string()), std::string::npos) << failure.what;
+  }
+}
+
+// Oracle: the glTF 2.0 spec's axes (+Y up, +Z the asset's front, right-handed) against the camera
+// convention (+y down, +z forward): up goes to -y, the front to -z (toward a camera looking along
+// +z), and a proper rotation keeps +X = (+Y) x (+Z) consistent: +X goes to (-y) x (-z) = +x.
+TEST(GltfFrame, ObjectFromGltfIsAHalfTurnAboutX) {
+  const Eigen::Matrix3d r = ObjectFromGltf();
+  EXPECT_EQ(r * Eigen::Vector3d::UnitY(), Eigen::Vector3d(0, -1, 0));
+  EXPECT_EQ(r * Eigen::Vector3d::UnitZ(), Eigen::Vector3d(0, 0, -1));
+  EXPECT_EQ(r * Eigen::Vector3d::UnitX(), Eigen::Vector3d(1, 0, 0));
+  EXPECT_EQ(r.determinant(), 1.0);
+}
+
+// A plate written as a glTF exporter with +Y up writes it: 0.4 x 0.4 m in the plane Z = 0, facing
+// +Z (the front). Its top half (Y > 0) is marked: albedo 0.9 on the +X side, 0.5 on the -X side;
+// its bottom half has albedo 0.1.
+std::string MarkedPlateGltf() {
+  struct Quad {
+    double x0, x1, y0, y1;
+    double albedo;
+  };
+  const std::vector<Quad> quads = {
+      {0.0, 0.2, 0.0, 0.2, 0.9}, {-0.2, 0.0, 0.0, 0.2, 0.5}, {-0.2, 0.2, -0.2, 0.0, 0.1}};
+  std::string bytes;
+  for (const Quad& q : quads) {
+    for (const auto& [x, y] : std::vector<std::pair<double, double>>{
+             {q.x0, q.y0}, {q.x1, q.y0}, {q.x1, q.y1}, {q.x0, q.y1}}) {
+      Append(&bytes, static_cast<float>(x));
+      Append(&bytes, static_cast<float>(y));
+      Append(&bytes, 0.0f);
+    }
+  }
+  const std::size_t index_offset = bytes.size();
+  for (const Eigen::Vector3i& t : kSquareTriangles) {  // counter-clockwise seen from +Z
+    for (int k = 0; k < 3; ++k) Append(&bytes, static_cast<std::uint16_t>(t[k]));
+  }
+  Json doc;
+  doc["asset"] = {{"version", "2.0"}};
+  doc["scene"] = 0;
+  doc["scenes"] = Json::array({{{"nodes", {0}}}});
+  doc["nodes"] = Json::array({{{"mesh", 0}}});
+  Json primitives = Json::array(), accessors = Json::array(), views = Json::array(),
+       materials = Json::array();
+  for (std::size_t i = 0; i < quads.size(); ++i) {
+    views.push_back({{"buffer", 0}, {"byteOffset", 48 * i}, {"byteLength", 48}});
+    accessors.push_back(
+        {{"bufferView", i}, {"componentType", 5126}, {"count", 4}, {"type", "VEC3"}});
+    materials.push_back({{"extras", {{"nir_albedo", quads[i].albedo}}}});
+    primitives.push_back(
+        {{"attributes", {{"POSITION", i}}}, {"indices", quads.size()}, {"material", i}});
+  }
+  views.push_back({{"buffer", 0}, {"byteOffset", index_offset}, {"byteLength", 12}});
+  accessors.push_back(
+      {{"bufferView", quads.size()}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}});
+  doc["meshes"] = Json::array({{{"primitives", primitives}}});
+  doc["accessors"] = accessors;
+  doc["bufferViews"] = views;
+  doc["materials"] = materials;
+  doc["buffers"] = Json::array({{{"byteLength", bytes.size()}, {"uri", DataUri(bytes)}}});
+  return doc.dump();
+}
+
+// The amplitude of the --ideal render of the marked plate 1 m in front of a bare camera in air,
+// at four pixels 30 px from the principal point: {top-left, top-right, bottom-left, bottom-right}
+// of the image (top = small v = -y).
+std::vector<double> MarkedPlateCorners(const std::string& frame_key) {
+  TempDir dir;
+  WriteText(dir.path() / "plate.gltf", MarkedPlateGltf());
+  const Scene scene = ParseScene(
+      "format: aquatof-scene/1\n"
+      "medium: {kind: air}\n"
+      "objects:\n"
+      "  - asset: plate.gltf\n" +
+          frame_key + "    pose: {translation_m: [0, 0, 1]}\n",
+      (dir.path() / "scene.yaml").string(), dir.path(), {});
+  const Intrinsics& k = scene.sensor.intrinsics;
+  const int cu = static_cast<int>(std::lround(k.cx_px)),
+            cv = static_cast<int>(std::lround(k.cy_px));
+  const Renderer renderer(scene, LoadSceneMeshes(scene),
+                          testing::Roi(cu - 31, cv - 31, 63, 63, /*ideal=*/true));
+  const RenderedFrame f = renderer.Render(0, Rigid3{});
+  std::vector<double> out;
+  for (const auto& [du, dv] :
+       std::vector<std::pair<int, int>>{{-30, -30}, {30, -30}, {-30, 30}, {30, 30}})
+    out.push_back(f.amplitude_dn[f.index(cu + du, cv + dv)]);
+  return out;
+}
+
+// Oracle: the glTF spec's +Y is up, so the marked top half comes out in the top of the image, its
+// +X side on the right; amplitudes scale with the albedos written into the file (Lambert, the same
+// geometry at the four pixels to within their 0.4 px asymmetry about the principal point).
+TEST(GltfFrame, ATopMarkedModelComesOutUp) {
+  for (const std::string& key : {std::string(), std::string("    frame: gltf\n")}) {
+    const std::vector<double> a = MarkedPlateCorners(key);  // TL, TR, BL, BR
+    ASSERT_GT(a[3], 0.0) << key;
+    EXPECT_NEAR(a[1] / a[3], 0.9 / 0.1, 0.05 * 9.0) << key;
+    EXPECT_NEAR(a[0] / a[2], 0.5 / 0.1, 0.05 * 5.0) << key;
+    EXPECT_NEAR(a[1] / a[0], 0.9 / 0.5, 0.05 * 1.8) << key;
+  }
+}
+
+// Oracle: with frame: camera the file's coordinates are used as they are, so +Y is down: the
+// marked half is at the bottom of the image, still with its +X side on the right.
+TEST(GltfFrame, CameraFrameUsesTheFileAsItIs) {
+  const std::vector<double> a = MarkedPlateCorners("    frame: camera\n");  // TL, TR, BL, BR
+  ASSERT_GT(a[1], 0.0);
+  EXPECT_NEAR(a[3] / a[1], 0.9 / 0.1, 0.05 * 9.0);
+  EXPECT_NEAR(a[2] / a[0], 0.5 / 0.1, 0.05 * 5.0);
+  EXPECT_NEAR(a[3] / a[2], 0.9 / 0.5, 0.05 * 1.8);
+}
+
+// Oracle: ObjectFromGltf, then the pose; vertex for vertex, exactly (the half turn only negates).
+TEST(GltfFrame, SceneMeshesTurnGltfIntoTheCameraConvention) {
+  TempDir dir;
+  WriteText(dir.path() / "square.gltf", EmbeddedSquareDocument().dump());
+  const auto load = [&](const std::string& frame_key) {
+    const Scene scene = ParseScene(
+        "format: aquatof-scene/1\n"
+        "objects:\n"
+        "  - asset: square.gltf\n" +
+            frame_key + "    pose: {translation_m: [0.1, 0.2, 0.5]}\n",
+        (dir.path() / "scene.yaml").string(), dir.path(), {});
+    return LoadSceneMeshes(scene).at(0);
+  };
+  std::vector<Eigen::Vector3d> turned, as_is;
+  for (const Eigen::Vector3d& p : kSquare) {
+    turned.emplace_back(p.x() + 0.1, -p.y() + 0.2, -p.z() + 0.5);
+    as_is.emplace_back(p.x() + 0.1, p.y() + 0.2, p.z() + 0.5);
+  }
+  ExpectVerticesNear(load(""), turned, 0.0);
+  ExpectVerticesNear(load("    frame: gltf\n"), turned, 0.0);
+  ExpectVerticesNear(load("    frame: camera\n"), as_is, 0.0);
+  // A proper rotation keeps the winding: the square's +Z normal becomes -z, toward the camera.
+  EXPECT_LT((TriangleNormal(load(""), 0) - Eigen::Vector3d(0, 0, -1)).norm(), 1e-12);
+}
+
+// Oracle: the scene file of a shared asset folder, scenes/ beside assets/: the buffer beside the
+// .gltf is read, and a buffer outside both trees is refused with the object's entry named.
+TEST(GltfFrame, SceneWithASharedAssetFolder) {
+  TempDir dir;
+  const fs::path boat = dir.path() / "assets" / "boat";
+  fs::create_directories(dir.path() / "scenes");
+  WriteText(boat / "boat.bin", SquareBytes());
+  WriteText(boat / "boat.gltf", SquareDocument({{"byteLength", 60}, {"uri", "boat.bin"}}).dump());
+  WriteText(dir.path() / "assets" / "other.bin", SquareBytes());
+  WriteText(boat / "escape.gltf",
+            SquareDocument({{"byteLength", 60}, {"uri", "../other.bin"}}).dump());
+  const auto scene_with = [&](const std::string& asset) {
+    return ParseScene("format: aquatof-scene/1\nobjects:\n  - asset: " + asset + "\n",
+                      (dir.path() / "scenes" / "scene.yaml").string(), dir.path() / "scenes", {});
+  };
+  EXPECT_EQ(LoadSceneMeshes(scene_with("../assets/boat/boat.gltf")).at(0).vertices.size(), 4u);
+  const std::string e =
+      testing::ErrorOf([&] { LoadSceneMeshes(scene_with("../assets/boat/escape.gltf")); });
+  EXPECT_NE(e.find("objects.0.asset: "), std::string::npos) << e;
+  EXPECT_NE(e.find("buffers[0].uri: URI \"../other.bin\""), std::string::npos) << e;
 }
 
 }  // namespace

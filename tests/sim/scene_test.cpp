@@ -355,6 +355,30 @@ TEST(SceneErrors, UnknownKeyInsideAnObject) {
             "s.yaml:4: objects.0.albedo: unknown key");
 }
 
+TEST(Scene, ObjectFrameDefaultsToTheGltfSpec) {
+  // Oracle: scenes/README.md, objects[].frame: gltf (the default) or camera, glTF files only.
+  const std::string gltf =
+      "format: aquatof-scene/1\n"
+      "objects:\n"
+      "  - asset: model.gltf\n";
+  EXPECT_EQ(Parse(gltf).objects[0].frame, AssetFrame::kGltf);
+  EXPECT_EQ(Parse(gltf + "    frame: gltf\n").objects[0].frame, AssetFrame::kGltf);
+  EXPECT_EQ(Parse(gltf + "    frame: camera\n").objects[0].frame, AssetFrame::kCamera);
+  EXPECT_EQ(Parse(gltf, {"objects.0.frame=camera"}).objects[0].frame, AssetFrame::kCamera);
+}
+
+TEST(SceneErrors, ObjectFrame) {
+  EXPECT_EQ(ParseError("format: aquatof-scene/1\n"
+                       "objects:\n"
+                       "  - asset: model.gltf\n"
+                       "    frame: z_up\n"),
+            "s.yaml:4: objects.0.frame: must be gltf (+Y up, the glTF spec's) or camera (+y "
+            "down, +z forward)");
+  EXPECT_EQ(ParseError(std::string(kMinimal) + "    frame: camera\n"),
+            "s.yaml:4: objects.0.frame: applies to glTF files only (builtin assets are in the "
+            "camera convention)");
+}
+
 TEST(SceneErrors, MalformedYamlNamesTheLine) {
   const std::string e = ParseError("format: aquatof-scene/1\nobjects: [\n  {asset: x\n");
   EXPECT_EQ(e.rfind("s.yaml:", 0), 0u) << e;

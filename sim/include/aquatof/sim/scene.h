@@ -64,8 +64,15 @@ struct MediumDescription {
   ParticleDescription particles;
 };
 
+// The frame a glTF file's coordinates are in (scenes/README.md, objects[].frame).
+enum class AssetFrame {
+  kGltf,    // the glTF 2.0 spec's: +Y up, +Z the asset's front; turned into the camera convention
+  kCamera,  // already aquatof's camera convention (+x right, +y down, +z forward): used as is
+};
+
 struct ObjectDescription {
-  std::string asset;  // "builtin:NAME" or a glTF path relative to the scene file
+  std::string asset;                     // "builtin:NAME" or a glTF path relative to the scene file
+  AssetFrame frame = AssetFrame::kGltf;  // glTF files only; builtin assets are in camera convention
   Rigid3 world_from_object;
   std::optional<double> nir_albedo;  // overrides the asset's own albedo when given
   std::string where;                 // "FILE:LINE" of the entry, for error messages

@@ -7,9 +7,10 @@
 
 namespace aquatof {
 
-// One mesh per object: the asset (builtin:NAME or a glTF file relative to the scene's
-// directory, which must stay inside it), its albedo overridden when the object gives
-// nir_albedo, placed by world_from_object. Throws InputError naming the object's entry.
+// One mesh per object: the asset (builtin:NAME, or a glTF file relative to the scene's directory
+// whose buffers lie in its own directory tree or the scene's, turned by ObjectFromGltf() unless
+// the object's frame is camera), its albedo overridden when the object gives nir_albedo, placed
+// by world_from_object. Throws InputError naming the object's entry.
 std::vector<TriangleMesh> LoadSceneMeshes(const Scene& scene);
 
 }  // namespace aquatof
