@@ -8,6 +8,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config git clang-format \
   libembree-dev libeigen3-dev libopencv-dev libopenexr-dev libcgal-dev libceres-dev \
   libgtest-dev libgmock-dev libbenchmark-dev libtinygltf-dev libtbb-dev libyaml-cpp-dev \
   libcli11-dev nlohmann-json3-dev python3-numpy python3-matplotlib python3-pil \
+  python3-openimageio \
   cloudcompare slurm-wlm munge
 # The benchmarks' peer (Open3D 0.16), installed by `make bench` only.
 BENCH_PACKAGES := python3-open3d
