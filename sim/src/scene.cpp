@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 #include "aquatof/core/config.h"
 #include "aquatof/core/constants.h"
@@ -186,8 +187,19 @@ void ParseCamera(const ConfigNode& n, CameraDescription* c, const Scene& scene) 
   c->frames = static_cast<int>(n.GetIntIn("frames", c->frames, 1, 1000000));
   c->fps = n.GetDoubleIn("fps", c->fps, 0.1, 1000);
   if (auto p = n.Optional("pose")) c->world_from_camera = ParsePose(*p);
-  // Trajectory-specific keys are read only for their trajectory, so a key of another
-  // trajectory is reported as unknown.
+  // Trajectory-specific keys are read only for their trajectory; a key of another trajectory
+  // says whose it is rather than being just unknown.
+  static constexpr std::pair<const char*, TrajectoryKind> kTrajectoryKeys[] = {
+      {"end_pose", TrajectoryKind::kLinear},
+      {"orbit", TrajectoryKind::kOrbit},
+      {"handheld", TrajectoryKind::kHandheld},
+      {"path", TrajectoryKind::kFile}};
+  for (const auto& [key, owner] : kTrajectoryKeys) {
+    if (owner != c->trajectory && n.Has(key)) {
+      n.Child(key).Fail(std::string("belongs to trajectory '") + ToString(owner) +
+                        "', but camera.trajectory is '" + kind + "'");
+    }
+  }
   switch (c->trajectory) {
     case TrajectoryKind::kStatic:
       break;
@@ -273,6 +285,18 @@ Scene ParseDocument(ConfigDocument& doc, const std::filesystem::path& file,
     d.where = Where(o);
     d.asset = o.Child("asset").AsString();
     if (d.asset.empty()) o.Child("asset").Fail("must not be empty");
+    if (o.Has("frame")) {
+      const ConfigNode frame = o.Child("frame");
+      if (d.asset.rfind("builtin:", 0) == 0)
+        frame.Fail("applies to glTF files only (builtin assets are in the camera convention)");
+      const std::string name = frame.AsString();
+      if (name == "gltf")
+        d.frame = AssetFrame::kGltf;
+      else if (name == "camera")
+        d.frame = AssetFrame::kCamera;
+      else
+        frame.Fail("must be gltf (+Y up, the glTF spec's) or camera (+y down, +z forward)");
+    }
     if (auto p = o.Optional("pose")) d.world_from_object = ParsePose(*p);
     if (o.Has("nir_albedo")) d.nir_albedo = o.GetDoubleIn("nir_albedo", 0.5, 0, 1);
     scene.objects.push_back(d);

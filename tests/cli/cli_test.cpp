@@ -146,7 +146,7 @@ TEST_F(Cli, UnknownKeyFromAnOverride) {
   const fs::path scene = WriteScene(kWallScene);
   const RunResult r = Render(scene, "--frames 1 --set render.sed=3");
   ExpectBadInput(r);
-  EXPECT_EQ(Line(r), "aquatof: error: --set render.sed: render.sed: unknown key");
+  EXPECT_EQ(Line(r), "aquatof: error: --set render.sed: unknown key");
 }
 
 TEST_F(Cli, MalformedOverride) {
@@ -499,6 +499,58 @@ TEST_F(Cli, AKilledRenderShowsNothingAndTheNextRunRemovesItsStagingDirectory) {
 // The demo is experiment E2 at demo size (issue 4): the table of the stages, the results and
 // figures where it says. Oracle: the demo's contract, and the physics of the stages: the raw
 // pipeline keeps the water's ~1.34x range scale (tens of mm of bias at 0.5 m), exact removes it.
+// Oracle: the wall at 0.3 m under water reads about 0.3 x 1.34 = 0.40 m reported Z, below the
+// device's 0.5 m: every pixel is too near. The render succeeds (exit 0) and says so once, on
+// stderr, with the cause; the summary gives the breakdown.
+TEST_F(Cli, RenderWithNothingValidWarnsAndSucceeds) {
+  std::string text = kWallScene;
+  text.replace(text.find("[0, 0, 0.5]"), 11, "[0, 0, 0.3]");
+  const fs::path scene = WriteScene(text);
+  const RunResult r = Render(scene, "--frames 1 --ideal");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\n  invalid pixels:    100.0 % too near\n"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err,
+            "render: frame 1/1\n"
+            "aquatof: warning: only 0.00 % of the pixels are valid; most are too near (100.0 %): "
+            "the scene is closer than 0.50 m reported Z (~0.373 m true distance under water); "
+            "move the objects away or the camera back\n");
+  EXPECT_TRUE(fs::is_regular_file(out() / "exr" / "000000.exr"));
+}
+
+// Oracle: the wall at 0.5 m is valid almost everywhere (the closed form's 0.67 m reported Z).
+TEST_F(Cli, NormalRenderHasNoWarning) {
+  const fs::path scene = WriteScene(kWallScene);
+  const RunResult r = Render(scene, "--frames 1 --ideal");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "render: frame 1/1\n");
+  EXPECT_NE(r.out.find("\n  invalid pixels:    "), std::string::npos) << r.out;
+}
+
+// Oracle: the bytes a terminal receives (script(1) gives the run one; the terminal turns "\n"
+// into "\r\n"). The progress line is rewritten with "\r" and ended after the last frame; a run
+// that fails in the middle (the second depth PNG is corrupt) ends it before the error message.
+TEST_F(Cli, ProgressLinesEndBeforeTheNextOutput) {
+  const fs::path scene = WriteScene(kWallScene);
+  const auto on_terminal = [&](const std::string& args) {
+    return testing::RunCommand(
+        "script -qec \"'" + std::string(AQUATOF_BINARY) + "' " + args + "\" /dev/null </dev/null",
+        dir() / "logs");
+  };
+  const RunResult render = on_terminal("render '" + scene.string() + "' --out '" + out().string() +
+                                       "' --frames 2 --ideal");
+  ASSERT_EQ(render.exit_code, 0) << render.out;
+  EXPECT_NE(render.out.find("\rrender: frame 2/2\r\naquatof render: "), std::string::npos)
+      << render.out;
+
+  WriteText(out() / "depth" / "000001.png", "not a PNG\n");
+  const RunResult failed =
+      on_terminal("reconstruct '" + out().string() + "' --pipeline exact --out '" +
+                  (dir() / "rec").string() + "'");
+  EXPECT_EQ(failed.exit_code, 2) << failed.out;
+  EXPECT_NE(failed.out.find("\rreconstruct: frame 1/2\r\naquatof: error: "), std::string::npos)
+      << failed.out;
+}
+
 TEST_F(Cli, DemoRunsTheStagesAndPrintsTheTable) {
   const RunResult r = Aquatof("demo --out '" + out().string() + "' --frames 3");
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;

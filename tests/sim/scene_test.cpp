@@ -264,16 +264,34 @@ TEST(SceneErrors, UnknownTrajectory) {
             "file)");
 }
 
-TEST(SceneErrors, KeyOfAnotherTrajectoryIsUnknown) {
-  // Oracle: scene.h, trajectory-specific keys are read only for their trajectory.
+TEST(SceneErrors, KeyOfAnotherTrajectoryNamesItsTrajectory) {
+  // Oracle: scene.h, trajectory-specific keys are read only for their trajectory; the message
+  // names the trajectory the key belongs to and the one chosen (static when none is given).
   EXPECT_EQ(ParseError(std::string(kMinimal) + "camera:\n"
                                                "  trajectory: static\n"
                                                "  orbit: {sweep_deg: 30}\n"),
-            "s.yaml:6: camera.orbit: unknown key");
+            "s.yaml:6: camera.orbit: belongs to trajectory 'orbit', but camera.trajectory is "
+            "'static'");
   EXPECT_EQ(ParseError(std::string(kMinimal) + "camera:\n"
                                                "  trajectory: orbit\n"
                                                "  handheld: {speed_m_per_s: 0.01}\n"),
-            "s.yaml:6: camera.handheld: unknown key");
+            "s.yaml:6: camera.handheld: belongs to trajectory 'handheld', but camera.trajectory "
+            "is 'orbit'");
+  EXPECT_EQ(ParseError(std::string(kMinimal) + "camera:\n"
+                                               "  frames: 2\n"
+                                               "  end_pose: {translation_m: [0, 0, 1]}\n"),
+            "s.yaml:6: camera.end_pose: belongs to trajectory 'linear', but camera.trajectory "
+            "is 'static'");
+  EXPECT_EQ(ParseError(std::string(kMinimal) + "camera:\n"
+                                               "  trajectory: handheld\n"
+                                               "  path: poses.txt\n"),
+            "s.yaml:6: camera.path: belongs to trajectory 'file', but camera.trajectory is "
+            "'handheld'");
+  // A key no trajectory has is still just unknown.
+  EXPECT_EQ(ParseError(std::string(kMinimal) + "camera:\n"
+                                               "  trajectory: orbit\n"
+                                               "  spiral: {turns: 2}\n"),
+            "s.yaml:6: camera.spiral: unknown key");
 }
 
 TEST(SceneErrors, LinearTrajectoryNeedsAnEndPose) {
@@ -337,6 +355,30 @@ TEST(SceneErrors, UnknownKeyInsideAnObject) {
             "s.yaml:4: objects.0.albedo: unknown key");
 }
 
+TEST(Scene, ObjectFrameDefaultsToTheGltfSpec) {
+  // Oracle: scenes/README.md, objects[].frame: gltf (the default) or camera, glTF files only.
+  const std::string gltf =
+      "format: aquatof-scene/1\n"
+      "objects:\n"
+      "  - asset: model.gltf\n";
+  EXPECT_EQ(Parse(gltf).objects[0].frame, AssetFrame::kGltf);
+  EXPECT_EQ(Parse(gltf + "    frame: gltf\n").objects[0].frame, AssetFrame::kGltf);
+  EXPECT_EQ(Parse(gltf + "    frame: camera\n").objects[0].frame, AssetFrame::kCamera);
+  EXPECT_EQ(Parse(gltf, {"objects.0.frame=camera"}).objects[0].frame, AssetFrame::kCamera);
+}
+
+TEST(SceneErrors, ObjectFrame) {
+  EXPECT_EQ(ParseError("format: aquatof-scene/1\n"
+                       "objects:\n"
+                       "  - asset: model.gltf\n"
+                       "    frame: z_up\n"),
+            "s.yaml:4: objects.0.frame: must be gltf (+Y up, the glTF spec's) or camera (+y "
+            "down, +z forward)");
+  EXPECT_EQ(ParseError(std::string(kMinimal) + "    frame: camera\n"),
+            "s.yaml:4: objects.0.frame: applies to glTF files only (builtin assets are in the "
+            "camera convention)");
+}
+
 TEST(SceneErrors, MalformedYamlNamesTheLine) {
   const std::string e = ParseError("format: aquatof-scene/1\nobjects: [\n  {asset: x\n");
   EXPECT_EQ(e.rfind("s.yaml:", 0), 0u) << e;
@@ -390,14 +432,13 @@ TEST(SceneOverrides, ValueOverridesChangeTheParsedValues) {
 
 TEST(SceneOverrides, UnknownKeyFromAnOverrideNamesTheOverride) {
   EXPECT_EQ(ParseError(kDesignExample, {"housing.port.thicknes_m=0.004"}),
-            "--set housing.port.thicknes_m: housing.port.thicknes_m: unknown key");
+            "--set housing.port.thicknes_m: unknown key");
   EXPECT_EQ(ParseError(kMinimal, {"rendr.seed=2"}), "--set rendr.seed: rendr: unknown key");
 }
 
 TEST(SceneOverrides, BadValueFromAnOverrideNamesTheOverride) {
   EXPECT_EQ(ParseError(kMinimal, {"render.samples_per_pixel=0"}),
-            "--set render.samples_per_pixel: render.samples_per_pixel: value 0 must be in [1, "
-            "1024]");
+            "--set render.samples_per_pixel: value 0 must be in [1, 1024]");
 }
 
 TEST(SceneOverrides, MalformedOverride) {
