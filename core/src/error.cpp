@@ -20,8 +20,13 @@ std::string Format(const std::string& file, int line, const std::string& key,
 
 InputError::InputError(const std::string& file, int line, const std::string& key,
                        const std::string& message)
-    : std::runtime_error(Format(file, line, key, message)), file_(file), line_(line), key_(key) {}
+    : std::runtime_error(Format(file, line, key, message)),
+      file_(file),
+      line_(line),
+      key_(key),
+      message_(message) {}
 
-InputError::InputError(const std::string& message) : std::runtime_error(message) {}
+InputError::InputError(const std::string& message)
+    : std::runtime_error(message), message_(message) {}
 
 }  // namespace aquatof

@@ -18,11 +18,13 @@ class InputError : public std::runtime_error {
   const std::string& file() const { return file_; }
   int line() const { return line_; }
   const std::string& key() const { return key_; }
+  const std::string& message() const { return message_; }  // without file, line and key
 
  private:
   std::string file_;
   int line_ = 0;
   std::string key_;
+  std::string message_;
 };
 
 // A failure that is not the user's input (I/O error, library failure). Exit code 1.
