@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "aquatof/core/error.h"
+#include "aquatof/core/version.h"
 #include "command.h"
 
 using aquatof::cli::kExitBadInput;
@@ -28,7 +29,7 @@ int main(int argc, char** argv) {
       "aquatof: a physical simulator and validation testbench for time-of-flight depth "
       "cameras under water"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "aquatof 0.1.0");
+  app.set_version_flag("--version", std::string("aquatof ") + aquatof::Version());
   int threads = 0;
   aquatof::cli::AddThreadsOption(&app, &threads);
 

@@ -6,3 +6,8 @@ add_custom_target(aquatof_git_revision
           -P ${CMAKE_SOURCE_DIR}/cmake/WriteGitRevision.cmake
   BYPRODUCTS ${AQUATOF_GIT_HEADER}
   COMMENT "Recording git revision")
+
+# The version of project() is written once, next to the revision, for every output to record
+# (core's version.h); rewritten only when it changes.
+file(CONFIGURE OUTPUT ${CMAKE_BINARY_DIR}/generated/aquatof_version.h
+     CONTENT "#pragma once\n#define AQUATOF_VERSION \"${PROJECT_VERSION}\"\n" @ONLY)

@@ -6,6 +6,5 @@ if(TARGET aquatof_score)
   target_link_libraries(aquatof_experiments
     PUBLIC aquatof_core
     PRIVATE aquatof_recon aquatof_sim aquatof_calibration aquatof_score TBB::tbb nlohmann_json::nlohmann_json)
-  add_dependencies(aquatof_experiments aquatof_git_revision)
   aquatof_target_warnings(aquatof_experiments)
 endif()

@@ -4,7 +4,5 @@ if(AQUATOF_SCORE_SOURCES)
   add_library(aquatof_score ${AQUATOF_SCORE_SOURCES})
   target_include_directories(aquatof_score PUBLIC include)
   target_link_libraries(aquatof_score PUBLIC aquatof_core PRIVATE CGAL::CGAL TBB::tbb nlohmann_json::nlohmann_json)
-  # score_job.cpp records the git revision in config.json.
-  add_dependencies(aquatof_score aquatof_git_revision)
   aquatof_target_warnings(aquatof_score)
 endif()

@@ -1,11 +1,10 @@
-#include <aquatof_git_revision.h>
-
 #include <sstream>
 
 #include "aquatof/core/config.h"
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
 #include "aquatof/core/rng.h"
+#include "aquatof/core/version.h"
 #include "aquatof/experiments/sweep.h"
 #include "aquatof/recon/pipeline.h"
 #include "aquatof/sim/snapshot.h"
@@ -204,7 +203,7 @@ void WriteExperimentRecord(const Experiment& e, const std::filesystem::path& res
   std::filesystem::create_directories(results_dir);
   std::ostringstream rec;
   rec << "# The effective experiment of this results directory.\n"
-      << "# source: " << e.file.string() << "\n# git_revision: " << AQUATOF_GIT_REVISION
+      << "# source: " << e.file.string() << "\n# git_revision: " << GitRevision()
       << "\n# seed: " << e.seed << "\n"
       << e.effective_yaml;
   WriteFileAtomic(results_dir / "experiment.yaml", rec.str(), true);

@@ -1,7 +1,5 @@
 #include "aquatof/score/score_job.h"
 
-#include <aquatof_git_revision.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -14,6 +12,7 @@
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
 #include "aquatof/core/mesh.h"
+#include "aquatof/core/version.h"
 
 namespace aquatof {
 
@@ -125,8 +124,7 @@ ScoreSummary RunScore(const ScoreJob& job) {
       {"heatmap_saturation_m", job.heatmap_saturation_m},
       {"histogram_bin_m", job.histogram_bin_m},
       {"histogram_range_m", job.histogram_range_m},
-      {"generator",
-       {{"name", "aquatof"}, {"version", "0.1.0"}, {"git_revision", AQUATOF_GIT_REVISION}}}};
+      {"generator", GeneratorJson()}};
   WriteFileAtomic(root / "config.json", config.dump(2) + "\n", false);
   dir.Commit();
   summary.out = job.out;
