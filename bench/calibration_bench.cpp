@@ -113,17 +113,18 @@ void ReportAccuracy(const std::string& what, const fs::path& input) {
   air.intrinsics = ds.intrinsics;
   const fs::path air_file = Root() / (what + "_air.json");
   WriteCalibration(air_file, air, true);
-  const Eigen::Vector3d normal = ds.MakePort().normal();
+  const Eigen::Vector3d normal = FlatPort(ds.housing).normal();
   for (bool depth : {false, true}) {
     const CalibrateSummary s = Run(input, depth, air_file);
-    const CalibrationHousing& h = *s.calibration.housing;
+    const Housing& h = *s.calibration.housing;
+    const std::map<std::string, double> sd = CalibrationStd(s.calibration);
     std::printf(
         "%s, 30 views, %s: normal error %.4f deg (std %.4f), air gap error %+.3f mm "
         "(std %.3f), RMS %.4f px, corner sigma %.4f px%s\n",
         what.c_str(), depth ? "depth-aided" : "image-only",
-        testing::AngleDeg(h.normal_in_camera, normal), s.calibration.std.at("normal_deg"),
-        1e3 * (h.air_gap_m - ds.housing.air_gap_m), 1e3 * s.calibration.std.at("air_gap_m"),
-        s.calibration.rms_px, s.refractive.corner_sigma_px, s.converged ? "" : " (NOT CONVERGED)");
+        testing::AngleDeg(PortNormal(h.tilt_rad), normal), sd.at("normal_deg"),
+        1e3 * (h.air_gap_m - ds.housing.air_gap_m), 1e3 * sd.at("air_gap_m"), s.calibration.rms_px,
+        s.refractive.corner_sigma_px, s.converged ? "" : " (NOT CONVERGED)");
   }
 }
 

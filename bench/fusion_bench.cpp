@@ -117,7 +117,8 @@ std::unique_ptr<Scan> MakeScan(const std::string& name, bool water) {
     RenderDataset(job);
   }
   s->dataset = ReadDataset(s->dir);
-  s->camera = std::make_unique<RefractiveCamera>(s->dataset.intrinsics, s->dataset.MakePort());
+  s->camera =
+      std::make_unique<RefractiveCamera>(s->dataset.intrinsics, FlatPort(s->dataset.housing));
   if (water) {
     s->model = std::make_unique<RefractiveModel>(*s->camera);
   } else {
@@ -155,8 +156,8 @@ void BM_ThesisCorrection(benchmark::State& state) {
   std::size_t i = 0;
   LoopTimer timer(&g_thesis_ms);
   for (auto _ : state) {
-    const DepthMap z =
-        ThesisRefractionCorrect(ThesisTofCorrect(s.depth[i++ % s.depth.size()], tof), refraction);
+    const DepthMap z = ThesisRefractionCorrect(
+        ThesisTofCorrect(s.depth[i++ % s.depth.size()], tof, s.dataset.housing), refraction);
     BackProjectPinhole(pinhole, z, &distance, &points);
     benchmark::DoNotOptimize(distance.data());
     benchmark::DoNotOptimize(points.data());
@@ -182,13 +183,13 @@ void BM_ThesisCorrectionTabulated(benchmark::State& state) {
   LoopTimer timer(&g_thesis_tabulated_ms);
   for (auto _ : state) {
     const DepthMap& in = s.depth[i++ % s.depth.size()];
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, factor.size(), 8192),
-        [&](const tbb::blocked_range<std::size_t>& r) {
-          for (std::size_t k = r.begin(); k < r.end(); ++k)
-            z.z_m[k] = static_cast<float>(ThesisTofCorrect(static_cast<double>(in.z_m[k]), tof)) *
-                       factor[k];
-        });
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, factor.size(), 8192),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t k = r.begin(); k < r.end(); ++k)
+                          z.z_m[k] = static_cast<float>(ThesisTofCorrect(
+                                         static_cast<double>(in.z_m[k]), tof, s.dataset.housing)) *
+                                     factor[k];
+                      });
     BackProjectPinhole(pinhole, z, &distance, &points);
     benchmark::DoNotOptimize(distance.data());
     benchmark::DoNotOptimize(points.data());

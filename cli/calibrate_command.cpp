@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "aquatof/calibration/calibrate_job.h"
+#include "aquatof/core/calibration_file.h"
 #include "aquatof/core/constants.h"
 #include "aquatof/core/error.h"
 #include "command.h"
@@ -24,6 +25,25 @@ class CalibrateCommand : public Command {
     sub->add_option("--max-iterations", job_.refractive.max_iterations,
                     "refractive model: Ceres iterations per solve (default 200); a fit that does "
                     "not converge within them writes nothing and exits 1");
+    // The nominal housing of a folder of images (a dataset records its own).
+    medium_opt_ = sub->add_option("--medium", medium_,
+                                  "folder, refractive: the medium outside the port, water | air "
+                                  "(default water)");
+    temperature_opt_ = sub->add_option("--temperature-c", temperature_c_,
+                                       "folder, refractive: its temperature, C (default 20)");
+    salinity_opt_ = sub->add_option("--salinity-psu", salinity_psu_,
+                                    "folder, refractive: the water's salinity, PSU (default 0)");
+    wavelength_opt_ = sub->add_option(
+        "--wavelength-nm", wavelength_nm_,
+        "folder, refractive: the emitter's wavelength, nm (default 850, the Kinect v2's)");
+    thickness_opt_ = sub->add_option("--port-thickness-m", port_thickness_m_,
+                                     "folder, refractive: the port's thickness, m (default 0.003)");
+    port_n_phase_opt_ = sub->add_option(
+        "--port-n-phase", port_n_phase_,
+        "folder, refractive: a custom port's phase index relative to air (default PMMA)");
+    port_n_group_opt_ = sub->add_option(
+        "--port-n-group", port_n_group_,
+        "folder, refractive: a custom port's group index relative to air (with --port-n-phase)");
     AddThreadsOption(sub, threads);
     sub->add_flag("--force", job_.force, "replace an existing output file");
     return sub;
@@ -37,6 +57,14 @@ class CalibrateCommand : public Command {
     job_.out = out_;
     job_.air_intrinsics = air_;
     job_.threads = threads_ ? *threads_ : 0;
+    NominalHousingOptions& n = job_.nominal;
+    if (medium_opt_->count()) n.medium = medium_;
+    if (temperature_opt_->count()) n.temperature_c = temperature_c_;
+    if (salinity_opt_->count()) n.salinity_psu = salinity_psu_;
+    if (wavelength_opt_->count()) n.wavelength_nm = wavelength_nm_;
+    if (thickness_opt_->count()) n.port_thickness_m = port_thickness_m_;
+    if (port_n_phase_opt_->count()) n.port_n_phase = port_n_phase_;
+    if (port_n_group_opt_->count()) n.port_n_group = port_n_group_;
     const CalibrateSummary s = RunCalibration(job_);
     std::printf("aquatof calibrate: %s, model %s%s\n", input_.c_str(), job_.model.c_str(),
                 job_.use_depth ? " with ToF ranges" : "");
@@ -53,21 +81,33 @@ class CalibrateCommand : public Command {
     }
     const Calibration& c = s.calibration;
     const Intrinsics& k = c.intrinsics;
-    auto sd = [&](const char* key, double scale) {
-      return c.std.count(key) ? scale * c.std.at(key) : 0.0;
-    };
     std::printf(
         "  intrinsics (%s): fx %.2f fy %.2f cx %.2f cy %.2f  k1 %.4f k2 %.4f p1 %.5f "
         "p2 %.5f k3 %.4f\n",
         s.intrinsics_source.c_str(), k.fx_px, k.fy_px, k.cx_px, k.cy_px, k.k1, k.k2, k.p1, k.p2,
         k.k3);
     if (c.housing) {
-      const CalibrationHousing& h = *c.housing;
+      const Housing& nominal = s.nominal;
+      std::printf(
+          "  nominal:  %s port %.3f mm (n %.4f, group %.4f), %s outside (n %.4f, group %.4f)",
+          nominal.port_material.c_str(), 1e3 * nominal.thickness_m, nominal.port.n_phase,
+          nominal.port.n_group, nominal.outside_medium.c_str(), nominal.outside.n_phase,
+          nominal.outside.n_group);
+      if (nominal.conditions)
+        std::printf(" at %.1f nm, %.2f C, %.2f PSU", 1e9 * nominal.conditions->wavelength_m,
+                    nominal.conditions->temperature_c, nominal.conditions->salinity_psu);
+      std::printf("\n            from %s\n", s.nominal_source.c_str());
+      const Housing& h = *c.housing;
+      const std::map<std::string, double> sds = CalibrationStd(c);
+      auto sd = [&](const char* key, double scale) {
+        return sds.count(key) ? scale * sds.at(key) : 0.0;
+      };
+      const Eigen::Vector3d normal = PortNormal(h.tilt_rad);
       std::printf(
           "  housing:  air gap %.3f mm (std %.3f), normal [%.5f %.5f %.5f] (std %.3f deg), "
           "thickness %.2f mm, n_water %.4f\n",
-          1e3 * h.air_gap_m, sd("air_gap_m", 1e3), h.normal_in_camera.x(), h.normal_in_camera.y(),
-          h.normal_in_camera.z(), sd("normal_deg", 1.0), 1e3 * h.thickness_m, h.n_water);
+          1e3 * h.air_gap_m, sd("air_gap_m", 1e3), normal.x(), normal.y(), normal.z(),
+          sd("normal_deg", 1.0), 1e3 * h.thickness_m, h.outside.n_phase);
       const RefractiveCalibrationResult& r = s.refractive;
       std::printf("  fit:      RMS %.3f px (corner sigma %.3f px, %d outlier corners)", c.rms_px,
                   r.corner_sigma_px, r.outlier_corners);
@@ -92,6 +132,12 @@ class CalibrateCommand : public Command {
  private:
   CalibrateJob job_;
   std::string input_, out_, air_;
+  std::string medium_;
+  double temperature_c_ = 0, salinity_psu_ = 0, wavelength_nm_ = 0, port_thickness_m_ = 0;
+  double port_n_phase_ = 0, port_n_group_ = 0;
+  CLI::Option *medium_opt_ = nullptr, *temperature_opt_ = nullptr, *salinity_opt_ = nullptr,
+              *wavelength_opt_ = nullptr, *thickness_opt_ = nullptr, *port_n_phase_opt_ = nullptr,
+              *port_n_group_opt_ = nullptr;
   int* threads_ = nullptr;
 };
 

@@ -5,7 +5,6 @@ target_include_directories(aquatof_recon PUBLIC include)
 target_link_libraries(aquatof_recon
   PUBLIC aquatof_core
   PRIVATE TBB::tbb nlohmann_json::nlohmann_json opencv_core opencv_imgproc)
-add_dependencies(aquatof_recon aquatof_git_revision)
 aquatof_target_warnings(aquatof_recon)
 # The projection kernels must give the same bits with every instruction set (projector_kernels.inc):
 # AVX-512 has fused multiply-adds, so contraction is switched off for them.

@@ -12,7 +12,8 @@ function(aquatof_add_test_module module)
   target_include_directories(${module}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${module}_tests PRIVATE
     AQUATOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    AQUATOF_BINARY="$<TARGET_FILE:aquatof>")
+    AQUATOF_BINARY="$<TARGET_FILE:aquatof>"
+    AQUATOF_PROJECT_VERSION="${PROJECT_VERSION}")
   aquatof_target_warnings(${module}_tests)
   gtest_discover_tests(${module}_tests TEST_PREFIX "${module}/" DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 600)

@@ -66,6 +66,65 @@ std::string ListFailures(const std::vector<CalibrateImageResult>& images, std::s
   return msg.str();
 }
 
+// The nominal housing of a folder of images from the options (media.h's indices at the
+// conditions), and a line saying which values were defaults.
+Housing NominalFromOptions(const NominalHousingOptions& o, std::string* source) {
+  if (o.medium && *o.medium != "water" && *o.medium != "air")
+    throw InputError("", 0, "--medium", "expected water or air, got '" + *o.medium + "'");
+  if (o.port_n_phase.has_value() != o.port_n_group.has_value())
+    throw InputError("", 0, o.port_n_phase ? "--port-n-group" : "--port-n-phase",
+                     "a custom port needs both --port-n-phase and --port-n-group");
+  OpticalConditions c;
+  if (o.wavelength_nm) c.wavelength_m = *o.wavelength_nm * 1e-9;
+  if (o.temperature_c) c.temperature_c = *o.temperature_c;
+  if (o.salinity_psu) c.salinity_psu = *o.salinity_psu;
+  try {
+    c.Check();
+  } catch (const InputError& e) {
+    const std::string& key = e.key();
+    const std::string option = key.find("wavelength") != std::string::npos    ? "--wavelength-nm"
+                               : key.find("temperature") != std::string::npos ? "--temperature-c"
+                                                                              : "--salinity-psu";
+    throw InputError("", 0, option, e.message());
+  }
+  const bool custom = o.port_n_phase.has_value();
+  Housing h = NominalHousingAt(c, o.medium.value_or("water"), custom ? "custom" : "pmma");
+  if (custom) {
+    h.port.n_phase = *o.port_n_phase;
+    h.port.n_group = *o.port_n_group;
+  }
+  if (o.port_thickness_m) h.thickness_m = *o.port_thickness_m;
+  if (!(h.thickness_m >= 0 && h.thickness_m <= 0.2))
+    throw InputError("", 0, "--port-thickness-m", "must be in [0, 0.2] m");
+  try {
+    h.Check();
+  } catch (const InputError& e) {
+    throw InputError("", 0, "--port-n-phase/--port-n-group", e.message());
+  }
+  const OpticalConditions assumed;
+  const Housing geometry;
+  auto value = [](const char* option, double v) {
+    std::ostringstream s;
+    s << option << ' ' << v;
+    return s.str();
+  };
+  std::vector<std::string> defaults;
+  if (!o.medium) defaults.push_back("--medium water");
+  if (!o.temperature_c) defaults.push_back(value("--temperature-c", assumed.temperature_c));
+  if (!o.salinity_psu) defaults.push_back(value("--salinity-psu", assumed.salinity_psu));
+  if (!o.wavelength_nm) defaults.push_back(value("--wavelength-nm", 1e9 * assumed.wavelength_m));
+  if (!o.port_thickness_m) defaults.push_back(value("--port-thickness-m", geometry.thickness_m));
+  if (!custom) defaults.push_back("PMMA port");
+  std::string line = "a folder of images: media.h's indices at the given conditions";
+  if (!defaults.empty()) {
+    line += "; defaults:";
+    for (const std::string& d : defaults) line += " " + d + ",";
+    line.pop_back();
+  }
+  *source = line;
+  return h;
+}
+
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
@@ -84,6 +143,22 @@ CalibrateSummary RunCalibration(const CalibrateJob& job) {
     throw InputError(job.out.string(), 0, "", "already exists; use --force to overwrite");
   if (!fs::is_directory(job.input))
     throw InputError(job.input.string(), 0, "", "not a directory (a dataset or image folder)");
+  if (job.nominal.any() && job.model == "pinhole")
+    throw InputError("", 0, "--model pinhole",
+                     "the nominal-housing options (--medium, --temperature-c, ...) are for the "
+                     "refractive model");
+  const bool input_is_dataset =
+      fs::exists(job.input / "dataset.json") || fs::exists(job.input / "sequence.json");
+  if (job.nominal.any() && input_is_dataset)
+    throw InputError(job.input.string(), 0, "",
+                     "a dataset records its housing and the conditions of its indices; the "
+                     "nominal-housing options (--medium, --temperature-c, ...) are for a folder "
+                     "of images");
+  // A folder's nominal housing, checked before any image is read.
+  std::string folder_nominal_source;
+  const Housing folder_nominal = job.model == "refractive" && !input_is_dataset
+                                     ? NominalFromOptions(job.nominal, &folder_nominal_source)
+                                     : Housing{};
   std::optional<Calibration> air;
   if (!job.air_intrinsics.empty()) {
     air = ReadCalibration(job.air_intrinsics);
@@ -95,7 +170,7 @@ CalibrateSummary RunCalibration(const CalibrateJob& job) {
   // The images, and what the input tells about the camera.
   std::vector<InputImage> inputs;
   std::optional<Dataset> dataset;
-  if (fs::exists(job.input / "dataset.json") || fs::exists(job.input / "sequence.json")) {
+  if (input_is_dataset) {
     dataset = ReadDataset(job.input);
     for (const DatasetFrame& f : dataset->frames) {
       const fs::path ir = dataset->directory / "ir" / f.depth_png.filename();
@@ -196,8 +271,19 @@ CalibrateSummary RunCalibration(const CalibrateJob& job) {
     guess.cy_px = 0.5 * (height - 1);
     guess.k1 = guess.k2 = guess.k3 = guess.p1 = guess.p2 = 0;
   }
-  CalibrationHousing nominal;
-  if (dataset && dataset->has_housing) nominal = NominalHousing(dataset->housing);
+  // The nominal housing: the dataset's record (its conditions, thickness and indices), or for a
+  // folder the options'.
+  Housing nominal;
+  if (job.model == "refractive") {
+    if (dataset) {
+      nominal = dataset->housing;
+      summary.nominal_source = "the dataset's (" + dataset->kind + ")";
+    } else {
+      nominal = folder_nominal;
+      summary.nominal_source = folder_nominal_source;
+    }
+    summary.nominal = nominal;
+  }
 
   const auto t_solve = std::chrono::steady_clock::now();
   Calibration& c = summary.calibration;
@@ -210,7 +296,7 @@ CalibrateSummary RunCalibration(const CalibrateJob& job) {
     c = CalibratePinhole(views, width, height, {});
     summary.intrinsics_source = "estimated (pinhole)";
   } else {
-    if (dataset && !dataset->has_housing)
+    if (dataset && !dataset->housing.present)
       throw InputError((job.input / "dataset.json").string(), 0, "housing",
                        "the dataset has no housing; use --model pinhole");
     RefractiveCalibrationInput in;
@@ -225,7 +311,8 @@ CalibrateSummary RunCalibration(const CalibrateJob& job) {
       summary.intrinsics_source = "the dataset's (dataset.json)";
     } else {
       const Calibration pinhole = CalibratePinhole(views, width, height, {});
-      in.air_intrinsics = AirIntrinsicsFromUnderwaterPinhole(pinhole.intrinsics, nominal.n_water);
+      in.air_intrinsics =
+          AirIntrinsicsFromUnderwaterPinhole(pinhole.intrinsics, nominal.outside.n_phase);
       options.refine_intrinsics = true;
       summary.intrinsics_source = "refined from the under-water pinhole solution";
     }

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -86,11 +88,11 @@ ceres::LossFunction* MakeLoss(const std::string& kind, double scale) {
   return nullptr;
 }
 
-// Every estimated quantity in one place, as Ceres parameter blocks.
+// Every estimated quantity as Ceres parameter blocks: the housing's are the fields of the
+// Housing the calibration returns (its tilt, air gap, thickness and outside phase index).
 struct State {
   std::array<double, kIntrinsicsBlockSize> intrinsics{};
-  std::array<double, 2> tilt{};
-  double air_gap = 0, thickness = 0, n_water = 1;
+  Housing housing;
   std::vector<std::array<double, kPoseBlockSize>> poses;
 };
 
@@ -271,21 +273,26 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
   const bool with_depth = !input.depth.empty();
   if (with_depth && input.depth.size() != views.size())
     throw InputError("", 0, "", "depth samples must be given for every view or none");
-  const CalibrationHousing& nominal = input.nominal;
+  const Housing& nominal = input.nominal;
+  nominal.Check();
+  if (!nominal.present)
+    throw InputError("", 0, "housing", "a refractive calibration needs a housing");
   RefractiveInverseConstants inverse;
-  inverse.n_port_phase = nominal.n_port;
-  inverse.n_port_group = nominal.n_port_group;
-  inverse.water_group_per_phase = nominal.n_water_group / nominal.n_water;
+  inverse.n_port_phase = nominal.port.n_phase;
+  inverse.n_port_group = nominal.port.n_group;
+  inverse.water_group_per_phase = nominal.outside.n_group / nominal.outside.n_phase;
 
-  // Start.
+  // Start: the nominal housing with the options' air gap and tilt (a simulated housing's true
+  // ones never leak into the start), nothing estimated yet.
   State s;
   s.intrinsics = ToBlock(input.air_intrinsics);
-  s.tilt = {options.initial_tilt_rad.x(), options.initial_tilt_rad.y()};
-  s.air_gap = options.initial_air_gap_m;
-  s.thickness = nominal.thickness_m;
-  s.n_water = nominal.n_water;
+  s.housing = nominal;
+  s.housing.tilt_rad = options.initial_tilt_rad;
+  s.housing.air_gap_m = options.initial_air_gap_m;
+  s.housing.sigma = HousingSigma{};
+  Housing& h = s.housing;
   const std::vector<Rigid3> initial =
-      InitialBoardPoses(views, input.air_intrinsics, nominal.n_water);
+      InitialBoardPoses(views, input.air_intrinsics, nominal.outside.n_phase);
   const std::string degenerate =
       DegeneratePoses(initial, options.min_normal_spread_deg, options.min_distance_spread,
                       options.refine_intrinsics);
@@ -306,7 +313,11 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
   // image fit): left out of the later fits, counted in the result.
   std::vector<std::vector<char>> outlier(views.size());
   for (std::size_t v = 0; v < views.size(); ++v) outlier[v].assign(views[v].image_points.size(), 0);
-  double* shared[5] = {s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water};
+  // In increasing address order (State and Housing declare them so): Ceres orders the blocks of
+  // an elimination group by address, which fixes the arithmetic of the Schur complement.
+  double* shared[5] = {s.intrinsics.data(), h.tilt_rad.data(), &h.air_gap_m, &h.thickness_m,
+                       &h.outside.n_phase};
+  assert(std::is_sorted(std::begin(shared), std::end(shared), std::less<double*>()));
   auto build = [&](Stage stage, ceres::Problem* problem) {
     ceres::LossFunction* corner_loss = MakeLoss(options.loss, options.loss_scale);
     ceres::LossFunction* depth_loss =
@@ -316,7 +327,7 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
         if (!outlier[v][i])
           problem->AddResidualBlock(
               RefractiveCornerCost::Create(views[v].object_points[i], views[v].image_points[i],
-                                           corner_sigma, nominal.n_port),
+                                           corner_sigma, nominal.port.n_phase),
               corner_loss, shared[0], shared[1], shared[2], shared[3], shared[4],
               s.poses[v].data());
       if (stage == Stage::kJoint)
@@ -333,15 +344,15 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
     }
     if (!all || !options.refine_thickness) problem->SetParameterBlockConstant(shared[3]);
     if (!all || !options.refine_water_index) problem->SetParameterBlockConstant(shared[4]);
-    problem->SetParameterLowerBound(&s.air_gap, 0, 0.0);
-    problem->SetParameterUpperBound(&s.air_gap, 0, 0.5);
-    problem->SetParameterLowerBound(&s.thickness, 0, 0.0);
-    problem->SetParameterUpperBound(&s.thickness, 0, 0.2);
-    problem->SetParameterLowerBound(&s.n_water, 0, 1.0);
-    problem->SetParameterUpperBound(&s.n_water, 0, 5.0);
+    problem->SetParameterLowerBound(&h.air_gap_m, 0, 0.0);
+    problem->SetParameterUpperBound(&h.air_gap_m, 0, 0.5);
+    problem->SetParameterLowerBound(&h.thickness_m, 0, 0.0);
+    problem->SetParameterUpperBound(&h.thickness_m, 0, 0.2);
+    problem->SetParameterLowerBound(&h.outside.n_phase, 0, 1.0);
+    problem->SetParameterUpperBound(&h.outside.n_phase, 0, 5.0);
     for (int i = 0; i < 2; ++i) {
-      problem->SetParameterLowerBound(s.tilt.data(), i, -0.9);
-      problem->SetParameterUpperBound(s.tilt.data(), i, 0.9);
+      problem->SetParameterLowerBound(h.tilt_rad.data(), i, -0.9);
+      problem->SetParameterUpperBound(h.tilt_rad.data(), i, 0.9);
     }
     if (all && options.refine_intrinsics) {
       std::array<double, kIntrinsicsBlockSize> mean = ToBlock(input.air_intrinsics), sigma{};
@@ -363,8 +374,8 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
           nullptr, shared[3]);
     if (all && options.refine_water_index && options.water_index_prior_sigma > 0)
       problem->AddResidualBlock(
-          GaussianPriorCost<1>::Create(&nominal.n_water, &options.water_index_prior_sigma), nullptr,
-          shared[4]);
+          GaussianPriorCost<1>::Create(&nominal.outside.n_phase, &options.water_index_prior_sigma),
+          nullptr, shared[4]);
   };
   auto solve = [&](Stage stage, ceres::Solver::Summary* summary) {
     ceres::Problem problem;
@@ -403,24 +414,25 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
     if (pairs.empty() || !covariance.Compute(pairs, &problem)) return;
     result.covariance_ok = true;
     std::map<std::string, double>& sd = result.calibration.std;
+    HousingSigma& hs = h.sigma;
     auto variance = [&](const double* block, int size, int index) {
       std::vector<double> c(static_cast<std::size_t>(size * size));
       covariance.GetCovarianceBlock(block, block, c.data());
       return c[static_cast<std::size_t>(index * size + index)];
     };
     sd.clear();
+    hs = HousingSigma{};
     if (!problem.IsParameterBlockConstant(shared[0]))
       for (int i = 0; i < kIntrinsicsBlockSize; ++i)
         sd[kIntrinsicKeys[i]] = std::sqrt(variance(shared[0], kIntrinsicsBlockSize, i));
     const double var_tx = variance(shared[1], 2, 0), var_ty = variance(shared[1], 2, 1);
-    sd["tilt_x_deg"] = std::sqrt(var_tx) / kDegToRad;
-    sd["tilt_y_deg"] = std::sqrt(var_ty) / kDegToRad;
-    sd["normal_deg"] = std::sqrt(var_tx + var_ty) / kDegToRad;
-    sd["air_gap_m"] = std::sqrt(variance(shared[2], 1, 0));
+    hs.tilt_rad = Eigen::Vector2d(std::sqrt(var_tx), std::sqrt(var_ty));
+    hs.normal_rad = std::sqrt(var_tx + var_ty);
+    hs.air_gap_m = std::sqrt(variance(shared[2], 1, 0));
     if (!problem.IsParameterBlockConstant(shared[3]))
-      sd["thickness_m"] = std::sqrt(variance(shared[3], 1, 0));
+      hs.thickness_m = std::sqrt(variance(shared[3], 1, 0));
     if (!problem.IsParameterBlockConstant(shared[4]))
-      sd["n_water"] = std::sqrt(variance(shared[4], 1, 0));
+      hs.outside_n_phase = std::sqrt(variance(shared[4], 1, 0));
   };
 
   // Plain (unwhitened) residuals at the current state.
@@ -430,10 +442,9 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
     for (std::size_t v = 0; v < views.size(); ++v)
       for (std::size_t i = 0; i < views[v].image_points.size(); ++i) {
         const RefractiveCornerCost cost(views[v].object_points[i], views[v].image_points[i], 1.0,
-                                        nominal.n_port);
+                                        nominal.port.n_phase);
         double r[2] = {0, 0};
-        if (!cost(s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water,
-                  s.poses[v].data(), r))
+        if (!cost(shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data(), r))
           r[0] = r[1] = 1e3;  // the corner's point fell inside the housing: a gross error
         components->push_back(r[0]);
         components->push_back(r[1]);
@@ -445,8 +456,7 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
     for (const DepthSample& d : input.depth[v]) {
       const RefractiveDepthCost cost(d.u_px, d.v_px, d.reported_z_m, 1.0, inverse);
       double r = 0;
-      if (cost(s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water,
-               s.poses[v].data(), &r))
+      if (cost(shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data(), &r))
         out->push_back(r);
     }
   };
@@ -473,10 +483,9 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
     for (std::size_t v = 0; v < views.size(); ++v)
       for (std::size_t i = 0; i < views[v].image_points.size(); ++i) {
         const RefractiveCornerCost cost(views[v].object_points[i], views[v].image_points[i], 1.0,
-                                        nominal.n_port);
+                                        nominal.port.n_phase);
         double r[2] = {1e3, 1e3};
-        cost(s.intrinsics.data(), s.tilt.data(), &s.air_gap, &s.thickness, &s.n_water,
-             s.poses[v].data(), r);
+        cost(shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data(), r);
         outlier[v][i] = std::hypot(r[0], r[1]) > options.outlier_sigmas * corner_sigma;
         count += outlier[v][i];
       }
@@ -514,14 +523,9 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
   Calibration& c = result.calibration;
   c.model = "refractive";
   c.intrinsics = FromBlock(s.intrinsics.data(), input.air_intrinsics);
-  CalibrationHousing h = nominal;
-  h.air_gap_m = s.air_gap;
-  h.thickness_m = s.thickness;
-  h.normal_in_camera = PortNormalFromTilt(s.tilt[0], s.tilt[1]);
-  h.n_water = s.n_water;
-  h.n_water_group = s.n_water * inverse.water_group_per_phase;
+  // The group index follows the estimated phase index at the nominal group/phase ratio.
+  h.outside.n_group = h.outside.n_phase * inverse.water_group_per_phase;
   c.housing = h;
-  result.tilt_rad = Eigen::Vector2d(s.tilt[0], s.tilt[1]);
   std::vector<double> components, per_view, depth;
   corner_errors(&components, &per_view);
   double total = 0;

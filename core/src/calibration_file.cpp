@@ -4,127 +4,172 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "aquatof/core/dataset.h"
+#include "aquatof/core/constants.h"
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
+#include "aquatof/core/json_reader.h"
+#include "aquatof/core/version.h"
 
 namespace aquatof {
 namespace {
+
 using nlohmann::json;
 
-double Number(const std::filesystem::path& file, const json& j, const std::string& key,
-              const std::string& path) {
-  if (!j.is_object() || !j.contains(key)) throw InputError(file.string(), 0, path + key, "missing");
-  if (!j.at(key).is_number()) throw InputError(file.string(), 0, path + key, "expected a number");
-  const double v = j.at(key).get<double>();
-  if (!std::isfinite(v)) throw InputError(file.string(), 0, path + key, "must be finite");
-  return v;
+const char* const kIntrinsicKeys[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
+// The keys of the housing's estimates in the top-level "std" (derived from Housing::sigma).
+const char* const kHousingStdKeys[] = {"air_gap_m",  "tilt_x_deg",  "tilt_y_deg",
+                                       "normal_deg", "thickness_m", "n_water"};
+
+bool IsIntrinsicKey(const std::string& key) {
+  for (const char* k : kIntrinsicKeys)
+    if (key == k) return true;
+  return false;
 }
+
+Intrinsics ReadIntrinsics(const JsonNode& root) {
+  Intrinsics in;
+  const JsonNode sensor = root.At("sensor");
+  in.width_px = static_cast<int>(sensor.At("width").IntegerIn(1, 100000));
+  in.height_px = static_cast<int>(sensor.At("height").IntegerIn(1, 100000));
+  const JsonNode k = root.At("intrinsics");
+  in.fx_px = k.Number("fx");
+  in.fy_px = k.Number("fy");
+  in.cx_px = k.Number("cx");
+  in.cy_px = k.Number("cy");
+  in.k1 = k.Number("k1");
+  in.k2 = k.Number("k2");
+  in.p1 = k.Number("p1");
+  in.p2 = k.Number("p2");
+  in.k3 = k.Number("k3");
+  try {
+    in.Check();
+  } catch (const InputError& e) {
+    k.Fail(e.what());
+  }
+  return in;
+}
+
+// aquatof-calibration/1's housing: indices given (a missing group index or port index, which
+// only hand-written /1 files lack, is media.h's at the conditions /1 assumed: 850 nm, 20 C,
+// fresh water), the tilt from the normal, the std at the top level.
+Housing ReadHousingV1(const JsonNode& h, const std::map<std::string, double>& top_std) {
+  const OpticalConditions assumed;
+  const Housing nominal = NominalHousingAt(assumed, "water", "pmma");
+  Housing out;
+  out.air_gap_m = h.Number("air_gap_m");
+  out.thickness_m = h.Number("thickness_m");
+  const JsonNode normal = h.At("normal_in_camera");
+  const Eigen::Vector3d n = normal.Vector3();
+  if (std::abs(n.norm() - 1.0) > 1e-6) normal.Fail("must be a unit vector");
+  out.tilt_rad = TiltOfNormal(n);
+  out.outside.n_phase = h.At("n_water").NumberIn(1.0, 5.0);
+  const bool complete = h.Has("n_water_group") && h.Has("n_port") && h.Has("n_port_group");
+  out.outside.n_group =
+      h.Has("n_water_group")
+          ? h.At("n_water_group").NumberIn(1.0, 5.0)
+          : out.outside.n_phase * (nominal.outside.n_group / nominal.outside.n_phase);
+  out.port.n_phase = h.Has("n_port") ? h.At("n_port").NumberIn(1.0, 5.0) : nominal.port.n_phase;
+  out.port.n_group =
+      h.Has("n_port_group") ? h.At("n_port_group").NumberIn(1.0, 5.0) : nominal.port.n_group;
+  out.port_material = "custom";
+  out.outside_medium = "custom";
+  if (!complete) out.conditions = assumed;
+  auto sd = [&](const char* key) -> std::optional<double> {
+    const auto it = top_std.find(key);
+    return it == top_std.end() ? std::nullopt : std::optional<double>(it->second);
+  };
+  out.sigma.air_gap_m = sd("air_gap_m");
+  out.sigma.thickness_m = sd("thickness_m");
+  out.sigma.outside_n_phase = sd("n_water");
+  if (sd("tilt_x_deg") && sd("tilt_y_deg"))
+    out.sigma.tilt_rad = Eigen::Vector2d(*sd("tilt_x_deg"), *sd("tilt_y_deg")) * kDegToRad;
+  if (sd("normal_deg")) out.sigma.normal_rad = *sd("normal_deg") * kDegToRad;
+  try {
+    out.Check();
+  } catch (const InputError& e) {
+    h.FailAt(e.key().substr(e.key().find('.') + 1), e.message());
+  }
+  return out;
+}
+
 }  // namespace
+
+std::map<std::string, double> CalibrationStd(const Calibration& c) {
+  std::map<std::string, double> out = c.std;
+  if (!c.housing) return out;
+  const HousingSigma& s = c.housing->sigma;
+  if (s.air_gap_m) out["air_gap_m"] = *s.air_gap_m;
+  if (s.tilt_rad) {
+    out["tilt_x_deg"] = s.tilt_rad->x() / kDegToRad;
+    out["tilt_y_deg"] = s.tilt_rad->y() / kDegToRad;
+  }
+  if (s.normal_rad) out["normal_deg"] = *s.normal_rad / kDegToRad;
+  if (s.thickness_m) out["thickness_m"] = *s.thickness_m;
+  if (s.outside_n_phase) out["n_water"] = *s.outside_n_phase;
+  return out;
+}
 
 Calibration ReadCalibration(const std::filesystem::path& path, int expected_width,
                             int expected_height) {
-  const std::string text = ReadFile(path);
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(path.string(), 0, "", std::string("malformed JSON: ") + e.what());
-  }
-  if (!j.is_object() || j.value("format", std::string()) != kCalibrationFormat)
-    throw InputError(path.string(), 0, "format", std::string("expected ") + kCalibrationFormat);
+  const JsonNode root = JsonNode::Load(path);
+  const JsonNode format = root.At("format");
+  const std::string f = format.String();
+  const bool v1 = f == "aquatof-calibration/1";
+  if (!v1 && f != kCalibrationFormat)
+    format.Fail("unsupported format '" + f + "' (expected " + kCalibrationFormat +
+                " or aquatof-calibration/1)");
   Calibration c;
-  c.model = j.value("model", std::string());
-  if (c.model != "pinhole" && c.model != "refractive")
-    throw InputError(path.string(), 0, "model", "expected pinhole or refractive");
-  if (!j.contains("sensor")) throw InputError(path.string(), 0, "sensor", "missing");
-  c.intrinsics.width_px = static_cast<int>(Number(path, j.at("sensor"), "width", "sensor."));
-  c.intrinsics.height_px = static_cast<int>(Number(path, j.at("sensor"), "height", "sensor."));
+  const JsonNode model = root.At("model");
+  c.model = model.String();
+  if (c.model != "pinhole" && c.model != "refractive") model.Fail("expected pinhole or refractive");
+  c.intrinsics = ReadIntrinsics(root);
   if (expected_width > 0 &&
       (c.intrinsics.width_px != expected_width || c.intrinsics.height_px != expected_height)) {
     std::ostringstream msg;
     msg << "calibration is for a " << c.intrinsics.width_px << "x" << c.intrinsics.height_px
         << " sensor, the data is " << expected_width << "x" << expected_height;
-    throw InputError(path.string(), 0, "sensor", msg.str());
+    root.At("sensor").Fail(msg.str());
   }
-  if (!j.contains("intrinsics")) throw InputError(path.string(), 0, "intrinsics", "missing");
-  const json& k = j.at("intrinsics");
-  c.intrinsics.fx_px = Number(path, k, "fx", "intrinsics.");
-  c.intrinsics.fy_px = Number(path, k, "fy", "intrinsics.");
-  c.intrinsics.cx_px = Number(path, k, "cx", "intrinsics.");
-  c.intrinsics.cy_px = Number(path, k, "cy", "intrinsics.");
-  c.intrinsics.k1 = Number(path, k, "k1", "intrinsics.");
-  c.intrinsics.k2 = Number(path, k, "k2", "intrinsics.");
-  c.intrinsics.p1 = Number(path, k, "p1", "intrinsics.");
-  c.intrinsics.p2 = Number(path, k, "p2", "intrinsics.");
-  c.intrinsics.k3 = Number(path, k, "k3", "intrinsics.");
-  try {
-    c.intrinsics.Check();
-  } catch (const InputError& e) {
-    throw InputError(path.string(), 0, "intrinsics", e.what());
+  std::map<std::string, double> top_std;
+  if (const std::optional<JsonNode> sd = root.Optional("std")) {
+    for (const auto& [key, value] : sd->Members()) {
+      if (v1) {
+        if (value.IsNumber()) top_std[key] = value.Number();
+        continue;
+      }
+      bool housing_key = false;
+      for (const char* k : kHousingStdKeys) housing_key |= key == k;
+      if (!IsIntrinsicKey(key) && !housing_key) value.Fail("unknown key");
+      top_std[key] = value.NumberIn(0, 1e300);
+    }
   }
-  if (c.model == "refractive") {
-    if (!j.contains("housing")) throw InputError(path.string(), 0, "housing", "missing");
-    const json& h = j.at("housing");
-    CalibrationHousing ch;
-    ch.air_gap_m = Number(path, h, "air_gap_m", "housing.");
-    ch.thickness_m = Number(path, h, "thickness_m", "housing.");
-    if (!h.contains("normal_in_camera") || !h.at("normal_in_camera").is_array() ||
-        h.at("normal_in_camera").size() != 3)
-      throw InputError(path.string(), 0, "housing.normal_in_camera", "expected [x, y, z]");
-    const json& n = h.at("normal_in_camera");
-    ch.normal_in_camera =
-        Eigen::Vector3d(n[0].get<double>(), n[1].get<double>(), n[2].get<double>());
-    if (std::abs(ch.normal_in_camera.norm() - 1.0) > 1e-6)
-      throw InputError(path.string(), 0, "housing.normal_in_camera", "must be a unit vector");
-    ch.n_water = Number(path, h, "n_water", "housing.");
-    ch.n_water_group = h.contains("n_water_group") ? Number(path, h, "n_water_group", "housing.")
-                                                   : ch.n_water * 1.3412 / 1.3274;
-    ch.n_port = h.contains("n_port") ? Number(path, h, "n_port", "housing.") : ch.n_port;
-    ch.n_port_group =
-        h.contains("n_port_group") ? Number(path, h, "n_port_group", "housing.") : ch.n_port_group;
-    for (double x : {ch.n_water, ch.n_water_group, ch.n_port, ch.n_port_group})
-      if (!(x >= 1.0 && x <= 5.0))
-        throw InputError(path.string(), 0, "housing", "indices must be in [1, 5]");
-    if (ch.air_gap_m < 0 || ch.thickness_m < 0)
-      throw InputError(path.string(), 0, "housing", "distances must be >= 0");
-    c.housing = ch;
-  }
-  if (j.contains("std") && j.at("std").is_object())
-    for (const auto& [key, value] : j.at("std").items())
-      if (value.is_number()) c.std[key] = value.get<double>();
-  c.rms_px = j.value("rms_px", 0.0);
-  if (j.contains("images") && j.at("images").is_array())
-    for (const json& im : j.at("images"))
-      c.images.push_back(
-          {im.value("name", std::string()), im.value("rms_px", 0.0), im.value("corners", 0)});
-  if (j.contains("failed_images") && j.at("failed_images").is_array())
-    for (const json& name : j.at("failed_images"))
-      if (name.is_string()) c.failed_images.push_back(name.get<std::string>());
+  for (const auto& [key, value] : top_std)
+    if (IsIntrinsicKey(key)) c.std[key] = value;
+  if (c.model == "refractive")
+    c.housing =
+        v1 ? ReadHousingV1(root.At("housing"), top_std) : HousingFromJson(root.At("housing"));
+  c.rms_px = root.Number("rms_px", 0.0);
+  if (const std::optional<JsonNode> images = root.Optional("images"))
+    for (const JsonNode& im : images->Elements())
+      c.images.push_back({im.String("name"), im.Number("rms_px"),
+                          static_cast<int>(im.At("corners").IntegerIn(0, 1 << 30))});
+  if (const std::optional<JsonNode> failed = root.Optional("failed_images"))
+    c.failed_images = failed->Strings();
   return c;
 }
 
 void WriteCalibration(const std::filesystem::path& path, const Calibration& c, bool force) {
   json j;
   j["format"] = kCalibrationFormat;
+  j["generator"] = GeneratorJson();
   j["model"] = c.model;
   j["sensor"] = {{"width", c.intrinsics.width_px}, {"height", c.intrinsics.height_px}};
   const Intrinsics& k = c.intrinsics;
   j["intrinsics"] = {{"fx", k.fx_px}, {"fy", k.fy_px}, {"cx", k.cx_px},
                      {"cy", k.cy_px}, {"k1", k.k1},    {"k2", k.k2},
                      {"p1", k.p1},    {"p2", k.p2},    {"k3", k.k3}};
-  if (c.housing) {
-    const CalibrationHousing& h = *c.housing;
-    j["housing"] = {{"air_gap_m", h.air_gap_m},
-                    {"thickness_m", h.thickness_m},
-                    {"normal_in_camera",
-                     {h.normal_in_camera.x(), h.normal_in_camera.y(), h.normal_in_camera.z()}},
-                    {"n_water", h.n_water},
-                    {"n_water_group", h.n_water_group},
-                    {"n_port", h.n_port},
-                    {"n_port_group", h.n_port_group}};
-  }
-  j["std"] = c.std;
+  if (c.housing) j["housing"] = HousingToJson(*c.housing);
+  j["std"] = CalibrationStd(c);
   j["rms_px"] = c.rms_px;
   json images = json::array();
   for (const CalibrationImageReport& im : c.images)
@@ -132,27 +177,6 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c, b
   j["images"] = images;
   j["failed_images"] = c.failed_images;
   WriteFileAtomic(path, j.dump(2) + "\n", force);
-}
-
-FlatPort::Options PortOptionsFromHousing(const CalibrationHousing& h, FlatPort::Options base) {
-  base.air_gap_m = h.air_gap_m;
-  base.thickness_m = h.thickness_m;
-  base.tilt_rad = TiltFromNormal(h.normal_in_camera);
-  base.port.n_phase = h.n_port;
-  base.port.n_group = h.n_port_group;
-  base.outside.n_phase = h.n_water;
-  base.outside.n_group = h.n_water_group;
-  return base;
-}
-
-CalibrationHousing NominalHousing(const FlatPort::Options& o) {
-  CalibrationHousing h;
-  h.thickness_m = o.thickness_m;
-  h.n_port = o.port.n_phase;
-  h.n_port_group = o.port.n_group;
-  h.n_water = o.outside.n_phase;
-  h.n_water_group = o.outside.n_group;
-  return h;
 }
 
 }  // namespace aquatof

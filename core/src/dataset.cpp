@@ -2,128 +2,131 @@
 
 #include <cmath>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
+#include "aquatof/core/json_reader.h"
 
 namespace aquatof {
 namespace {
 
-using nlohmann::json;
-
-json ParseJson(const std::filesystem::path& path) {
-  const std::string text = ReadFile(path);
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(path.string(), 0, "", std::string("malformed JSON: ") + e.what());
-  }
-}
-
-// Typed access with the key path in the error.
-struct JsonReader {
-  std::filesystem::path file;
-  const json& At(const json& j, const std::string& key, const std::string& path) const {
-    if (!j.is_object() || !j.contains(key))
-      throw InputError(file.string(), 0, path + key, "missing");
-    return j.at(key);
-  }
-  double Number(const json& j, const std::string& key, const std::string& path) const {
-    const json& v = At(j, key, path);
-    if (!v.is_number()) throw InputError(file.string(), 0, path + key, "expected a number");
-    return v.get<double>();
-  }
-  Eigen::Vector3d Vec3(const json& j, const std::string& key, const std::string& path) const {
-    const json& v = At(j, key, path);
-    if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() ||
-        !v[2].is_number())
-      throw InputError(file.string(), 0, path + key, "expected [x, y, z]");
-    return {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
-  }
-  std::string String(const json& j, const std::string& key, const std::string& path) const {
-    const json& v = At(j, key, path);
-    if (!v.is_string()) throw InputError(file.string(), 0, path + key, "expected a string");
-    return v.get<std::string>();
-  }
-};
-
-Intrinsics ReadIntrinsics(const JsonReader& r, const json& k, const std::string& path, int w,
-                          int h) {
+Intrinsics ReadIntrinsics(const JsonNode& k, int w, int h) {
   Intrinsics in;
   in.width_px = w;
   in.height_px = h;
-  in.fx_px = r.Number(k, "fx", path);
-  in.fy_px = r.Number(k, "fy", path);
-  in.cx_px = r.Number(k, "cx", path);
-  in.cy_px = r.Number(k, "cy", path);
-  in.k1 = r.Number(k, "k1", path);
-  in.k2 = r.Number(k, "k2", path);
-  in.p1 = r.Number(k, "p1", path);
-  in.p2 = r.Number(k, "p2", path);
-  in.k3 = r.Number(k, "k3", path);
+  in.fx_px = k.Number("fx");
+  in.fy_px = k.Number("fy");
+  in.cx_px = k.Number("cx");
+  in.cy_px = k.Number("cy");
+  in.k1 = k.Number("k1");
+  in.k2 = k.Number("k2");
+  in.p1 = k.Number("p1");
+  in.p2 = k.Number("p2");
+  in.k3 = k.Number("k3");
   try {
     in.Check();
   } catch (const InputError& e) {
-    throw InputError(r.file.string(), 0, path, e.what());
+    k.Fail(e.what());
   }
   return in;
 }
 
-void ReadHousing(const JsonReader& r, const json& root, Dataset* d) {
-  const json* medium = nullptr;
-  if (root.contains("medium") && root.at("medium").is_object()) medium = &root.at("medium");
-  MediumOptics outside;
-  if (medium) {
-    outside.n_phase = r.Number(*medium, "n_phase", "medium.");
-    outside.n_group = r.Number(*medium, "n_group", "medium.");
-  }
-  const bool present = root.contains("housing") && root.at("housing").is_object() &&
-                       root.at("housing").value("present", true);
-  d->has_housing = present;
-  FlatPort::Options o;
-  o.outside = outside;
-  if (present) {
-    const json& h = root.at("housing");
-    o.air_gap_m = r.Number(h, "air_gap_m", "housing.");
-    o.thickness_m = r.Number(h, "thickness_m", "housing.");
-    const Eigen::Vector3d n = r.Vec3(h, "normal_in_camera", "housing.");
-    if (std::abs(n.norm() - 1.0) > 1e-6)
-      throw InputError(r.file.string(), 0, "housing.normal_in_camera", "must be a unit vector");
-    o.tilt_rad = TiltFromNormal(n);
-    o.port.n_phase = r.Number(h, "n_phase", "housing.");
-    o.port.n_group = r.Number(h, "n_group", "housing.");
-    if (h.contains("window_m")) {
-      const json& w = h.at("window_m");
-      if (!w.is_array() || w.size() != 2)
-        throw InputError(r.file.string(), 0, "housing.window_m", "expected [width, height]");
-      o.window_width_m = w[0].get<double>();
-      o.window_height_m = w[1].get<double>();
-    }
-  } else {
-    o.air_gap_m = 0;
-    o.thickness_m = 0;
-    o.port = MediumOptics{};
-  }
-  try {
-    o.Check();
-  } catch (const InputError& e) {
-    throw InputError(r.file.string(), 0, "", e.what());
-  }
-  d->housing = o;
+int ImageSize(const JsonNode& n) {
+  return static_cast<int>(n.IntegerIn(1, 100000));
 }
 
-Rigid3 ReadPose(const JsonReader& r, const json& p, const std::string& path) {
+// The checks of every housing (Housing::Check: FlatPort's ranges), naming the file.
+void CheckHousing(const JsonNode& root, const Housing& h) {
+  try {
+    h.Check();
+  } catch (const InputError& e) {
+    root.FailAt(e.key(), e.message());
+  }
+}
+
+// dataset.json aquatof-dataset/1: the port in "housing" (with tilt_deg and the normal), the
+// outside medium in "medium", the wavelength in "sensor". The tilt is taken from the normal, as
+// /1 readers did, so an old dataset reconstructs as before.
+Housing ReadDatasetHousingV1(const JsonNode& root) {
+  const JsonNode medium = root.At("medium");
+  const JsonNode sensor = root.At("sensor");
+  Housing h;
+  h.outside.n_phase = medium.At("n_phase").NumberIn(1.0, 5.0);
+  h.outside.n_group = medium.At("n_group").NumberIn(1.0, 5.0);
+  h.outside.absorption_per_m = medium.Number("absorption_per_m", 0.0);
+  h.outside.scattering_per_m = medium.Number("scattering_per_m", 0.0);
+  h.outside_medium = medium.String("kind", "custom");
+  if (h.outside_medium != "water" && h.outside_medium != "air")
+    medium.At("kind").Fail("expected water or air");
+  OpticalConditions c;
+  c.wavelength_m = sensor.Number("wavelength_nm") * 1e-9;
+  c.temperature_c = medium.Number("temperature_c");
+  c.salinity_psu = medium.Number("salinity_psu");
+  h.conditions = c;
+  const std::optional<JsonNode> housing = root.Optional("housing");
+  h.present = housing && housing->Bool("present", true);
+  if (!h.present) {
+    const Housing bare = BareHousing(h.outside);
+    h.air_gap_m = bare.air_gap_m;
+    h.thickness_m = bare.thickness_m;
+    h.port = bare.port;
+    h.port_material = bare.port_material;
+    CheckHousing(root, h);
+    return h;
+  }
+  h.air_gap_m = housing->Number("air_gap_m");
+  h.thickness_m = housing->Number("thickness_m");
+  const JsonNode normal = housing->At("normal_in_camera");
+  const Eigen::Vector3d n = normal.Vector3();
+  if (std::abs(n.norm() - 1.0) > 1e-6) normal.Fail("must be a unit vector");
+  h.tilt_rad = TiltOfNormal(n);
+  h.port.n_phase = housing->At("n_phase").NumberIn(1.0, 5.0);
+  h.port.n_group = housing->At("n_group").NumberIn(1.0, 5.0);
+  h.port_material = housing->String("material", "custom");
+  if (const std::optional<JsonNode> w = housing->Optional("window_m")) {
+    const Eigen::Vector2d v = w->Vector2();
+    h.window_width_m = v.x();
+    h.window_height_m = v.y();
+  }
+  CheckHousing(root, h);
+  return h;
+}
+
+// sequence.json aquatof-sequence/1: indices given, no conditions.
+Housing ReadSequenceHousingV1(const JsonNode& root) {
+  MediumOptics outside;
+  if (const std::optional<JsonNode> medium = root.Optional("medium")) {
+    outside.n_phase = medium->At("n_phase").NumberIn(1.0, 5.0);
+    outside.n_group = medium->At("n_group").NumberIn(1.0, 5.0);
+  }
+  const std::optional<JsonNode> housing = root.Optional("housing");
+  if (!housing || !housing->Bool("present", true)) {
+    const Housing h = BareHousing(outside);
+    CheckHousing(root, h);
+    return h;
+  }
+  Housing h;
+  h.outside = outside;
+  h.air_gap_m = housing->Number("air_gap_m");
+  h.thickness_m = housing->Number("thickness_m");
+  const JsonNode normal = housing->At("normal_in_camera");
+  const Eigen::Vector3d n = normal.Vector3();
+  if (std::abs(n.norm() - 1.0) > 1e-6) normal.Fail("must be a unit vector");
+  h.tilt_rad = TiltOfNormal(n);
+  h.port.n_phase = housing->At("n_phase").NumberIn(1.0, 5.0);
+  h.port.n_group = housing->At("n_group").NumberIn(1.0, 5.0);
+  CheckHousing(root, h);
+  return h;
+}
+
+Rigid3 ReadPose(const JsonNode& p) {
   Rigid3 pose;
-  pose.translation = r.Vec3(p, "translation_m", path);
-  const json& q = r.At(p, "rotation_xyzw", path);
-  if (!q.is_array() || q.size() != 4)
-    throw InputError(r.file.string(), 0, path + "rotation_xyzw", "expected [x, y, z, w]");
-  pose.rotation = Eigen::Quaterniond(q[3].get<double>(), q[0].get<double>(), q[1].get<double>(),
-                                     q[2].get<double>());
-  if (std::abs(pose.rotation.norm() - 1.0) > 1e-3)
-    throw InputError(r.file.string(), 0, path + "rotation_xyzw", "not a unit quaternion");
+  pose.translation = p.At("translation_m").Vector3();
+  const JsonNode q = p.At("rotation_xyzw");
+  const std::vector<double> v = q.Numbers(4);
+  pose.rotation = Eigen::Quaterniond(v[3], v[0], v[1], v[2]);
+  if (std::abs(pose.rotation.norm() - 1.0) > 1e-3) q.Fail("not a unit quaternion");
   pose.rotation.normalize();
   return pose;
 }
@@ -179,20 +182,11 @@ void CheckFramesExist(Dataset* d) {
 
 }  // namespace
 
-Eigen::Vector2d TiltFromNormal(const Eigen::Vector3d& n) {
-  // normal = Ry(ty) Rx(tx) z = (sin ty cos tx, -sin tx, cos ty cos tx).
-  return {-std::asin(std::clamp(n.y(), -1.0, 1.0)), std::atan2(n.x(), n.z())};
-}
-
 bool Dataset::has_ground_truth_poses() const {
   if (frames.empty()) return false;
   for (const DatasetFrame& f : frames)
     if (!f.world_from_camera) return false;
   return true;
-}
-
-FlatPort Dataset::MakePort() const {
-  return has_housing ? FlatPort(housing) : FlatPort::Bare(housing.outside);
 }
 
 Dataset ReadDataset(const std::filesystem::path& dir) {
@@ -202,49 +196,48 @@ Dataset ReadDataset(const std::filesystem::path& dir) {
   const std::filesystem::path dataset_json = dir / "dataset.json";
   const std::filesystem::path sequence_json = dir / "sequence.json";
   if (std::filesystem::exists(dataset_json)) {
-    const json root = ParseJson(dataset_json);
-    const JsonReader r{dataset_json};
-    d.kind = r.String(root, "format", "");
-    if (d.kind != "aquatof-dataset/1")
-      throw InputError(dataset_json.string(), 0, "format", "unsupported format '" + d.kind + "'");
-    const json& sensor = r.At(root, "sensor", "");
-    const int w = static_cast<int>(r.Number(sensor, "width", "sensor."));
-    const int h = static_cast<int>(r.Number(sensor, "height", "sensor."));
-    d.intrinsics =
-        ReadIntrinsics(r, r.At(sensor, "intrinsics", "sensor."), "sensor.intrinsics.", w, h);
-    d.depth_scale = r.Number(root, "depth_scale", "");
-    if (root.contains("speed_of_light_m_per_s"))
-      d.modulation_speed_of_light_m_per_s = r.Number(root, "speed_of_light_m_per_s", "");
-    ReadHousing(r, root, &d);
-    const json& frames = r.At(root, "frames", "");
-    if (!frames.is_array() || frames.empty())
-      throw InputError(dataset_json.string(), 0, "frames", "expected a non-empty list");
-    for (std::size_t i = 0; i < frames.size(); ++i) {
-      const std::string path = "frames." + std::to_string(i) + ".";
+    const JsonNode root = JsonNode::Load(dataset_json);
+    const JsonNode format = root.At("format");
+    d.kind = format.String();
+    const bool v1 = d.kind == "aquatof-dataset/1";
+    if (!v1 && d.kind != kDatasetFormat)
+      format.Fail("unsupported format '" + d.kind + "' (expected " + kDatasetFormat +
+                  " or aquatof-dataset/1)");
+    const JsonNode sensor = root.At("sensor");
+    const int w = ImageSize(sensor.At("width"));
+    const int h = ImageSize(sensor.At("height"));
+    d.intrinsics = ReadIntrinsics(sensor.At("intrinsics"), w, h);
+    d.depth_scale = root.At("depth_scale").NumberIn(1e-9, 1e12);
+    d.modulation_speed_of_light_m_per_s = root.Number("speed_of_light_m_per_s", 0.0);
+    d.housing = v1 ? ReadDatasetHousingV1(root) : HousingFromJson(root.At("housing"));
+    const JsonNode frames = root.At("frames");
+    if (!frames.IsArray() || frames.size() == 0) frames.Fail("expected a non-empty list");
+    for (const JsonNode& frame : frames.Elements()) {
       DatasetFrame f;
-      f.index = static_cast<int>(i);
-      f.timestamp_s = r.Number(frames[i], "timestamp_s", path);
-      f.depth_png = dir / r.String(frames[i], "depth", path);
-      if (frames[i].contains("exr")) f.exr = dir / r.String(frames[i], "exr", path);
-      if (frames[i].contains("world_from_camera"))
-        f.world_from_camera =
-            ReadPose(r, frames[i].at("world_from_camera"), path + "world_from_camera.");
+      f.index = static_cast<int>(d.frames.size());
+      f.timestamp_s = frame.Number("timestamp_s");
+      f.depth_png = dir / frame.String("depth");
+      if (frame.Has("exr")) f.exr = dir / frame.String("exr");
+      if (const std::optional<JsonNode> p = frame.Optional("world_from_camera"))
+        f.world_from_camera = ReadPose(*p);
       d.frames.push_back(f);
     }
     if (std::filesystem::exists(dir / "truth.ply")) d.truth_ply = dir / "truth.ply";
   } else if (std::filesystem::exists(sequence_json)) {
-    const json root = ParseJson(sequence_json);
-    const JsonReader r{sequence_json};
-    d.kind = r.String(root, "format", "");
-    if (d.kind != "aquatof-sequence/1")
-      throw InputError(sequence_json.string(), 0, "format", "unsupported format '" + d.kind + "'");
-    const int w = static_cast<int>(r.Number(root, "width", ""));
-    const int h = static_cast<int>(r.Number(root, "height", ""));
-    d.intrinsics = ReadIntrinsics(r, r.At(root, "intrinsics", ""), "intrinsics.", w, h);
-    d.depth_scale = r.Number(root, "depth_scale", "");
-    if (!(d.depth_scale > 0))
-      throw InputError(sequence_json.string(), 0, "depth_scale", "must be > 0");
-    ReadHousing(r, root, &d);
+    const JsonNode root = JsonNode::Load(sequence_json);
+    const JsonNode format = root.At("format");
+    d.kind = format.String();
+    const bool v1 = d.kind == "aquatof-sequence/1";
+    if (!v1 && d.kind != kSequenceFormat)
+      format.Fail("unsupported format '" + d.kind + "' (expected " + kSequenceFormat +
+                  " or aquatof-sequence/1)");
+    const int w = ImageSize(root.At("width"));
+    const int h = ImageSize(root.At("height"));
+    d.intrinsics = ReadIntrinsics(root.At("intrinsics"), w, h);
+    const JsonNode scale = root.At("depth_scale");
+    d.depth_scale = scale.Number();
+    if (!(d.depth_scale > 0)) scale.Fail("must be > 0");
+    d.housing = v1 ? ReadSequenceHousingV1(root) : HousingFromJson(root.At("housing"));
     const auto list = ReadDepthList(dir / "depth.txt");
     std::vector<std::pair<double, Rigid3>> gt;
     if (std::filesystem::exists(dir / "groundtruth.txt")) gt = ReadTum(dir / "groundtruth.txt");

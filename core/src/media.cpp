@@ -129,4 +129,23 @@ double PureWaterAbsorption_per_m(double wavelength_m, double temperature_c,
   return a > 0.0 ? a : 0.0;
 }
 
+MediumOptics WaterOpticsRelativeToAir(double wavelength_m, double temperature_c,
+                                      double salinity_psu) {
+  MediumOptics m;
+  m.n_phase = WaterPhaseIndex(wavelength_m, temperature_c, salinity_psu) /
+              AirPhaseIndex(wavelength_m, temperature_c);
+  m.n_group = WaterGroupIndex(wavelength_m, temperature_c, salinity_psu) /
+              AirGroupIndex(wavelength_m, temperature_c);
+  return m;
+}
+
+MediumOptics PmmaOpticsRelativeToAir(double wavelength_m, double temperature_c) {
+  MediumOptics m;
+  m.n_phase = PmmaPhaseIndex(wavelength_m) / AirPhaseIndex(wavelength_m, temperature_c);
+  m.n_group = PmmaGroupIndex(wavelength_m) / AirGroupIndex(wavelength_m, temperature_c);
+  return m;
+}
+
+const ThesisIndices kThesisIndices = {1.00, 1.49, 1.33};
+
 }  // namespace aquatof

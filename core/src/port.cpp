@@ -31,37 +31,17 @@ double FresnelTransmittance(double n1, double n2, double cos_i, double cos_t) {
   return 1.0 - 0.5 * (rs * rs + rp * rp);
 }
 
-namespace {
-void RequireFinite(double v, const char* key) {
-  if (!std::isfinite(v)) throw InputError("", 0, key, "must be a finite number");
-}
-void RequireIndex(double n, const char* key) {
-  RequireFinite(n, key);
-  if (n < 1.0) {
-    std::ostringstream msg;
-    msg << "refractive index " << n << " is below 1 (indices are relative to air)";
-    throw InputError("", 0, key, msg.str());
-  }
-}
-}  // namespace
-
-void FlatPort::Options::Check() const {
-  RequireFinite(air_gap_m, "housing.air_gap_m");
-  RequireFinite(thickness_m, "housing.port.thickness_m");
-  if (air_gap_m < 0) throw InputError("", 0, "housing.air_gap_m", "must be >= 0 m");
-  if (thickness_m < 0) throw InputError("", 0, "housing.port.thickness_m", "must be >= 0 m");
-  if (std::abs(tilt_rad.x()) >= 1.0 || std::abs(tilt_rad.y()) >= 1.0)
-    throw InputError("", 0, "housing.tilt_deg", "each tilt must be below 57 degrees");
-  RequireIndex(port.n_phase, "housing.port.n_phase");
-  RequireIndex(port.n_group, "housing.port.n_group");
-  RequireIndex(outside.n_phase, "medium.n_phase");
-  RequireIndex(outside.n_group, "medium.n_group");
-  RequireFinite(window_width_m, "housing.window_m");
-  RequireFinite(window_height_m, "housing.window_m");
-}
-
-FlatPort::FlatPort(const Options& options) : options_(options) {
+FlatPort::FlatPort(const Housing& housing) : options_(housing) {
   options_.Check();
+  if (!options_.present) {
+    // No layers, whatever the record holds beside `present`.
+    options_.air_gap_m = 0;
+    options_.thickness_m = 0;
+    options_.tilt_rad.setZero();
+    options_.window_width_m = options_.window_height_m = 0;
+    options_.port = MediumOptics{};
+    bare_ = true;
+  }
   const Eigen::Matrix3d r =
       RotationFromXyzFixed(Eigen::Vector3d(options_.tilt_rad.x(), options_.tilt_rad.y(), 0.0));
   normal_ = r * Eigen::Vector3d::UnitZ();
@@ -70,14 +50,7 @@ FlatPort::FlatPort(const Options& options) : options_(options) {
 }
 
 FlatPort FlatPort::Bare(const MediumOptics& outside) {
-  Options o;
-  o.air_gap_m = 0;
-  o.thickness_m = 0;
-  o.port = MediumOptics{};  // air
-  o.outside = outside;
-  FlatPort port(o);
-  port.bare_ = true;
-  return port;
+  return FlatPort(BareHousing(outside));
 }
 
 bool FlatPort::InsideWindow(const Eigen::Vector3d& p) const {

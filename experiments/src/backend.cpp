@@ -181,7 +181,7 @@ void Collect(const Experiment& e, const std::filesystem::path& results_dir,
       missing.push_back(CellDir(results_dir, i).filename().string());
       continue;
     }
-    const json cell = json::parse(ReadFile(f));
+    const json cell = ReadCellRecord(f, e);
     const json& fr = cell.at("frames");
     auto row_start = [&](std::ostringstream& out) {
       out << i;
@@ -244,7 +244,7 @@ void Collect(const Experiment& e, const std::filesystem::path& results_dir,
     for (std::size_t i = 0; i < e.num_cells(); ++i) {
       const std::filesystem::path f = CellDir(results_dir, i) / "cell.json";
       if (!std::filesystem::exists(f)) continue;
-      const json cell = json::parse(ReadFile(f));
+      const json cell = ReadCellRecord(f, e);
       json params = json::object();
       for (const auto& [k, v] : e.CellParameters(i)) params[k] = v;
       const int frames = cell.at("frames").value("count", 0);
@@ -398,7 +398,7 @@ std::string ReconstructionTable(const Experiment& e, const std::filesystem::path
   for (std::size_t i = 0; i < std::min(max_cells, e.num_cells()); ++i) {
     const std::filesystem::path f = CellDir(results_dir, i) / "cell.json";
     if (!std::filesystem::exists(f)) continue;
-    const json cell = json::parse(ReadFile(f));
+    const json cell = ReadCellRecord(f, e);
     std::string params;
     const auto values = e.CellParameters(i);
     for (std::size_t k = 0; k < values.size(); ++k)

@@ -14,6 +14,7 @@
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
 #include "aquatof/core/image_io.h"
+#include "aquatof/core/json_reader.h"
 #include "aquatof/core/mesh.h"
 #include "aquatof/core/refractive_camera.h"
 #include "aquatof/core/rng.h"
@@ -181,7 +182,7 @@ json CellCalibrations(const Experiment& e, std::size_t index, const Dataset& dat
                       bool refractive, const std::filesystem::path& dir,
                       std::filesystem::path* pinhole_file, std::filesystem::path* refractive_file) {
   const double distance_m = e.CellCalibrationDistance(index);
-  const RefractiveCamera camera(dataset.intrinsics, dataset.MakePort());
+  const RefractiveCamera camera(dataset.intrinsics, FlatPort(dataset.housing));
   std::vector<BoardView> views = SyntheticBoardViews(camera, CheckerboardInnerCorners(),
                                                      CalibrationBoardPoses(distance_m, 25, 20));
   if (e.calibration_corner_noise_px > 0) {
@@ -224,28 +225,27 @@ json CellCalibrations(const Experiment& e, std::size_t index, const Dataset& dat
                        })}};
   }
   if (refractive) {
-    if (!dataset.has_housing)
+    if (!dataset.housing.present)
       throw InputError(e.file.string(), 0, "measure.reconstruct.refractive_calibration",
                        "the scene has no housing");
     RefractiveCalibrationInput in;
     in.views = views;
     in.air_intrinsics = dataset.intrinsics;
-    in.nominal = NominalHousing(dataset.housing);
+    in.nominal = dataset.housing;
     const RefractiveCalibrationResult r = CalibrateRefractive(in, {});
     if (!r.converged)
       throw RuntimeError("the refractive calibration did not converge: " + r.solver_brief);
     *refractive_file = dir / "refractive_calibration.json";
     WriteCalibration(*refractive_file, r.calibration, true);
-    const CalibrationHousing& hs = *r.calibration.housing;
-    const RefractiveCamera estimated(r.calibration.intrinsics,
-                                     FlatPort(PortOptionsFromHousing(hs, dataset.housing)));
-    const Eigen::Vector3d n_true = dataset.MakePort().normal();
+    const Housing& hs = *r.calibration.housing;
+    const RefractiveCamera estimated(r.calibration.intrinsics, FlatPort(hs));
+    const Eigen::Vector3d n_true = FlatPort(dataset.housing).normal();
+    const Eigen::Vector3d n_estimated = PortNormal(hs.tilt_rad);
     out["refractive"] = {
         {"air_gap_m", hs.air_gap_m},
         {"air_gap_error_m", hs.air_gap_m - dataset.housing.air_gap_m},
         {"normal_error_deg",
-         std::atan2(hs.normal_in_camera.cross(n_true).norm(), hs.normal_in_camera.dot(n_true)) /
-             kDegToRad},
+         std::atan2(n_estimated.cross(n_true).norm(), n_estimated.dot(n_true)) / kDegToRad},
         {"fx_ratio", r.calibration.intrinsics.fx_px / dataset.intrinsics.fx_px},
         {"rms_px", r.calibration.rms_px},
         {"reprojection",
@@ -260,6 +260,57 @@ json CellCalibrations(const Experiment& e, std::size_t index, const Dataset& dat
 }
 
 }  // namespace
+
+json ReadCellRecord(const std::filesystem::path& file, const Experiment& e) {
+  const JsonNode cell = JsonNode::Load(file);
+  const JsonNode format = cell.At("format");
+  if (format.String() != kCellFormat)
+    format.Fail("unsupported format '" + format.String() + "' (expected " + kCellFormat + ")");
+  cell.At("overrides").Strings();
+  if (!cell.At("seed").IsNumber()) cell.At("seed").Fail("expected a number");
+  // A number where Collect reads one with a default (absent is fine, null is not).
+  auto optional_number = [](const JsonNode& object, const char* key) {
+    if (object.Has(key)) object.At(key).Number();
+  };
+  // A number or null (a NaN written as null) where Collect tests for a number.
+  auto number_or_null = [](const JsonNode& object, const char* key) {
+    if (const std::optional<JsonNode> v = object.Optional(key); v && !v->IsNumber())
+      v->Fail("expected a number or null");
+  };
+  const JsonNode frames = cell.At("frames");
+  for (const char* key :
+       {"count", "valid_fraction", "centre_valid_fraction", "centre_hit_valid_fraction",
+        "centre_reported_z_m", "centre_true_z_m", "centre_temporal_std_m"})
+    optional_number(frames, key);
+  if (!e.pipelines.empty()) {
+    const JsonNode pipelines = cell.At("pipelines");
+    for (const std::string& p : e.pipelines) {
+      const JsonNode pj = pipelines.At(p);
+      const JsonNode score = pj.At("score");
+      for (const char* key : {"n_points", "mean_m", "mean_abs_m", "std_m", "rms_m", "median_abs_m",
+                              "p95_abs_m", "completeness", "fscore", "flatness_rms_m"})
+        number_or_null(score, key);
+      if (const std::optional<JsonNode> observed = pj.Optional("observed"))
+        for (const char* key : {"completeness", "fscore"}) observed->At(key).Number();
+      if (const std::optional<JsonNode> aligned = pj.Optional("score_aligned"))
+        for (const char* key : {"mean_abs_m", "std_m"}) {
+          aligned->At(key);
+          number_or_null(*aligned, key);
+        }
+      const JsonNode recon = pj.At("recon");
+      for (const char* key : {"frames", "tracked", "resets"})
+        if (recon.Has(key)) recon.At(key).Integer();
+      optional_number(recon, "frames_per_s");
+    }
+  }
+  if (const std::optional<JsonNode> calibration = cell.Optional("calibration"))
+    for (const char* model : {"pinhole", "refractive"})
+      if (const std::optional<JsonNode> m = calibration->Optional(model)) {
+        m->At("fx_ratio").Number();
+        optional_number(m->At("reprojection"), "rms_px");
+      }
+  return cell.value();
+}
 
 std::filesystem::path CellDir(const std::filesystem::path& results_dir, std::size_t index) {
   char name[32];
@@ -278,7 +329,7 @@ void RunCell(const Experiment& e, std::size_t index, const std::filesystem::path
                          std::to_string(e.num_cells()) + ")");
   const std::filesystem::path dir = CellDir(results_dir, index);
   std::filesystem::create_directories(dir);
-  json cell = {{"format", "aquatof-cell/1"}, {"experiment", e.name}, {"cell", index}};
+  json cell = {{"format", kCellFormat}, {"experiment", e.name}, {"cell", index}};
   json params = json::object();
   for (const auto& [k, v] : e.CellParameters(index)) params[k] = v;
   cell["parameters"] = params;

@@ -29,6 +29,7 @@
 
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
+#include "aquatof/core/json_reader.h"
 #include "runner_util.h"
 
 extern char** environ;
@@ -249,11 +250,19 @@ class SlurmRun {
     const fs::path f = slurm_dir_ / "jobs.json";
     jobs_ = json::array();
     if (!fs::exists(f)) return;
+    // Every field ActiveTasksOfEarlierJobs reads, typed (file and key path in any error).
     try {
-      jobs_ = json::parse(ReadFile(f));
-    } catch (const json::exception& ex) {
-      throw RuntimeError(f.string() + ": not the backend's record of submissions (" +
-                         std::string(ex.what()) + "); remove it to start afresh");
+      const JsonNode record = JsonNode::Load(f);
+      for (const JsonNode& job : record.Elements()) {
+        job.String("job_id");
+        const long long offset = job.At("offset").IntegerIn(0, 1LL << 40);
+        for (const JsonNode& cell : job.At("cells").Elements())
+          if (cell.IntegerIn(0, 1LL << 40) < offset) cell.Fail("below the job's offset");
+      }
+      jobs_ = record.value();
+    } catch (const InputError& ex) {
+      throw InputError(std::string(ex.what()) +
+                       " (not the backend's record of submissions; remove it to start afresh)");
     }
   }
 

@@ -39,33 +39,33 @@ void ThesisTofOptions::Check() const {
   RequireIndex(n_air, "thesis.tof.n_air");
   RequireIndex(n_perspex, "thesis.tof.n_perspex");
   RequireIndex(n_water, "thesis.tof.n_water");
-  if (!(air_gap_m >= 0)) throw InputError("", 0, "thesis.tof.air_gap_m", "must be >= 0");
-  if (!(perspex_thickness_m >= 0))
-    throw InputError("", 0, "thesis.tof.perspex_thickness_m", "must be >= 0");
 }
 
-double ThesisTofCorrect(double z, const ThesisTofOptions& o) {
+double ThesisTofCorrect(double z, const ThesisTofOptions& o, const Housing& housing) {
   if (!(z > 0)) return 0.0;
   // Eq. 3.13/3.14: t_pixel = d_pixel / c_air; t_air = d_air / c_air; t_perspex = d_perspex /
   // c_perspex. Eq. 3.15: t_water = t_pixel - t_air - t_perspex. Eq. 3.16: d_corrected =
   // t_water c_water. Eq. 3.17: d = d_corrected + d_air + d_perspex. In units of c (vacuum):
+  const double d_air = housing.present ? housing.air_gap_m : 0.0;
+  const double d_perspex = housing.present ? housing.thickness_m : 0.0;
   const double t_pixel = z * o.n_air;
-  const double t_air = o.air_gap_m * o.n_air;
-  const double t_perspex = o.perspex_thickness_m * o.n_perspex;
+  const double t_air = d_air * o.n_air;
+  const double t_perspex = d_perspex * o.n_perspex;
   const double t_water = t_pixel - t_air - t_perspex;
   if (!(t_water > 0)) return 0.0;
   const double d_corrected = t_water / o.n_water;
-  return d_corrected + o.air_gap_m + o.perspex_thickness_m;
+  return d_corrected + d_air + d_perspex;
 }
 
-DepthMap ThesisTofCorrect(const DepthMap& depth, const ThesisTofOptions& o) {
+DepthMap ThesisTofCorrect(const DepthMap& depth, const ThesisTofOptions& o,
+                          const Housing& housing) {
   DepthMap out = depth;
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, out.z_m.size(), 8192),
-      [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t i = r.begin(); i < r.end(); ++i)
-          out.z_m[i] = static_cast<float>(ThesisTofCorrect(static_cast<double>(out.z_m[i]), o));
-      });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, out.z_m.size(), 8192),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i < r.end(); ++i)
+                        out.z_m[i] = static_cast<float>(
+                            ThesisTofCorrect(static_cast<double>(out.z_m[i]), o, housing));
+                    });
   return out;
 }
 

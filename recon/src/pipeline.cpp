@@ -1,7 +1,5 @@
 #include "aquatof/recon/pipeline.h"
 
-#include <aquatof_git_revision.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +15,7 @@
 #include "aquatof/core/fs.h"
 #include "aquatof/core/mesh.h"
 #include "aquatof/core/refractive_camera.h"
+#include "aquatof/core/version.h"
 #include "aquatof/recon/corrections.h"
 #include "aquatof/recon/fusion.h"
 #include "aquatof/recon/median_filter.h"
@@ -30,6 +29,7 @@ using nlohmann::json;
 struct PipelineOptions {
   MedianFilterOptions median;
   ThesisTofOptions tof;
+  Housing thesis_housing;  // the distances the thesis's ToF correction removes
   ThesisRefractionOptions refraction;
   FusionOptions fusion;
   int cloud_pixel_stride = 4;
@@ -42,9 +42,9 @@ struct PipelineOptions {
 // --set keys for the stages; a strict document (unknown keys are errors naming the override).
 PipelineOptions ParseOptions(const std::vector<std::string>& overrides, const Dataset& dataset) {
   PipelineOptions o;
-  // The thesis's distances default to the dataset's housing.
-  o.tof.air_gap_m = dataset.has_housing ? dataset.housing.air_gap_m : 0.0;
-  o.tof.perspex_thickness_m = dataset.has_housing ? dataset.housing.thickness_m : 0.0;
+  // The thesis's distances are the dataset's housing's unless overridden.
+  o.thesis_housing = dataset.housing;
+  if (!o.thesis_housing.present) o.thesis_housing.air_gap_m = o.thesis_housing.thickness_m = 0.0;
   ConfigDocument doc = ConfigDocument::Parse("{}", "--set");
   doc.ApplyOverrides(overrides);
   ConfigNode root = doc.Root();
@@ -63,8 +63,12 @@ PipelineOptions ParseOptions(const std::vector<std::string>& overrides, const Da
       o.tof.n_air = f->GetDouble("n_air", o.tof.n_air);
       o.tof.n_perspex = f->GetDouble("n_perspex", o.tof.n_perspex);
       o.tof.n_water = f->GetDouble("n_water", o.tof.n_water);
-      o.tof.air_gap_m = f->GetDouble("air_gap_m", o.tof.air_gap_m);
-      o.tof.perspex_thickness_m = f->GetDouble("perspex_thickness_m", o.tof.perspex_thickness_m);
+      Housing& h = o.thesis_housing;
+      if (f->Has("air_gap_m") || f->Has("perspex_thickness_m")) h.present = true;
+      h.air_gap_m = f->GetDouble("air_gap_m", h.air_gap_m);
+      h.thickness_m = f->GetDouble("perspex_thickness_m", h.thickness_m);
+      if (!(h.air_gap_m >= 0)) f->Child("air_gap_m").Fail("must be >= 0");
+      if (!(h.thickness_m >= 0)) f->Child("perspex_thickness_m").Fail("must be >= 0");
     }
     if (auto r = t->Optional("refraction")) {
       o.refraction.horizontal_fov_deg =
@@ -236,22 +240,22 @@ ReconstructSummary Reconstruct(const ReconstructJob& job,
   std::unique_ptr<PinholeTofCorrection> pinhole_tof;
   if (refractive) {
     Intrinsics k = dataset.intrinsics;
-    FlatPort::Options po = dataset.housing;
-    bool housing = dataset.has_housing;
+    Housing housing = dataset.housing;
     if (calib) {
+      // The calibrated housing in the dataset's housing frame (a calibration has no window).
       k = calib->intrinsics;
-      po = PortOptionsFromHousing(*calib->housing, po);
-      housing = true;
+      housing = *calib->housing;
+      housing.window_width_m = dataset.housing.window_width_m;
+      housing.window_height_m = dataset.housing.window_height_m;
     }
-    refractive_camera =
-        std::make_unique<RefractiveCamera>(k, housing ? FlatPort(po) : FlatPort::Bare(po.outside));
+    refractive_camera = std::make_unique<RefractiveCamera>(k, FlatPort(housing));
     exact = std::make_unique<ExactCorrection>(*refractive_camera);
     model = std::make_unique<RefractiveModel>(*refractive_camera);
   } else {
     model = std::make_unique<PinholeModel>(calib ? calib->intrinsics : dataset.intrinsics);
     if (use_pinhole_tof)
-      pinhole_tof =
-          std::make_unique<PinholeTofCorrection>(dataset.intrinsics, dataset.MakePort(), *model);
+      pinhole_tof = std::make_unique<PinholeTofCorrection>(dataset.intrinsics,
+                                                           FlatPort(dataset.housing), *model);
   }
 
   // Frames to process.
@@ -289,7 +293,8 @@ ReconstructSummary Reconstruct(const ReconstructJob& job,
     t0 = std::chrono::steady_clock::now();
     DepthMap depth = DepthFromPng(png, dataset.depth_scale);
     if (use_thesis)
-      depth = ThesisRefractionCorrect(ThesisTofCorrect(depth, opt.tof), opt.refraction);
+      depth = ThesisRefractionCorrect(ThesisTofCorrect(depth, opt.tof, opt.thesis_housing),
+                                      opt.refraction);
     if (use_pinhole_tof) depth = pinhole_tof->Correct(depth);
     RayDistanceImage distances;
     distances.width = w;
@@ -386,8 +391,7 @@ ReconstructSummary Reconstruct(const ReconstructJob& job,
       {"pipeline", p},
       {"calib", job.calib.string()},
       {"overrides", job.overrides},
-      {"generator",
-       {{"name", "aquatof"}, {"version", "0.1.0"}, {"git_revision", AQUATOF_GIT_REVISION}}},
+      {"generator", GeneratorJson()},
       {"stages",
        {{"median", use_median},
         {"thesis_tof", use_thesis},
@@ -404,8 +408,8 @@ ReconstructSummary Reconstruct(const ReconstructJob& job,
          {{"n_air", opt.tof.n_air},
           {"n_perspex", opt.tof.n_perspex},
           {"n_water", opt.tof.n_water},
-          {"air_gap_m", opt.tof.air_gap_m},
-          {"perspex_thickness_m", opt.tof.perspex_thickness_m}}},
+          {"air_gap_m", opt.thesis_housing.air_gap_m},
+          {"perspex_thickness_m", opt.thesis_housing.thickness_m}}},
         {"refraction",
          {{"horizontal_fov_deg", opt.refraction.horizontal_fov_deg},
           {"vertical_fov_deg", opt.refraction.vertical_fov_deg},

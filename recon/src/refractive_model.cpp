@@ -94,7 +94,7 @@ bool RefractiveModel::Project(const Eigen::Vector3f& p_cam, float* u, float* v,
   }
   const double c = std::sqrt(1.0 - s * s);
   // The housing frame: the ray must cross the inner face inside the window.
-  const FlatPort::Options& po = camera_.port().options();
+  const Housing& po = camera_.port().options();
   if ((po.window_width_m > 0 || po.window_height_m > 0) && rho > 0) {
     const double r_inner = gap_ * s / c / rho;
     if ((po.window_width_m > 0 && std::abs(q.x() * r_inner) > 0.5 * po.window_width_m) ||
@@ -135,7 +135,7 @@ RefractiveParams::RefractiveParams(const RefractiveModel& m)
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) r[i][j] = static_cast<float>(m.camera_from_port_(i, j));
   tilted = !m.camera_from_port_.isIdentity(0.0);
-  const FlatPort::Options& po = m.camera_.port().options();
+  const Housing& po = m.camera_.port().options();
   half_window_w = po.window_width_m > 0 ? static_cast<float>(0.5 * po.window_width_m) : 0.0f;
   half_window_h = po.window_height_m > 0 ? static_cast<float>(0.5 * po.window_height_m) : 0.0f;
 }

@@ -1,7 +1,5 @@
 #include "aquatof/sim/dataset_writer.h"
 
-#include <aquatof_git_revision.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +11,7 @@
 #include "aquatof/core/fs.h"
 #include "aquatof/core/image_io.h"
 #include "aquatof/core/mesh.h"
+#include "aquatof/core/version.h"
 #include "aquatof/sim/scene_meshes.h"
 #include "aquatof/sim/trajectory.h"
 
@@ -44,8 +43,7 @@ json DatasetJson(const Scene& scene, const Renderer& renderer, const RenderJob& 
   const FlatPort& port = renderer.camera().port();
   json j;
   j["format"] = kDatasetFormat;
-  j["generator"] = {
-      {"name", "aquatof"}, {"version", "0.1.0"}, {"git_revision", AQUATOF_GIT_REVISION}};
+  j["generator"] = GeneratorJson();
   j["seed"] = seed;
   j["depth_scale"] = kDepthScale;
   j["depth_unit"] = "reported Z in millimetres, 0 = invalid";
@@ -92,33 +90,22 @@ json DatasetJson(const Scene& scene, const Renderer& renderer, const RenderJob& 
                    renderer.modulation().frequency_hz[2]});
   j["speed_of_light_m_per_s"] = renderer.modulation().speed_of_light_m_per_s;
   j["air"] = {{"n_phase_vacuum", o.air_n_phase_vacuum}, {"n_group_vacuum", o.air_n_group_vacuum}};
-  if (scene.housing.present) {
-    j["housing"] = {
-        {"present", true},
-        {"air_gap_m", scene.housing.air_gap_m},
-        {"thickness_m", scene.housing.thickness_m},
-        {"material", scene.housing.port_material},
-        {"tilt_deg", json::array({scene.housing.tilt_rad.x() / kDegToRad,
-                                  scene.housing.tilt_rad.y() / kDegToRad})},
-        {"normal_in_camera", Vec(port.normal())},
-        {"window_m", json::array({scene.housing.window_m.x(), scene.housing.window_m.y()})},
-        {"n_phase", o.port.n_phase},
-        {"n_group", o.port.n_group},
-        {"n_phase_vacuum", o.port_n_phase_vacuum},
-        {"n_group_vacuum", o.port_n_group_vacuum}};
-  } else {
-    j["housing"] = {{"present", false}};
-  }
+  // The housing as FlatPort has it (radians; the scene's degrees end in the scene parser).
+  const Housing& housing = port.options();
+  j["housing"] = HousingToJson(housing);
+  if (housing.present)
+    j["port"] = {{"n_phase_vacuum", o.port_n_phase_vacuum},
+                 {"n_group_vacuum", o.port_n_group_vacuum}};
   json medium = {{"kind", scene.medium.kind},
-                 {"n_phase", o.outside.n_phase},
-                 {"n_group", o.outside.n_group},
+                 {"n_phase", housing.outside.n_phase},
+                 {"n_group", housing.outside.n_group},
                  {"n_phase_vacuum", o.outside_n_phase_vacuum},
                  {"n_group_vacuum", o.outside_n_group_vacuum},
-                 {"absorption_per_m", o.outside.absorption_per_m},
+                 {"absorption_per_m", housing.outside.absorption_per_m},
                  {"absorption_source", scene.medium.absorption_per_m
                                            ? "scene file"
                                            : "Kou, Labrie & Chylek 1993 + temperature coefficient"},
-                 {"scattering_per_m", o.outside.scattering_per_m},
+                 {"scattering_per_m", housing.outside.scattering_per_m},
                  {"backscatter_fraction", scene.sensor.radiometry.backscatter_fraction},
                  {"temperature_c", scene.medium.temperature_c},
                  {"salinity_psu", scene.medium.salinity_psu},

@@ -163,12 +163,12 @@ Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
   m.decoder.apply_amplitude_thresholds = !settings.ideal;
   m.decoder.Check();
   m.decode = std::make_unique<Decoder>(m.modulation, m.noise_options, m.decoder);
-  m.camera = std::make_unique<RefractiveCamera>(scene.sensor.intrinsics, MakePort(scene, m.optics));
+  m.camera = std::make_unique<RefractiveCamera>(scene.sensor.intrinsics, FlatPort(scene.housing));
   m.radiometry = std::make_unique<Radiometry>(scene.sensor.radiometry, *m.camera);
   m.seed = scene.render.seed;
   m.spp = settings.ideal ? 1 : scene.render.samples_per_pixel;
   m.noise = !settings.ideal && scene.render.noise;
-  m.turbid = !settings.ideal && m.optics.outside.scattering_per_m > 0;
+  m.turbid = !settings.ideal && scene.housing.outside.scattering_per_m > 0;
   m.with_particles = !settings.ideal && scene.medium.particles.density_per_m3 > 0;
   m.with_multipath = !settings.ideal && scene.render.multipath;
   m.particles = scene.medium.particles;
@@ -189,7 +189,7 @@ Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
                                                        scene.render.backscatter);
   }
   if (m.with_particles) {
-    const double c = m.optics.outside.attenuation_per_m();
+    const double c = scene.housing.outside.attenuation_per_m();
     m.particle_max_m = m.particles.max_distance_m > 0 ? m.particles.max_distance_m
                                                       : std::min(4.0, 4.6 / std::max(c, 1e-3));
     // The water volume the camera sees out to particle_max_m: the box around the exit points

@@ -112,28 +112,33 @@ void ParseSensor(const ConfigNode& n, SensorDescription* s) {
   }
 }
 
-void ParseHousing(const ConfigNode& n, HousingDescription* h) {
+void ParseHousing(const ConfigNode& n, Housing* h, PortIndexOverrides* port) {
   h->present = true;
   h->air_gap_m = n.GetDoubleIn("air_gap_m", h->air_gap_m, 0, 0.5);
+  h->port_material = "pmma";
   if (auto p = n.Optional("port")) {
     h->port_material = p->GetString("material", h->port_material);
     if (h->port_material != "pmma" && h->port_material != "custom")
       p->Child("material").Fail("unknown material (pmma, or custom with n_phase and n_group)");
     h->thickness_m = p->GetDoubleIn("thickness_m", h->thickness_m, 0, 0.2);
-    h->port_n_phase = p->GetAutoDouble("n_phase");
-    h->port_n_group = p->GetAutoDouble("n_group");
+    port->n_phase = p->GetAutoDouble("n_phase");
+    port->n_group = p->GetAutoDouble("n_group");
     for (const char* key : {"n_phase", "n_group"}) {
       if (auto v = p->GetAutoDouble(key); v && !(*v >= 1.0 && *v <= 5.0))
         p->Child(key).Fail("refractive index must be in [1, 5] (relative to air)");
     }
-    if (h->port_material == "custom" && (!h->port_n_phase || !h->port_n_group))
+    if (h->port_material == "custom" && (!port->n_phase || !port->n_group))
       p->Child("material").Fail("a custom port needs n_phase and n_group");
   }
+  // Degrees end here: the housing holds radians, and so do FlatPort and dataset.json.
   const Eigen::Vector2d tilt_deg = n.GetVector2("tilt_deg", Eigen::Vector2d::Zero());
   if (tilt_deg.cwiseAbs().maxCoeff() > 45) n.Child("tilt_deg").Fail("tilt must be within 45 deg");
   h->tilt_rad = tilt_deg * kDegToRad;
-  h->window_m = n.GetVector2("window_m", h->window_m);
-  if (h->window_m.minCoeff() < 0) n.Child("window_m").Fail("window sizes must be >= 0 (0 = none)");
+  const Eigen::Vector2d window =
+      n.GetVector2("window_m", Eigen::Vector2d(kDefaultWindowWidth_m, kDefaultWindowHeight_m));
+  if (window.minCoeff() < 0) n.Child("window_m").Fail("window sizes must be >= 0 (0 = none)");
+  h->window_width_m = window.x();
+  h->window_height_m = window.y();
 }
 
 void ParseMedium(const ConfigNode& n, MediumDescription* m, RadiometryOptions* r) {
@@ -243,6 +248,50 @@ void ParseRender(const ConfigNode& n, RenderDescription* r) {
   }
 }
 
+// The housing's indices and the outside medium's attenuation: media.h's at the sensor's
+// wavelength and the medium's temperature and salinity, unless the scene gives them.
+void ResolveHousing(Scene* scene) {
+  const Housing& parsed = scene->housing;
+  const PortIndexOverrides& port_indices = scene->port_indices;
+  const MediumDescription& m = scene->medium;
+  OpticalConditions c;
+  c.wavelength_m = scene->sensor.wavelength_m;
+  c.temperature_c = m.temperature_c;
+  c.salinity_psu = m.salinity_psu;
+  Housing h = NominalHousingAt(c, m.kind, parsed.present ? parsed.port_material : "custom");
+  h.present = parsed.present;
+  h.air_gap_m = parsed.air_gap_m;
+  h.thickness_m = parsed.thickness_m;
+  h.tilt_rad = parsed.tilt_rad;
+  h.window_width_m = parsed.window_width_m;
+  h.window_height_m = parsed.window_height_m;
+  if (!h.present) {
+    const Housing bare = BareHousing(h.outside);
+    h.air_gap_m = bare.air_gap_m;
+    h.thickness_m = bare.thickness_m;
+    h.port = bare.port;
+  }
+  if (port_indices.n_phase || port_indices.n_group) {
+    h.port_material = "custom";
+    if (port_indices.n_phase) h.port.n_phase = *port_indices.n_phase;
+    if (port_indices.n_group) h.port.n_group = *port_indices.n_group;
+  }
+  if (m.n_phase || m.n_group) {
+    h.outside_medium = "custom";
+    if (m.n_phase) h.outside.n_phase = *m.n_phase;
+    if (m.n_group) h.outside.n_group = *m.n_group;
+  }
+  const double l = c.wavelength_m;
+  h.outside.absorption_per_m = m.absorption_per_m.value_or(
+      m.kind == "water" ? PureWaterAbsorption_per_m(l, c.temperature_c,
+                                                    m.absorption_temperature_coeff_per_m_per_k)
+                        : 0.0);
+  double b = m.scattering_per_m;
+  if (m.scattering_reference_m) b *= *m.scattering_reference_m / l;  // lambda^-1 scaling
+  h.outside.scattering_per_m = b;
+  scene->housing = h;
+}
+
 Scene ParseDocument(ConfigDocument& doc, const std::filesystem::path& file,
                     const std::filesystem::path& directory) {
   Scene scene;
@@ -255,7 +304,8 @@ Scene ParseDocument(ConfigDocument& doc, const std::filesystem::path& file,
   if (auto s = root.Optional("sensor")) ParseSensor(*s, &scene.sensor);
   scene.housing.present = false;
   if (auto h = root.Optional("housing")) {
-    if (!(h->IsScalar() && h->AsString() == "none")) ParseHousing(*h, &scene.housing);
+    if (!(h->IsScalar() && h->AsString() == "none"))
+      ParseHousing(*h, &scene.housing, &scene.port_indices);
   }
   if (auto m = root.Optional("medium")) ParseMedium(*m, &scene.medium, &scene.sensor.radiometry);
   if (scene.medium.kind == "air") {
@@ -282,6 +332,7 @@ Scene ParseDocument(ConfigDocument& doc, const std::filesystem::path& file,
   if (auto r = root.Optional("render")) ParseRender(*r, &scene.render);
   doc.RequireAllKeysRead();
   scene.effective_yaml = doc.EffectiveYaml();
+  ResolveHousing(&scene);
   return scene;
 }
 
@@ -309,21 +360,16 @@ ResolvedOptics ResolveOptics(const Scene& scene) {
   ResolvedOptics r;
   const double l = scene.sensor.wavelength_m;
   const double t = scene.medium.temperature_c;
+  const Housing& h = scene.housing;
   r.wavelength_m = l;
   r.air_n_phase_vacuum = AirPhaseIndex(l, t);
   r.air_n_group_vacuum = AirGroupIndex(l, t);
   r.speed_of_light_air_m_per_s = kSpeedOfLightVacuum_m_per_s / r.air_n_group_vacuum;
-
-  // Port: PMMA from Sultanova's fit unless overridden (overrides are relative to air).
+  // Port: PMMA from Sultanova's fit unless given (given values are relative to air).
   r.port_n_phase_vacuum = PmmaPhaseIndex(l);
   r.port_n_group_vacuum = PmmaGroupIndex(l);
-  r.port.n_phase =
-      scene.housing.port_n_phase.value_or(r.port_n_phase_vacuum / r.air_n_phase_vacuum);
-  r.port.n_group =
-      scene.housing.port_n_group.value_or(r.port_n_group_vacuum / r.air_n_group_vacuum);
-  if (scene.housing.port_n_phase) r.port_n_phase_vacuum = r.port.n_phase * r.air_n_phase_vacuum;
-  if (scene.housing.port_n_group) r.port_n_group_vacuum = r.port.n_group * r.air_n_group_vacuum;
-
+  if (scene.port_indices.n_phase) r.port_n_phase_vacuum = h.port.n_phase * r.air_n_phase_vacuum;
+  if (scene.port_indices.n_group) r.port_n_group_vacuum = h.port.n_group * r.air_n_group_vacuum;
   const MediumDescription& m = scene.medium;
   if (m.kind == "water") {
     r.outside_n_phase_vacuum = WaterPhaseIndex(l, t, m.salinity_psu);
@@ -332,31 +378,9 @@ ResolvedOptics ResolveOptics(const Scene& scene) {
     r.outside_n_phase_vacuum = r.air_n_phase_vacuum;
     r.outside_n_group_vacuum = r.air_n_group_vacuum;
   }
-  r.outside.n_phase = m.n_phase.value_or(r.outside_n_phase_vacuum / r.air_n_phase_vacuum);
-  r.outside.n_group = m.n_group.value_or(r.outside_n_group_vacuum / r.air_n_group_vacuum);
-  if (m.n_phase) r.outside_n_phase_vacuum = r.outside.n_phase * r.air_n_phase_vacuum;
-  if (m.n_group) r.outside_n_group_vacuum = r.outside.n_group * r.air_n_group_vacuum;
-  r.outside.absorption_per_m = m.absorption_per_m.value_or(
-      m.kind == "water"
-          ? PureWaterAbsorption_per_m(l, t, m.absorption_temperature_coeff_per_m_per_k)
-          : 0.0);
-  double b = m.scattering_per_m;
-  if (m.scattering_reference_m) b *= *m.scattering_reference_m / l;  // lambda^-1 scaling
-  r.outside.scattering_per_m = b;
+  if (m.n_phase) r.outside_n_phase_vacuum = h.outside.n_phase * r.air_n_phase_vacuum;
+  if (m.n_group) r.outside_n_group_vacuum = h.outside.n_group * r.air_n_group_vacuum;
   return r;
-}
-
-FlatPort MakePort(const Scene& scene, const ResolvedOptics& optics) {
-  if (!scene.housing.present) return FlatPort::Bare(optics.outside);
-  FlatPort::Options o;
-  o.air_gap_m = scene.housing.air_gap_m;
-  o.thickness_m = scene.housing.thickness_m;
-  o.tilt_rad = scene.housing.tilt_rad;
-  o.port = optics.port;
-  o.outside = optics.outside;
-  o.window_width_m = scene.housing.window_m.x();
-  o.window_height_m = scene.housing.window_m.y();
-  return FlatPort(o);
 }
 
 }  // namespace aquatof

@@ -74,7 +74,8 @@ TEST(CalibrateJob, FailedDetectionsAreListedAndNonConvergenceWritesNothing) {
   EXPECT_EQ(written.failed_images, s.calibration.failed_images);
   EXPECT_EQ(written.images.size(), 5u);
   EXPECT_NEAR(written.housing->air_gap_m, 0.002, 0.5e-3);
-  EXPECT_GT(written.std.at("air_gap_m"), 0.0);
+  ASSERT_TRUE(written.housing->sigma.air_gap_m.has_value());
+  EXPECT_GT(*written.housing->sigma.air_gap_m, 0.0);
 
   // One iteration is not enough from the poor start: nothing written, the summary says why.
   job.out = tmp.path() / "calib2.json";

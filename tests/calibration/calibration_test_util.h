@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/housing_util.h"
 #include "aquatof/calibration/detection.h"
 #include "aquatof/calibration/pinhole.h"
 #include "aquatof/core/calibration_file.h"
@@ -24,14 +25,11 @@
 
 namespace aquatof::testing {
 
-// Air-relative indices of the simulator at 850 nm, 20 C (dataset.json's values).
-inline CalibrationHousing TrueHousing(double tilt_x_deg = 1.5, double tilt_y_deg = -0.8,
-                                      double air_gap_m = 0.002) {
-  CalibrationHousing h;
-  h.air_gap_m = air_gap_m;
-  h.thickness_m = 0.003;
-  h.normal_in_camera = PortNormalFromTilt(tilt_x_deg * kDegToRad, tilt_y_deg * kDegToRad);
-  return h;
+// The simulator's default housing (3 mm PMMA in fresh water at 20 C, 850 nm: media.h's
+// air-relative indices, dataset.json's values) with a tilted port.
+inline Housing TrueHousing(double tilt_x_deg = 1.5, double tilt_y_deg = -0.8,
+                           double air_gap_m = 0.002) {
+  return WaterHousing(air_gap_m, 0.003, Eigen::Vector2d(tilt_x_deg, tilt_y_deg) * kDegToRad);
 }
 
 // Angle between two unit normals, degrees.
@@ -158,8 +156,7 @@ inline std::vector<Rigid3> BoardPoses(const RefractiveCamera& camera, int count,
 
 // Under water: 0.42-0.58 m, inside the Kinect's valid 0.39-0.65 m.
 inline std::vector<Rigid3> UnderwaterBoardPoses(int count) {
-  const FlatPort::Options o = PortOptionsFromHousing(TrueHousing());
-  static const RefractiveCamera camera(Intrinsics::KinectV2(), FlatPort(o));
+  static const RefractiveCamera camera(Intrinsics::KinectV2(), FlatPort(TrueHousing()));
   return BoardPoses(camera, count, 0.42, 0.58);
 }
 

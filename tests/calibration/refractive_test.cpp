@@ -57,24 +57,24 @@ TEST(RefractiveCost, DistortionMatchesCore) {
 TEST(RefractiveCost, ResidualsVanishAtTheTruth) {
   // The corner functor reproduces RefractiveCamera::Project and the depth functor
   // RefractiveCamera::PointFromReportedZ (the pixel's ray at the reported Z lies on the board).
-  const CalibrationHousing h = TrueHousing();
-  const FlatPort::Options po = PortOptionsFromHousing(h);
+  const Housing h = TrueHousing();
+  const Housing& po = h;
   const Intrinsics k = Intrinsics::KinectV2();
   const RefractiveCamera camera(k, FlatPort(po));
   const auto kb = Block(k);
   const double tilt[2] = {po.tilt_rad.x(), po.tilt_rad.y()};
-  const double gap = h.air_gap_m, thickness = h.thickness_m, n_water = h.n_water;
+  const double gap = h.air_gap_m, thickness = h.thickness_m, n_water = h.outside.n_phase;
   RefractiveInverseConstants inv;
-  inv.n_port_phase = h.n_port;
-  inv.n_port_group = h.n_port_group;
-  inv.water_group_per_phase = h.n_water_group / h.n_water;
+  inv.n_port_phase = h.port.n_phase;
+  inv.n_port_group = h.port.n_group;
+  inv.water_group_per_phase = h.outside.n_group / h.outside.n_phase;
   int checked_corners = 0, checked_depth = 0;
   for (const Rigid3& pose : TwoDistancePoses(6)) {
     const auto pb = PoseBlock(pose);
     for (const Eigen::Vector3d& c : CheckerboardInnerCorners()) {
       const RefractiveCamera::Projection pr = camera.Project(pose * c);
       if (pr.status != RayStatus::kOk) continue;
-      const RefractiveCornerCost cost(c, pr.pixel, 1.0, h.n_port);
+      const RefractiveCornerCost cost(c, pr.pixel, 1.0, h.port.n_phase);
       double r[2];
       ASSERT_TRUE(cost(kb.data(), tilt, &gap, &thickness, &n_water, pb.data(), r));
       EXPECT_LT(std::hypot(r[0], r[1]), 1e-9);
@@ -150,8 +150,8 @@ double MaxJacobianError(const ceres::CostFunction& cost, std::vector<std::vector
 TEST(RefractiveCost, JacobiansMatchNumericDifferentiation) {
   // The air-angle sine and the undistortion are solved in double and lifted to Jets by one
   // Newton step; the numeric differences re-solve at every probe.
-  const CalibrationHousing h = TrueHousing();
-  const FlatPort::Options po = PortOptionsFromHousing(h);
+  const Housing h = TrueHousing();
+  const Housing& po = h;
   Intrinsics k = Intrinsics::KinectV2();
   k.p1 = 0.001;
   k.p2 = -0.0005;
@@ -160,12 +160,10 @@ TEST(RefractiveCost, JacobiansMatchNumericDifferentiation) {
   pose.rotation = Eigen::Quaterniond(RotationFromXyzFixed(Eigen::Vector3d(0.3, -0.2, 0.1)));
   pose.translation = Eigen::Vector3d(0.05, -0.03, 0.5);
   const auto pb = PoseBlock(pose);
-  const std::vector<std::vector<double>> params = {{kb.begin(), kb.end()},
-                                                   {po.tilt_rad.x(), po.tilt_rad.y()},
-                                                   {h.air_gap_m},
-                                                   {h.thickness_m},
-                                                   {h.n_water},
-                                                   {pb.begin(), pb.end()}};
+  const std::vector<std::vector<double>> params = {
+      {kb.begin(), kb.end()}, {po.tilt_rad.x(), po.tilt_rad.y()},
+      {h.air_gap_m},          {h.thickness_m},
+      {h.outside.n_phase},    {pb.begin(), pb.end()}};
   const std::vector<std::vector<double>> scales = {{365, 365, 260, 205, 0.1, 0.1, 0.01, 0.01, 0.1},
                                                    {0.05, 0.05},
                                                    {0.002},
@@ -175,10 +173,13 @@ TEST(RefractiveCost, JacobiansMatchNumericDifferentiation) {
   for (const Eigen::Vector3d& c :
        {Eigen::Vector3d(0.075, -0.09, 0), Eigen::Vector3d(-0.105, 0.06, 0)}) {
     std::unique_ptr<ceres::CostFunction> cost(
-        RefractiveCornerCost::Create(c, Eigen::Vector2d(300, 200), 0.5, h.n_port));
+        RefractiveCornerCost::Create(c, Eigen::Vector2d(300, 200), 0.5, h.port.n_phase));
     EXPECT_LT(MaxJacobianError(*cost, params, scales), 1e-7);
   }
   RefractiveInverseConstants inv;
+  inv.n_port_phase = h.port.n_phase;
+  inv.n_port_group = h.port.n_group;
+  inv.water_group_per_phase = h.outside.n_group / h.outside.n_phase;
   for (const Eigen::Vector2d& px :
        {Eigen::Vector2d(40, 30), Eigen::Vector2d(260, 212), Eigen::Vector2d(480, 400)}) {
     std::unique_ptr<ceres::CostFunction> cost(
@@ -208,9 +209,9 @@ TEST(RefractiveCalibration, ExactCornersRecoverTheHousingFromAPoorStart) {
   // Truth: port tilted (1.5, -0.8) deg, air gap 2 mm. Start: port untilted, air gap 8 mm; the
   // board poses from the virtual central camera (refractive.h). Image-only, in-air intrinsics
   // known.
-  const CalibrationHousing h = TrueHousing();
+  const Housing h = TrueHousing();
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
+  const RefractiveCamera camera(k, FlatPort(h));
   const std::vector<Rigid3> poses = TwoDistancePoses(10);
   RefractiveCalibrationInput in;
   in.views = ExactViews(camera, poses);
@@ -220,29 +221,32 @@ TEST(RefractiveCalibration, ExactCornersRecoverTheHousingFromAPoorStart) {
   opt.initial_air_gap_m = 0.008;
   const RefractiveCalibrationResult r = CalibrateRefractive(in, opt);
   ASSERT_TRUE(r.converged) << r.solver_report;
-  const CalibrationHousing& got = *r.calibration.housing;
+  const Housing& got = *r.calibration.housing;
   EXPECT_LT(std::abs(got.air_gap_m - h.air_gap_m) / h.air_gap_m, 1e-6) << got.air_gap_m;
-  const Eigen::Vector2d tilt = TiltFromNormal(h.normal_in_camera);
-  EXPECT_LT((r.tilt_rad - tilt).cwiseAbs().maxCoeff() / tilt.cwiseAbs().minCoeff(), 1e-6)
-      << r.tilt_rad.transpose() / kDegToRad;
+  const Eigen::Vector2d tilt = h.tilt_rad;
+  EXPECT_LT(
+      (r.calibration.housing->tilt_rad - tilt).cwiseAbs().maxCoeff() / tilt.cwiseAbs().minCoeff(),
+      1e-6)
+      << r.calibration.housing->tilt_rad.transpose() / kDegToRad;
   ExpectPosesRecovered(poses, r.camera_from_board, 1e-6);
   EXPECT_LT(r.calibration.rms_px, 1e-6);
   std::printf(
       "exact corners, housing: air gap rel. error %.2e, tilt error (%.2e, %.2e) rad, "
       "rms %.2e px, %d iterations\n",
-      std::abs(got.air_gap_m - h.air_gap_m) / h.air_gap_m, r.tilt_rad.x() - tilt.x(),
-      r.tilt_rad.y() - tilt.y(), r.calibration.rms_px, r.iterations);
+      std::abs(got.air_gap_m - h.air_gap_m) / h.air_gap_m,
+      r.calibration.housing->tilt_rad.x() - tilt.x(),
+      r.calibration.housing->tilt_rad.y() - tilt.y(), r.calibration.rms_px, r.iterations);
 }
 
 TEST(RefractiveCalibration, ExactCornersRecoverIntrinsicsHousingAndWaterIndex) {
   // Everything free but the port thickness (image-only it is nearly interchangeable with the
   // air gap; see the depth-aided test): intrinsics from a 2 % wrong focal length, a shifted
-  // principal point and no distortion; the water index from 1.30; port untilted, gap 6 mm.
-  const CalibrationHousing h = TrueHousing(-2.0, 1.2, 0.0025);
+  // principal point and no distortion; the water index 2 % low; port untilted, gap 6 mm.
+  const Housing h = TrueHousing(-2.0, 1.2, 0.0025);
   Intrinsics k = Intrinsics::KinectV2();
   k.p1 = 0.0008;
   k.p2 = -0.0004;
-  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
+  const RefractiveCamera camera(k, FlatPort(h));
   const std::vector<Rigid3> poses = TwoDistancePoses(16, 0.40, 0.62);
   RefractiveCalibrationInput in;
   in.views = ExactViews(camera, poses);
@@ -254,20 +258,22 @@ TEST(RefractiveCalibration, ExactCornersRecoverIntrinsicsHousingAndWaterIndex) {
   in.air_intrinsics.k1 = in.air_intrinsics.k2 = in.air_intrinsics.k3 = 0;
   in.air_intrinsics.p1 = in.air_intrinsics.p2 = 0;
   in.nominal = h;
-  in.nominal.n_water = 1.30;
+  in.nominal.outside.n_phase = 0.98 * h.outside.n_phase;  // a start 2 % low
   RefractiveCalibrationOptions opt;
   opt.refine_intrinsics = true;
   opt.refine_water_index = true;
   opt.initial_air_gap_m = 0.006;
   const RefractiveCalibrationResult r = CalibrateRefractive(in, opt);
   ASSERT_TRUE(r.converged) << r.solver_report;
-  const CalibrationHousing& got = *r.calibration.housing;
+  const Housing& got = *r.calibration.housing;
   const Intrinsics& kg = r.calibration.intrinsics;
   auto rel = [](double a, double b) { return std::abs(a - b) / std::abs(b); };
   EXPECT_LT(rel(got.air_gap_m, h.air_gap_m), 1e-6) << got.air_gap_m;
-  EXPECT_LT(rel(got.n_water, h.n_water), 1e-6) << got.n_water;
-  const Eigen::Vector2d tilt = TiltFromNormal(h.normal_in_camera);
-  EXPECT_LT((r.tilt_rad - tilt).cwiseAbs().maxCoeff() / tilt.cwiseAbs().minCoeff(), 1e-6);
+  EXPECT_LT(rel(got.outside.n_phase, h.outside.n_phase), 1e-6) << got.outside.n_phase;
+  const Eigen::Vector2d tilt = h.tilt_rad;
+  EXPECT_LT(
+      (r.calibration.housing->tilt_rad - tilt).cwiseAbs().maxCoeff() / tilt.cwiseAbs().minCoeff(),
+      1e-6);
   EXPECT_LT(rel(kg.fx_px, k.fx_px), 1e-6);
   EXPECT_LT(rel(kg.fy_px, k.fy_px), 1e-6);
   EXPECT_LT(rel(kg.cx_px, k.cx_px), 1e-6);
@@ -281,15 +287,15 @@ TEST(RefractiveCalibration, ExactCornersRecoverIntrinsicsHousingAndWaterIndex) {
   std::printf(
       "exact corners, everything: rel. errors gap %.1e n_water %.1e fx %.1e k1 %.1e "
       "k3 %.1e p2 %.1e, %d iterations\n",
-      rel(got.air_gap_m, h.air_gap_m), rel(got.n_water, h.n_water), rel(kg.fx_px, k.fx_px),
-      rel(kg.k1, k.k1), rel(kg.k3, k.k3), rel(kg.p2, k.p2), r.iterations);
+      rel(got.air_gap_m, h.air_gap_m), rel(got.outside.n_phase, h.outside.n_phase),
+      rel(kg.fx_px, k.fx_px), rel(kg.k1, k.k1), rel(kg.k3, k.k3), rel(kg.p2, k.p2), r.iterations);
 }
 
 TEST(RefractiveCalibration, BadInputIsAnInputError) {
   // Oracle: refractive.h's contract (InputError naming the problem, nothing solved).
-  const CalibrationHousing h = TrueHousing();
+  const Housing h = TrueHousing();
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
+  const RefractiveCamera camera(k, FlatPort(h));
   RefractiveCalibrationInput in;
   in.air_intrinsics = k;
   in.nominal = h;
@@ -345,9 +351,9 @@ std::vector<DepthSample> ExactDepthSamples(const RefractiveCamera& camera, const
 TEST(RefractiveCalibration, ExactDepthSamplesRecoverAirGapAndThickness) {
   // Depth-aided: the ToF range pins the axial lengths that the image leaves nearly free, so the
   // port thickness can be estimated too (no prior). Start: gap 6 mm, thickness 5 mm, untilted.
-  const CalibrationHousing h = TrueHousing(0.7, 1.9, 0.0015);
+  const Housing h = TrueHousing(0.7, 1.9, 0.0015);
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
+  const RefractiveCamera camera(k, FlatPort(h));
   const std::vector<Rigid3> poses = TwoDistancePoses(8);
   RefractiveCalibrationInput in;
   in.views = ExactViews(camera, poses);
@@ -360,12 +366,14 @@ TEST(RefractiveCalibration, ExactDepthSamplesRecoverAirGapAndThickness) {
   opt.refine_thickness = true;
   const RefractiveCalibrationResult r = CalibrateRefractive(in, opt);
   ASSERT_TRUE(r.converged) << r.solver_report;
-  const CalibrationHousing& got = *r.calibration.housing;
+  const Housing& got = *r.calibration.housing;
   auto rel = [](double a, double b) { return std::abs(a - b) / std::abs(b); };
   EXPECT_LT(rel(got.air_gap_m, h.air_gap_m), 1e-6) << got.air_gap_m;
   EXPECT_LT(rel(got.thickness_m, h.thickness_m), 1e-6) << got.thickness_m;
-  const Eigen::Vector2d tilt = TiltFromNormal(h.normal_in_camera);
-  EXPECT_LT((r.tilt_rad - tilt).cwiseAbs().maxCoeff() / tilt.cwiseAbs().minCoeff(), 1e-6);
+  const Eigen::Vector2d tilt = h.tilt_rad;
+  EXPECT_LT(
+      (r.calibration.housing->tilt_rad - tilt).cwiseAbs().maxCoeff() / tilt.cwiseAbs().minCoeff(),
+      1e-6);
   ExpectPosesRecovered(poses, r.camera_from_board, 1e-6);
   EXPECT_GT(r.depth_samples, 8 * 100);
   EXPECT_LT(r.depth_rms_m, 1e-9);
@@ -380,15 +388,15 @@ TEST(RefractiveCalibration, StartsFromTheUnderwaterPinholeWithoutAirIntrinsics) 
   // No in-air calibration: the intrinsics start from the thesis's under-water pinhole
   // calibration of the same corners (focal length / n_water, no distortion) and are refined
   // with everything else. Exact corners: the truth is recovered (1e-6 relative).
-  const CalibrationHousing h = TrueHousing(1.0, 2.0, 0.003);
+  const Housing h = TrueHousing(1.0, 2.0, 0.003);
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
+  const RefractiveCamera camera(k, FlatPort(h));
   const std::vector<Rigid3> poses = TwoDistancePoses(14, 0.40, 0.62);
   RefractiveCalibrationInput in;
   in.views = ExactViews(camera, poses);
   const Calibration pinhole = CalibratePinhole(in.views, k.width_px, k.height_px, {});
   EXPECT_GT(pinhole.intrinsics.fx_px / k.fx_px, 1.25);  // the thesis's x1.33
-  in.air_intrinsics = AirIntrinsicsFromUnderwaterPinhole(pinhole.intrinsics, h.n_water);
+  in.air_intrinsics = AirIntrinsicsFromUnderwaterPinhole(pinhole.intrinsics, h.outside.n_phase);
   in.nominal = h;
   RefractiveCalibrationOptions opt;
   opt.refine_intrinsics = true;
@@ -397,7 +405,8 @@ TEST(RefractiveCalibration, StartsFromTheUnderwaterPinholeWithoutAirIntrinsics) 
   ASSERT_TRUE(r.converged) << r.solver_report;
   auto rel = [](double a, double b) { return std::abs(a - b) / std::abs(b); };
   EXPECT_LT(rel(r.calibration.housing->air_gap_m, h.air_gap_m), 1e-6);
-  EXPECT_LT(testing::AngleDeg(r.calibration.housing->normal_in_camera, h.normal_in_camera), 1e-6);
+  EXPECT_LT(testing::AngleDeg(PortNormal(r.calibration.housing->tilt_rad), PortNormal(h.tilt_rad)),
+            1e-6);
   EXPECT_LT(rel(r.calibration.intrinsics.fx_px, k.fx_px), 1e-6);
   EXPECT_LT(rel(r.calibration.intrinsics.k2, k.k2), 1e-6);
   std::printf(
@@ -414,11 +423,11 @@ TEST(RefractiveCalibration, CovarianceMatchesTheScatterOfRepeatedCalibrations) {
   // (error / std) over 8 draws and 3 quantities is 1 within its sampling spread (chi-square,
   // 24 degrees of freedom: 0.7-1.3 holds with > 95 % probability; the draws are seeded, so the
   // test is deterministic).
-  const CalibrationHousing h = TrueHousing(1.5, -0.8, 0.002);
+  const Housing h = TrueHousing(1.5, -0.8, 0.002);
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
+  const RefractiveCamera camera(k, FlatPort(h));
   const std::vector<BoardView> exact = ExactViews(camera, TwoDistancePoses(8));
-  const Eigen::Vector2d tilt = TiltFromNormal(h.normal_in_camera);
+  const Eigen::Vector2d tilt = h.tilt_rad;
   std::mt19937_64 rng(7);
   std::normal_distribution<double> noise(0.0, 0.1);
   double z2 = 0;
@@ -434,10 +443,11 @@ TEST(RefractiveCalibration, CovarianceMatchesTheScatterOfRepeatedCalibrations) {
     opt.loss = "none";
     const RefractiveCalibrationResult r = CalibrateRefractive(in, opt);
     ASSERT_TRUE(r.covariance_ok);
-    const std::map<std::string, double>& sd = r.calibration.std;
-    const double zs[3] = {(r.calibration.housing->air_gap_m - h.air_gap_m) / sd.at("air_gap_m"),
-                          (r.tilt_rad.x() - tilt.x()) / (sd.at("tilt_x_deg") * kDegToRad),
-                          (r.tilt_rad.y() - tilt.y()) / (sd.at("tilt_y_deg") * kDegToRad)};
+    const std::map<std::string, double> sd = CalibrationStd(r.calibration);
+    const double zs[3] = {
+        (r.calibration.housing->air_gap_m - h.air_gap_m) / sd.at("air_gap_m"),
+        (r.calibration.housing->tilt_rad.x() - tilt.x()) / (sd.at("tilt_x_deg") * kDegToRad),
+        (r.calibration.housing->tilt_rad.y() - tilt.y()) / (sd.at("tilt_y_deg") * kDegToRad)};
     for (double z : zs) {
       z2 += z * z;
       ++n;
@@ -455,9 +465,9 @@ TEST(RefractiveCalibration, RobustLossIgnoresMisdetectedCorners) {
   // corners beyond 5 sigma left out) exactly those four are rejected and the housing moves by a
   // small fraction of its noise-driven uncertainty; plain least squares moves it by many times
   // that.
-  const CalibrationHousing h = TrueHousing();
+  const Housing h = TrueHousing();
   const Intrinsics k = Intrinsics::KinectV2();
-  const RefractiveCamera camera(k, FlatPort(PortOptionsFromHousing(h)));
+  const RefractiveCamera camera(k, FlatPort(h));
   RefractiveCalibrationInput clean;
   clean.views = ExactViews(camera, TwoDistancePoses(10));
   std::mt19937_64 rng(3);
@@ -478,14 +488,14 @@ TEST(RefractiveCalibration, RobustLossIgnoresMisdetectedCorners) {
   const RefractiveCalibrationResult robust = CalibrateRefractive(dirty, huber);
   const RefractiveCalibrationResult least_squares = CalibrateRefractive(dirty, plain);
   auto normal_shift = [&](const RefractiveCalibrationResult& r) {
-    return testing::AngleDeg(r.calibration.housing->normal_in_camera,
-                             reference.calibration.housing->normal_in_camera);
+    return testing::AngleDeg(PortNormal(r.calibration.housing->tilt_rad),
+                             PortNormal(reference.calibration.housing->tilt_rad));
   };
   auto gap_shift = [&](const RefractiveCalibrationResult& r) {
     return std::abs(r.calibration.housing->air_gap_m - reference.calibration.housing->air_gap_m);
   };
-  const double normal_std = reference.calibration.std.at("normal_deg");
-  const double gap_std = reference.calibration.std.at("air_gap_m");
+  const double normal_std = CalibrationStd(reference.calibration).at("normal_deg");
+  const double gap_std = CalibrationStd(reference.calibration).at("air_gap_m");
   EXPECT_EQ(robust.outlier_corners, 4);
   EXPECT_LT(normal_shift(robust), 0.2 * normal_std);
   EXPECT_LT(gap_shift(robust), 0.2 * gap_std);

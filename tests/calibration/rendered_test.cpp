@@ -23,7 +23,7 @@ namespace {
 
 struct RenderedSet {
   RefractiveCalibrationInput input;  // with depth samples
-  FlatPort::Options true_port;
+  Housing true_port;
   double corner_error_rms_px = 0;  // detected vs true
   Eigen::Vector3d true_normal;
   double true_air_gap_m = 0;
@@ -63,9 +63,9 @@ std::unique_ptr<RenderedSet> RenderSet(int count, int spp, bool noise) {
                                                  4));
   }
   set->corner_error_rms_px = std::sqrt(ss / std::max(n, 1));
-  const FlatPort::Options& po = camera.port().options();
+  const Housing& po = camera.port().options();
   set->input.air_intrinsics = camera.intrinsics();
-  set->input.nominal = NominalHousing(po);
+  set->input.nominal = po;  // its air gap and tilt are not read: the fit starts from the options
   set->true_normal = camera.port().normal();
   set->true_port = po;
   set->true_air_gap_m = po.air_gap_m;
@@ -85,11 +85,12 @@ Outcome Calibrate(const RenderedSet& set, bool use_depth, const char* what) {
   const RefractiveCalibrationResult r = CalibrateRefractive(in, opt);
   EXPECT_TRUE(r.converged) << r.solver_report;
   EXPECT_TRUE(r.covariance_ok);
-  const CalibrationHousing& h = *r.calibration.housing;
-  Outcome o{testing::AngleDeg(h.normal_in_camera, set.true_normal),
-            r.calibration.std.count("normal_deg") ? r.calibration.std.at("normal_deg") : 0.0,
+  const Housing& h = *r.calibration.housing;
+  const std::map<std::string, double> sd = CalibrationStd(r.calibration);
+  Outcome o{testing::AngleDeg(PortNormal(h.tilt_rad), set.true_normal),
+            sd.count("normal_deg") ? sd.at("normal_deg") : 0.0,
             h.air_gap_m - set.true_air_gap_m,
-            r.calibration.std.count("air_gap_m") ? r.calibration.std.at("air_gap_m") : 0.0,
+            sd.count("air_gap_m") ? sd.at("air_gap_m") : 0.0,
             r.calibration.rms_px,
             r.calibration};
   std::printf(
@@ -106,8 +107,11 @@ Outcome Calibrate(const RenderedSet& set, bool use_depth, const char* what) {
 // wall facing the camera at `z_m` whose reported Z comes from the true camera.
 std::vector<double> ExactCorrectionMae(const RefractiveCamera& truth, const Calibration& c,
                                        const std::vector<double>& walls_z_m) {
-  const RefractiveCamera estimated(
-      c.intrinsics, FlatPort(PortOptionsFromHousing(*c.housing, truth.port().options())));
+  // The calibrated housing in the truth's housing frame (its window).
+  Housing housing = *c.housing;
+  housing.window_width_m = truth.port().options().window_width_m;
+  housing.window_height_m = truth.port().options().window_height_m;
+  const RefractiveCamera estimated(c.intrinsics, FlatPort(housing));
   std::vector<double> out;
   for (double z_m : walls_z_m) {
     double sum = 0;

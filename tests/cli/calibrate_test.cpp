@@ -18,7 +18,9 @@
 #include <string>
 #include <vector>
 
+#include "aquatof/core/calibration_file.h"
 #include "aquatof/core/constants.h"
+#include "aquatof/core/media.h"
 #include "aquatof/core/rigid.h"
 #include "common/test_util.h"
 
@@ -109,8 +111,9 @@ class CalibrateCli : public ::testing::Test {
 
   // The datasets, each rendered when a test first needs it (ctest runs every test in its own
   // process): under water "boards" (8 tilted views), "two" (2 of them), "wall" (no board),
-  // "parallel" (4 parallel boards at one distance); "air" (12 views in air); "images" and
-  // "two_images" (the IR images of "boards" and "two" in plain folders).
+  // "parallel" (4 parallel boards at one distance); "air" (12 views in air); "sea" (the views of
+  // "boards" in sea water at 15 C); "images", "two_images" and "sea_images" (the IR images of
+  // "boards", "two" and "sea" in plain folders).
   static fs::path Set(const std::string& name) {
     static std::set<std::string> made;
     if (made.insert(name).second) {
@@ -130,10 +133,19 @@ class CalibrateCli : public ::testing::Test {
                    {0, 0, 0, 0.01, 0, 0.5},
                    {0, 0, 0, 0, 0.01, 0.5},
                    {0, 0, 0, -0.01, -0.01, 0.5}});
-      if (name == "images" || name == "two_images") {
+      if (name == "sea") {
+        std::string scene = BoardScene(true);
+        const std::string fresh = "medium: {kind: water}";
+        scene.replace(scene.find(fresh), fresh.size(),
+                      "medium: {kind: water, temperature_c: 15, salinity_psu: 35}");
+        RenderSet(name, scene, kUnderwater);
+      }
+      if (name == "images" || name == "two_images" || name == "sea_images") {
         fs::create_directories(root() / name);
-        for (const auto& e :
-             fs::directory_iterator(Set(name == "images" ? "boards" : "two") / "ir"))
+        const std::string source = name == "images"       ? "boards"
+                                   : name == "two_images" ? "two"
+                                                          : "sea";
+        for (const auto& e : fs::directory_iterator(Set(source) / "ir"))
           fs::copy_file(e.path(), root() / name / e.path().filename());
       }
     }
@@ -159,7 +171,7 @@ TEST_F(CalibrateCli, DepthAidedRefractiveCalibrationIsReadByReconstruct) {
                            "' --model refractive --use-depth --out '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const Json j = ReadJson(out);
-  EXPECT_EQ(j["format"], "aquatof-calibration/1");
+  EXPECT_EQ(j["format"], "aquatof-calibration/2");
   EXPECT_EQ(j["model"], "refractive");
   EXPECT_EQ(j["images"].size(), kUnderwater.size());
   EXPECT_TRUE(j["failed_images"].empty());
@@ -232,6 +244,86 @@ TEST_F(CalibrateCli, InAirPinholeThenImageOnlyRefractiveFromAnImageFolder) {
       fx_water, fx_water / 365.4, ja["intrinsics"]["fx"].get<double>(),
       ja["intrinsics"]["cx"].get<double>(), ja["intrinsics"]["cy"].get<double>(),
       1e3 * jr["housing"]["air_gap_m"].get<double>());
+}
+
+// A folder of images carries no conditions: the nominal housing is built from the options, its
+// indices media.h's at them, and recorded. Oracle: media.h at 15 C sea water (35 PSU), 850 nm
+// (bit for bit: the indices not refined are the nominal ones; the water's group index follows its
+// phase index at the nominal ratio, to rounding), the scene's housing (boards rendered in that
+// water: air gap 2 mm within 3 of the fit's standard deviations), the defaults the output names,
+// and the CLI contract for conflicting or bad options (exit 2, one line, nothing written).
+TEST_F(CalibrateCli, AFolderCalibrationUsesAndRecordsTheGivenConditions) {
+  const fs::path images = Set("sea_images");  // (the first Set() of a process clears root())
+  // The device's in-air intrinsics (the scene's), as an in-air calibration would give them.
+  const fs::path air = root() / "device_air.json";
+  Calibration device;
+  device.intrinsics = Intrinsics::KinectV2();
+  WriteCalibration(air, device, true);
+  // Image-only, the air gap is weakly determined: the fit needs more than the default 200
+  // iterations per solve for these views.
+  const std::string air_option = " --air-intrinsics '" + air.string() + "' --max-iterations 2000";
+  const fs::path sea = root() / "sea.json";
+  Result r = Aquatof("calibrate '" + images.string() +
+                     "' --model refractive --medium water --temperature-c 15 --salinity-psu 35 "
+                     "--wavelength-nm 850 --out '" +
+                     sea.string() + "'" + air_option);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("nominal:  pmma port 3.000 mm"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("at 850.0 nm, 15.00 C, 35.00 PSU"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("defaults: --port-thickness-m 0.003, PMMA port"), std::string::npos)
+      << r.out;
+  const Json h = ReadJson(sea)["housing"];
+  const double wavelength_m = h["conditions"]["wavelength_m"].get<double>();
+  EXPECT_NEAR(wavelength_m, 850e-9, 1e-20);
+  EXPECT_EQ(h["conditions"]["temperature_c"].get<double>(), 15.0);
+  EXPECT_EQ(h["conditions"]["salinity_psu"].get<double>(), 35.0);
+  EXPECT_EQ(h["material"], "pmma");
+  EXPECT_EQ(h["outside"], "water");
+  const MediumOptics water = WaterOpticsRelativeToAir(wavelength_m, 15.0, 35.0);
+  const MediumOptics pmma = PmmaOpticsRelativeToAir(wavelength_m, 15.0);
+  EXPECT_EQ(h["n_water"].get<double>(), water.n_phase);
+  EXPECT_NEAR(h["n_water_group"].get<double>(), water.n_group, 1e-15);
+  EXPECT_EQ(h["n_phase"].get<double>(), pmma.n_phase);
+  EXPECT_EQ(h["n_group"].get<double>(), pmma.n_group);
+  EXPECT_EQ(h["thickness_m"].get<double>(), 0.003);
+  // Estimated: the air gap and the tilt; assumed: the rest.
+  for (const char* key : {"air_gap_m", "tilt_rad", "normal_rad"})
+    EXPECT_TRUE(h["std"].contains(key)) << key;
+  for (const char* key : {"thickness_m", "n_water"}) EXPECT_FALSE(h["std"].contains(key)) << key;
+  EXPECT_LT(std::abs(h["air_gap_m"].get<double>() - 0.002),
+            3 * h["std"]["air_gap_m"].get<double>());
+
+  // Without the options: the defaults, printed and recorded (fresh water at 20 C, 850 nm).
+  const fs::path fresh = root() / "fresh.json";
+  r = Aquatof("calibrate '" + Set("images").string() + "' --model refractive --out '" +
+              fresh.string() + "'" + air_option);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("defaults: --medium water, --temperature-c 20, --salinity-psu 0, "
+                       "--wavelength-nm 850, --port-thickness-m 0.003, PMMA port"),
+            std::string::npos)
+      << r.out;
+  const Json hf = ReadJson(fresh)["housing"];
+  EXPECT_EQ(hf["conditions"]["temperature_c"].get<double>(), 20.0);
+  EXPECT_EQ(
+      hf["n_water"].get<double>(),
+      WaterOpticsRelativeToAir(hf["conditions"]["wavelength_m"].get<double>(), 20.0, 0.0).n_phase);
+  EXPECT_GT(h["n_water"].get<double>() - hf["n_water"].get<double>(), 0.005);  // sea water
+
+  // Conflicting or bad options.
+  const fs::path out = root() / "bad_conditions.json";
+  auto calibrate = [&](const std::string& input, const std::string& more) {
+    return Aquatof("calibrate '" + Set(input).string() + "' --out '" + out.string() + "' " + more);
+  };
+  ExpectBadInput(calibrate("boards", "--model refractive --temperature-c 15"), out,
+                 "a dataset records its housing");
+  ExpectBadInput(calibrate("images", "--model pinhole --medium water"), out, "--model pinhole");
+  ExpectBadInput(calibrate("images", "--model refractive --medium oil"), out, "--medium");
+  ExpectBadInput(calibrate("images", "--model refractive --port-n-phase 1.5"), out,
+                 "--port-n-group");
+  ExpectBadInput(calibrate("images", "--model refractive --temperature-c 50"), out,
+                 "--temperature-c");
+  ExpectBadInput(calibrate("images", "--model refractive --port-thickness-m -0.001"), out,
+                 "--port-thickness-m");
 }
 
 // Non-convergence (issue 5: "reported with the solver summary"): one Ceres iteration per solve

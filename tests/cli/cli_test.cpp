@@ -271,7 +271,7 @@ TEST_F(Cli, RenderWritesTheDocumentedLayout) {
     EXPECT_NE(entry.path().filename().string().rfind(".out.", 0), 0u) << entry.path();
 
   const Json j = Json::parse(ReadText(out() / "dataset.json"));
-  EXPECT_EQ(j.at("format"), "aquatof-dataset/1");
+  EXPECT_EQ(j.at("format"), "aquatof-dataset/2");
   EXPECT_EQ(j.at("seed"), 1);  // render.seed's default
   EXPECT_TRUE(j.at("generator").at("git_revision").is_string());
   EXPECT_FALSE(j.at("generator").at("git_revision").get<std::string>().empty());
@@ -288,6 +288,10 @@ TEST_F(Cli, RenderWritesTheDocumentedLayout) {
   EXPECT_DOUBLE_EQ(j.at("housing").at("thickness_m").get<double>(), 0.003);
   EXPECT_TRUE(j.at("housing").at("n_phase").is_number());
   EXPECT_TRUE(j.at("housing").at("n_group").is_number());
+  // The tilt in radians (degrees exist only in scene files), and the conditions of the indices.
+  EXPECT_EQ(j.at("housing").at("tilt_rad").get<std::vector<double>>(), (std::vector<double>{0, 0}));
+  EXPECT_FALSE(j.at("housing").contains("tilt_deg"));
+  EXPECT_EQ(j.at("housing").at("conditions").at("temperature_c").get<double>(), 20.0);
   // physics.md section 7: water at 850 nm, 20 C, relative to air.
   const Json& water = j.at("water");
   EXPECT_NEAR(water.at("n_phase").get<double>(), 1.32777 / 1.00027, 3e-5);

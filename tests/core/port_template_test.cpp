@@ -14,6 +14,7 @@
 
 #include "aquatof/core/constants.h"
 #include "aquatof/core/port.h"
+#include "common/housing_util.h"
 
 namespace aquatof {
 namespace {
@@ -23,17 +24,15 @@ using Jet4 = ceres::Jet<double, 4>;  // d/d(air gap, thickness, n_water, tilt_x)
 constexpr auto kDoubleValue = [](double x) { return x; };
 constexpr auto kJetValue = [](const Jet4& x) { return x.a; };
 
-FlatPort::Options Port(double gap, double thickness, double n_water, double tx, double ty) {
-  FlatPort::Options o;
-  o.air_gap_m = gap;
-  o.thickness_m = thickness;
-  o.port.n_phase = 1.4831;
-  o.port.n_group = 1.4959;
+// The PMMA port of media.h (testing::WaterHousing) with the given geometry and outside phase
+// index (its group index at water's group/phase ratio).
+Housing Port(double gap, double thickness, double n_water, double tx, double ty) {
+  Housing o = testing::WaterHousing(gap, thickness, Eigen::Vector2d(tx, ty));
+  o.outside.n_group = n_water * (o.outside.n_group / o.outside.n_phase);
   o.outside.n_phase = n_water;
-  o.outside.n_group = n_water * 1.3412 / 1.3274;
-  o.tilt_rad = Eigen::Vector2d(tx, ty);
   return o;
 }
+const double kWater = testing::WaterHousing().outside.n_phase;
 
 // Targets in water over the Kinect's field of view (to about 37 degrees off axis under water,
 // 53 degrees in air), near and far, on the axis and off it.
@@ -49,10 +48,10 @@ struct PortCase {
   double gap, thickness, n_water, tx, ty;
 };
 const PortCase kCases[] = {
-    {0.002, 0.003, 1.3274, 0.0, 0.0},
-    {0.002, 0.003, 1.3274, 2.0 * kDegToRad, -1.0 * kDegToRad},
-    {0.0005, 0.010, 1.3400, -5.0 * kDegToRad, 3.0 * kDegToRad},
-    {0.006, 0.0, 1.0, 0.5 * kDegToRad, 0.0},  // in air, no port material
+    {0.002, 0.003, kWater, 0.0, 0.0},
+    {0.002, 0.003, kWater, 2.0 * kDegToRad, -1.0 * kDegToRad},
+    {0.0005, 0.010, 1.01 * kWater, -5.0 * kDegToRad, 3.0 * kDegToRad},  // optically denser water
+    {0.006, 0.0, 1.0, 0.5 * kDegToRad, 0.0},                            // in air, no port material
 };
 
 TEST(PortTemplate, NormalFromTiltIsTheFlatPortNormal) {
@@ -83,7 +82,7 @@ TEST(PortTemplate, ConnectFromCameraMatchesFlatPortConnect) {
 }
 
 TEST(PortTemplate, PointsInsideTheHousingAreRejected) {
-  const FlatPort::Options o = Port(0.002, 0.003, 1.3274, 0.0, 0.0);
+  const Housing o = Port(0.002, 0.003, kWater, 0.0, 0.0);
   const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d dir;
   EXPECT_FALSE(ConnectFromCameraT(Eigen::Vector3d(0.0, 0.0, 0.004), z, o.air_gap_m, o.thickness_m,
@@ -96,13 +95,13 @@ TEST(PortTemplate, PointsInsideTheHousingAreRejected) {
 TEST(PortTemplate, TraceFromCameraMatchesFlatPortTrace) {
   for (const PortCase& c : kCases) {
     const FlatPort port(Port(c.gap, c.thickness, c.n_water, c.tx, c.ty));
-    const FlatPort::Options& o = port.options();
+    const Housing& o = port.options();
     for (double theta = 0; theta < 80.0 * kDegToRad; theta += 7.0 * kDegToRad)
       for (double phi : {0.0, 1.0, 2.5, 4.0}) {
         const Eigen::Vector3d d(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
                                 std::cos(theta));
         const FlatPort::Trace ref = port.TraceFromCamera(d);
-        LayerTraceT<double> tr;
+        LayerTraceT<double> tr{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 0.0};
         const bool ok =
             TraceFromCameraT(d, port.normal(), o.air_gap_m, o.thickness_m, o.port.n_phase,
                              o.port.n_group, o.outside.n_phase, kDoubleValue, &tr);
@@ -127,7 +126,7 @@ TEST(PortTemplate, JetDerivativesMatchFiniteDifferencesOfFlatPort) {
     const double q0[4] = {c.gap, c.thickness, c.n_water, c.tx};
     const double scale[4] = {0.002, 0.003, 1.0, 0.05};
     const Jet4 gap(c.gap, 0), thickness(c.thickness, 1), n_water(c.n_water, 2), tx(c.tx, 3);
-    const Jet4 ty(c.ty), n_port(1.4831);
+    const Jet4 ty(c.ty), n_port(Port(c.gap, c.thickness, c.n_water, c.tx, c.ty).port.n_phase);
     for (const Eigen::Vector3d& p : Targets()) {
       if (p.z() < 0.1) continue;  // keep the finite differences away from the outer face
       const Eigen::Matrix<Jet4, 3, 1> pj = p.cast<Jet4>();

@@ -8,18 +8,13 @@
 
 #include "aquatof/core/constants.h"
 #include "aquatof/core/media.h"
+#include "common/housing_util.h"
 
 namespace aquatof {
 namespace {
 
-FlatPort::Options WaterPort() {
-  FlatPort::Options o;
-  o.air_gap_m = 0.002;
-  o.thickness_m = 0.003;
-  o.port.n_phase = 1.4831;
-  o.port.n_group = 1.4959;
-  o.outside.n_phase = 1.3274;
-  o.outside.n_group = 1.3412;
+Housing WaterPort() {
+  Housing o = testing::WaterHousing();
   o.outside.absorption_per_m = 4.2;
   return o;
 }
@@ -62,7 +57,7 @@ TEST(Port, NoTotalInternalReflectionForACameraInAir) {
 TEST(Port, TraceMatchesScalarSnellForAnUntiltedPort) {
   // Oracle: with the normal along z, the exit point and paths follow from the scalar law:
   // lateral offset g tan(a) + t tan(p), group path g / cos(a) + n_g,p t / cos(p).
-  const FlatPort::Options o = WaterPort();
+  const Housing o = WaterPort();
   const FlatPort port(o);
   for (double theta : {0.0, 0.1, 0.4, 0.7}) {
     const FlatPort::Trace tr = port.TraceFromCamera(Dir(theta, 0.3));
@@ -90,7 +85,7 @@ TEST(Port, FresnelAtNormalIncidence) {
 
 TEST(Port, ConnectFindsTheRayThroughAPoint) {
   // Oracle: tracing the returned air direction passes through the target point.
-  FlatPort::Options o = WaterPort();
+  Housing o = WaterPort();
   for (const Eigen::Vector2d& tilt : {Eigen::Vector2d(0, 0), Eigen::Vector2d(0.08, -0.05)}) {
     o.tilt_rad = tilt;
     const FlatPort port(o);
@@ -136,7 +131,7 @@ double NumericalSpreading(const FlatPort& port, const Eigen::Vector3d& origin,
 
 TEST(Port, SpreadingMatchesNumericalJacobian) {
   // Oracle: finite differences of the traced rays (independent of the closed form).
-  FlatPort::Options o = WaterPort();
+  Housing o = WaterPort();
   o.tilt_rad = Eigen::Vector2d(0.05, -0.1);  // keeps the offset origin behind the inner face
   const FlatPort port(o);
   for (const Eigen::Vector3d& origin : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.04, 0.01, 0)})
@@ -159,7 +154,7 @@ TEST(Port, SpreadingOfABareCameraInAirIsTheInverseSquareLaw) {
 
 TEST(Port, WindowBlocksRaysOutsideIt) {
   // Oracle: geometry: a ray reaches the inner face at lateral offset g tan(a).
-  FlatPort::Options o = WaterPort();
+  Housing o = WaterPort();
   o.window_width_m = 0.006;
   o.window_height_m = 0.004;
   const FlatPort port(o);
@@ -172,7 +167,7 @@ TEST(Port, WindowBlocksRaysOutsideIt) {
 }
 
 TEST(Port, OptionsAreChecked) {
-  FlatPort::Options o = WaterPort();
+  Housing o = WaterPort();
   o.thickness_m = -0.001;
   EXPECT_ANY_THROW(FlatPort{o});
   o = WaterPort();

@@ -6,15 +6,13 @@
 
 #include <cmath>
 
+#include "common/housing_util.h"
+
 namespace aquatof {
 namespace {
 
 FlatPort WaterPort(double scattering) {
-  FlatPort::Options o;
-  o.port.n_phase = 1.4831;
-  o.port.n_group = 1.4959;
-  o.outside.n_phase = 1.3274;
-  o.outside.n_group = 1.3412;
+  Housing o = testing::WaterHousing();
   o.outside.absorption_per_m = 4.17;
   o.outside.scattering_per_m = scattering;
   return FlatPort(o);
@@ -51,7 +49,7 @@ TEST(Radiometry, OnAxisReturnUnderWaterInClosedForm) {
   const Radiometry r(o, cam);
   RefractiveCamera::PixelRay axis;
   axis.trace = port.TraceFromCamera(Eigen::Vector3d::UnitZ());
-  const double s = 0.5, np = 1.4831, nw = 1.3274;
+  const double s = 0.5, np = port.options().port.n_phase, nw = port.options().outside.n_phase;
   const double t_face =
       (1 - std::pow((1 - np) / (1 + np), 2)) * (1 - std::pow((np - nw) / (np + nw), 2));
   const double r_eff = 0.002 + 0.003 / np + s / nw;
@@ -115,7 +113,7 @@ TEST(Radiometry, BackscatterScalesWithTurbidityAndOffsetReducesIt) {
   // the lens removes the near-port overlap and so the backscatter.
   const ModulationOptions mod;
   auto dc_of = [&](double b, Eigen::Vector3d offset) {
-    FlatPort::Options po = WaterPort(0).options();
+    Housing po = WaterPort(0).options();
     po.outside.scattering_per_m = b;
     po.outside.absorption_per_m = 4.17 - b;  // same attenuation c
     const RefractiveCamera cam(Intrinsics::KinectV2(), FlatPort(po));

@@ -3,19 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include "common/housing_util.h"
+
 namespace aquatof {
 namespace {
 
 FlatPort UnderWater(Eigen::Vector2d tilt = Eigen::Vector2d::Zero()) {
-  FlatPort::Options o;
-  o.air_gap_m = 0.002;
-  o.thickness_m = 0.003;
-  o.tilt_rad = tilt;
-  o.port.n_phase = 1.4831;
-  o.port.n_group = 1.4959;
-  o.outside.n_phase = 1.3274;
-  o.outside.n_group = 1.3412;
-  return FlatPort(o);
+  return FlatPort(testing::WaterHousing(0.002, 0.003, tilt));
 }
 
 void CheckRoundTrip(const RefractiveCamera& cam) {
@@ -78,7 +72,7 @@ TEST(RefractiveCamera, SampleRayMatchesTheExactTrace) {
   // Oracle: the exact trace of the undistorted sub-pixel direction through the port. The
   // first-order model must agree to 1e-6 rad in direction, 1e-7 m at the exit point and in path,
   // over the whole image, including pixels the housing frame cuts (traced exactly).
-  FlatPort::Options o = UnderWater().options();
+  Housing o = UnderWater().options();
   o.window_width_m = 0.0024;  // with the 2 mm gap this cuts the image edges
   o.window_height_m = 0.0018;
   const RefractiveCamera cam(Intrinsics::KinectV2(), FlatPort(o));
@@ -86,7 +80,8 @@ TEST(RefractiveCamera, SampleRayMatchesTheExactTrace) {
   int cut = 0;
   for (int v = 0; v < cam.height(); v += 3)
     for (int u = 0; u < cam.width(); u += 3)
-      for (const auto& [du, dv] : {std::pair{0.49, -0.49}, std::pair{-0.3, 0.2}, std::pair{0.0, 0.45}}) {
+      for (const auto& [du, dv] :
+           {std::pair{0.49, -0.49}, std::pair{-0.3, 0.2}, std::pair{0.0, 0.45}}) {
         RefractiveCamera::SampleRay s;
         cam.TraceSample(u, v, du, dv, &s);
         const FlatPort::Trace t =
@@ -98,7 +93,8 @@ TEST(RefractiveCamera, SampleRayMatchesTheExactTrace) {
         }
         worst_dir = std::max(worst_dir, (s.direction_out - t.direction_out).norm());
         worst_exit = std::max(worst_exit, (s.exit_point - t.exit_point).norm());
-        worst_path = std::max(worst_path, std::abs(s.group_path_to_exit_m - t.group_path_to_exit_m));
+        worst_path =
+            std::max(worst_path, std::abs(s.group_path_to_exit_m - t.group_path_to_exit_m));
       }
   EXPECT_GT(cut, 0);
   EXPECT_LT(worst_dir, 1e-6);

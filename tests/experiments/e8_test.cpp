@@ -5,7 +5,7 @@
 // true points, the scene's housing) and closed-form physics, with tolerances from the only noise
 // injected (noise off: the depth PNG's 1 mm quantisation of the reported Z):
 //  - a flat port magnifies paraxial rays by n_water / n_air: the under-water pinhole's focal length
-//    is the in-air one times the water's phase index (air-relative 1.3274);
+//    is the in-air one times the water's phase index (air-relative, media.h's at 850 nm, 20 C);
 //  - a model without error puts the wall within half a quantisation step: a 1 mm step of reported
 //    Z is at most (cos th_w / cos th_a) / n_g = 0.82 mm of depth in water (image corner), so the
 //    mean distance of the exact and pinhole meshes to the wall stays below 0.41 mm;
@@ -15,7 +15,7 @@
 //    core's traces; at every distance, the calibration distance included or not;
 //  - the pinhole's centre of projection is the flat port's virtual centre (0.3-0.4 mm behind the
 //    camera's): its reprojection error of true points falls as 1 / D (RMS x D constant);
-//  - the thesis's ToF correction uses the phase index 1.33 for the group index 1.3412, which puts
+//  - the thesis's ToF correction uses the phase index 1.33 for the group index 1.341, which puts
 //    the wall 0.84 % of the distance too far: 2.1 mm more at 0.65 m than at 0.40 m; its Algorithm
 //    1 errs the other way by 1.4-2.1 mm, not growing with the distance (experiments/README.md,
 //    E8), so at least half of the 2.1 mm must show;
@@ -37,6 +37,7 @@
 #include "aquatof/core/port.h"
 #include "aquatof/core/refractive_camera.h"
 #include "aquatof/experiments/sweep.h"
+#include "common/housing_util.h"
 #include "common/test_util.h"
 
 namespace aquatof {
@@ -66,8 +67,10 @@ TEST(E8, PinholeMatchesItsFocalLengthAndTheRefractiveModelWhileTheThesisToFDrift
     const Json& c = cell.at("calibration");
     // The paraxial magnification of the port (the fits over the field with k1..k3 land within
     // 2e-4 of it for calibration distances of 0.4 to 0.6 m).
-    EXPECT_NEAR(c.at("pinhole").at("fx_ratio").get<double>(), CalibrationHousing{}.n_water, 2e-3);
-    EXPECT_NEAR(c.at("pinhole").at("fy_ratio").get<double>(), CalibrationHousing{}.n_water, 2e-3);
+    EXPECT_NEAR(c.at("pinhole").at("fx_ratio").get<double>(),
+                testing::WaterHousing().outside.n_phase, 2e-3);
+    EXPECT_NEAR(c.at("pinhole").at("fy_ratio").get<double>(),
+                testing::WaterHousing().outside.n_phase, 2e-3);
     // The Ceres calibration from exact corners is the scene's housing (its reprojection of the
     // true points is limited by their float storage in the EXR).
     EXPECT_LT(std::abs(c.at("refractive").at("air_gap_error_m").get<double>()), 1e-6);
@@ -87,11 +90,11 @@ TEST(E8, PinholeMatchesItsFocalLengthAndTheRefractiveModelWhileTheThesisToFDrift
   // What a single centre of projection cannot represent, from the scene's camera and a housing
   // with the given air gap: the largest distance of a water ray from the centre, and the largest
   // error of taking the housing's path on the axis.
-  const CalibrationHousing h;  // the default housing's port and water
+  const Housing h = testing::WaterHousing();  // the default housing's port and water
   auto single_viewpoint = [&](double air_gap_m, double* max_offset_m, double* max_housing_path_m) {
-    CalibrationHousing with_gap = h;
+    Housing with_gap = h;
     with_gap.air_gap_m = air_gap_m;
-    const FlatPort port(PortOptionsFromHousing(with_gap));
+    const FlatPort port(with_gap);
     const RefractiveCamera camera(Intrinsics::KinectV2(), port);
     const FlatPort::Trace axial = port.TraceFromCamera(Eigen::Vector3d::UnitZ());
     *max_offset_m = *max_housing_path_m = 0;
@@ -103,8 +106,8 @@ TEST(E8, PinholeMatchesItsFocalLengthAndTheRefractiveModelWhileTheThesisToFDrift
         const Eigen::Vector3d& d = t.direction_out;
         *max_offset_m = std::max(*max_offset_m, (x - x.dot(d) * d).norm());
         const double error =
-            (axial.exit_point.norm() - axial.group_path_to_exit_m / h.n_water_group) -
-            (x.norm() - t.group_path_to_exit_m / h.n_water_group);
+            (axial.exit_point.norm() - axial.group_path_to_exit_m / h.outside.n_group) -
+            (x.norm() - t.group_path_to_exit_m / h.outside.n_group);
         *max_housing_path_m = std::max(*max_housing_path_m, std::abs(error));
       }
     return *max_offset_m + *max_housing_path_m;
@@ -188,7 +191,8 @@ TEST(E8, PinholeMatchesItsFocalLengthAndTheRefractiveModelWhileTheThesisToFDrift
 
   EXPECT_GT(mae[1]["thesis"], mae[0]["thesis"]);
   EXPECT_GT(mae[2]["thesis"], mae[1]["thesis"]);
-  EXPECT_GT(mae[2]["thesis"] - mae[0]["thesis"], 0.5 * (h.n_water_group / 1.33 - 1.0) * 0.25);
+  EXPECT_GT(mae[2]["thesis"] - mae[0]["thesis"],
+            0.5 * (h.outside.n_group / kThesisIndices.water - 1.0) * 0.25);
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "aquatof/sim/renderer.h"
 #include "aquatof/sim/scene.h"
 #include "aquatof/sim/scene_meshes.h"
+#include "common/housing_util.h"
 
 namespace aquatof {
 namespace {
@@ -78,11 +79,9 @@ TEST(Corrections, ThesisCorrectionLeavesMillimetresTowardTheCorners) {
   // from the FOV, no lateral correction, pinhole back-projection) are not exact: the residual
   // exceeds 1 mm toward the image corners (issue 3). The residual map's summary is recorded.
   const IdealFrame f = RenderIdeal({});
-  ThesisTofOptions tof;
-  tof.air_gap_m = 0.002;
-  tof.perspex_thickness_m = 0.003;
-  const DepthMap corrected =
-      ThesisRefractionCorrect(ThesisTofCorrect(DepthOf(f.frame), tof), ThesisRefractionOptions{});
+  const DepthMap corrected = ThesisRefractionCorrect(
+      ThesisTofCorrect(DepthOf(f.frame), ThesisTofOptions{}, testing::WaterHousing(0.002, 0.003)),
+      ThesisRefractionOptions{});
   const RefractiveCamera& cam = f.renderer->camera();
   auto residual = [&](int u, int v) {
     const std::size_t i = f.frame.index(u, v);
@@ -142,17 +141,24 @@ TEST(Corrections, PinholeTofCorrectionRecoversTheRangeToTheHousingsObliquePath) 
 }
 
 TEST(Corrections, ThesisTofMatchesItsClosedForm) {
-  // Oracle: eqs. 3.12-3.17 by hand: z' = (z - d_air - 1.49 d_p) / 1.33 + d_air + d_p.
-  ThesisTofOptions o;
-  o.air_gap_m = 0.002;
-  o.perspex_thickness_m = 0.003;
-  EXPECT_NEAR(ThesisTofCorrect(0.67, o), (0.67 - 0.002 - 1.49 * 0.003) / 1.33 + 0.005, 1e-12);
-  o.air_gap_m = 0;
-  o.perspex_thickness_m = 0;
+  // Oracle: eqs. 3.12-3.17 by hand with the thesis's stated indices (Perspex 1.49, water 1.33,
+  // air 1.00): z' = (z - d_air - 1.49 d_p) / 1.33 + d_air + d_p.
+  const ThesisTofOptions o;
+  Housing h = testing::WaterHousing(0.002, 0.003);
+  EXPECT_NEAR(ThesisTofCorrect(0.67, o, h), (0.67 - 0.002 - 1.49 * 0.003) / 1.33 + 0.005, 1e-12);
+  // The housing's indices play no part (the thesis's own are used); a bare sensor has no
+  // distances to remove, whatever its record holds.
+  h.port.n_phase = h.outside.n_phase = 2.0;
+  EXPECT_NEAR(ThesisTofCorrect(0.67, o, h), (0.67 - 0.002 - 1.49 * 0.003) / 1.33 + 0.005, 1e-12);
+  h.present = false;
+  EXPECT_EQ(ThesisTofCorrect(0.67, o, h), 0.67 / 1.33);
+  h.present = true;
+  h.air_gap_m = 0;
+  h.thickness_m = 0;
   // Table 3.2: actual = 0.75 x measured (to the precision of 1/1.33 = 0.7519).
   for (double z : {0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9})
-    EXPECT_NEAR(ThesisTofCorrect(z, o), 0.75 * z, 0.002 * z);
-  EXPECT_EQ(ThesisTofCorrect(0.0, o), 0.0);
+    EXPECT_NEAR(ThesisTofCorrect(z, o, h), 0.75 * z, 0.002 * z);
+  EXPECT_EQ(ThesisTofCorrect(0.0, o, h), 0.0);
 }
 
 TEST(Corrections, ThesisRefractionFactorIsOneOnTheAxisAndGrowsOutward) {
@@ -200,22 +206,14 @@ TEST(FusionModels, PinholeProjectsItsOwnRays) {
 TEST(FusionModels, RefractiveModelProjectsItsOwnRays) {
   // Tolerances: float storage of rays (1e-7 relative) dominates: 1e-3 px, 1 micrometre.
   for (const Eigen::Vector2d& tilt : {Eigen::Vector2d(0, 0), Eigen::Vector2d(0.04, -0.03)}) {
-    FlatPort::Options o;
-    o.tilt_rad = tilt;
-    o.port.n_phase = 1.4831;
-    o.port.n_group = 1.4959;
-    o.outside.n_phase = 1.3274;
-    o.outside.n_group = 1.3412;
-    const RefractiveCamera cam(Intrinsics::KinectV2(), FlatPort(o));
+    const RefractiveCamera cam(Intrinsics::KinectV2(),
+                               FlatPort(testing::WaterHousing(0.002, 0.003, tilt)));
     CheckModel(RefractiveModel(cam), 1e-3, 1e-6);
   }
 }
 
 TEST(FusionModels, RefractiveModelRejectsPointsInsideTheHousingOrOutOfView) {
-  FlatPort::Options o;
-  o.port.n_phase = 1.4831;
-  o.outside.n_phase = 1.3274;
-  const RefractiveCamera cam(Intrinsics::KinectV2(), FlatPort(o));
+  const RefractiveCamera cam(Intrinsics::KinectV2(), FlatPort(testing::WaterHousing()));
   const RefractiveModel m(cam);
   float u = 0, v = 0, d = 0;
   EXPECT_FALSE(m.Project(Eigen::Vector3f(0, 0, 0.004f), &u, &v, &d));

@@ -60,7 +60,7 @@ TEST(EndToEnd, PoolWallErrorFallsRawThesisExact) {
   // The thesis's calibration: a pinhole fitted under water to board corners at ~0.5 m (its
   // Table 4.2). The corners are exact projections through the true housing (calibration from
   // rendered images is issue 5).
-  const RefractiveCamera truth_camera(dataset.intrinsics, dataset.MakePort());
+  const RefractiveCamera truth_camera(dataset.intrinsics, FlatPort(dataset.housing));
   const std::vector<BoardView> views = SyntheticBoardViews(truth_camera, CheckerboardInnerCorners(),
                                                            CalibrationBoardPoses(0.5, 25, 20));
   const Calibration pinhole = CalibratePinhole(views, 512, 424, {});

@@ -12,6 +12,7 @@
 #include "aquatof/core/error.h"
 #include "aquatof/core/rng.h"
 #include "aquatof/recon/corrections.h"
+#include "common/housing_util.h"
 
 namespace aquatof {
 namespace {
@@ -22,13 +23,7 @@ bool Same(float a, float b) {
 }
 
 RefractiveCamera MakeCamera(const Eigen::Vector2d& tilt, double window_m) {
-  FlatPort::Options o;
-  o.tilt_rad = tilt;
-  o.port.n_phase = 1.4831;
-  o.port.n_group = 1.4959;
-  o.outside.n_phase = 1.3274;
-  o.outside.n_group = 1.3412;
-  o.air_gap_m = 0.006;
+  Housing o = testing::WaterHousing(0.006, 0.003, tilt);
   o.window_width_m = window_m;  // with this gap, small enough that corner rays hit the housing
   o.window_height_m = window_m;
   return RefractiveCamera(Intrinsics::KinectV2(), FlatPort(o));

@@ -20,6 +20,7 @@
 #include "aquatof/recon/icp.h"
 #include "aquatof/recon/projective_model.h"
 #include "aquatof/recon/refractive_model.h"
+#include "common/housing_util.h"
 #include "common/test_util.h"
 
 namespace aquatof {
@@ -499,12 +500,7 @@ TEST_F(IcpTest, PyramidHalvesSizesAndKeepsValidDistances) {
 // storage of rays: ~1e-4 px); normals at level 0 within 0.1 degree.
 // The Kinect v2 behind a slightly tilted PMMA port in water.
 RefractiveCamera UnderWaterCamera() {
-  FlatPort::Options o;
-  o.tilt_rad = Eigen::Vector2d(0.04, -0.03);
-  o.port.n_phase = 1.4831;
-  o.port.n_group = 1.4959;
-  o.outside.n_phase = 1.3274;
-  o.outside.n_group = 1.3412;
+  const Housing o = testing::WaterHousing(0.002, 0.003, Eigen::Vector2d(0.04, -0.03));
   return RefractiveCamera(Intrinsics::KinectV2(), FlatPort(o));
 }
 

@@ -12,6 +12,7 @@
 
 #include "../../recon/src/projectors.h"
 #include "aquatof/core/rng.h"
+#include "common/housing_util.h"
 
 namespace aquatof {
 namespace {
@@ -43,10 +44,7 @@ TEST(ProjectorKernels, EveryInstructionSetGivesTheSameBitsAsSse2) {
       std::cout << fusion_detail::IsaName(isa) << " is not supported here: not compared\n";
   }
   EXPECT_TRUE(fusion_detail::IsaSupported(fusion_detail::BestIsa()));
-  FlatPort::Options o;
-  o.tilt_rad = Eigen::Vector2d(0.04, -0.03);
-  o.port.n_phase = 1.4831;
-  o.outside.n_phase = 1.3274;
+  Housing o = testing::WaterHousing(0.002, 0.003, Eigen::Vector2d(0.04, -0.03));
   o.window_width_m = 0.0062;
   o.window_height_m = 0.0062;
   o.air_gap_m = 0.006;

@@ -14,6 +14,7 @@
 #include "aquatof/recon/icp.h"
 #include "aquatof/recon/refractive_model.h"
 #include "aquatof/recon/tsdf.h"
+#include "common/housing_util.h"
 
 namespace aquatof {
 namespace {
@@ -35,13 +36,7 @@ class Forwarding final : public ProjectiveModel {
 };
 
 RefractiveCamera UnderWater(const Eigen::Vector2d& tilt, double gap_m, double window_m) {
-  FlatPort::Options o;
-  o.air_gap_m = gap_m;
-  o.tilt_rad = tilt;
-  o.port.n_phase = 1.4831;
-  o.port.n_group = 1.4959;
-  o.outside.n_phase = 1.3274;
-  o.outside.n_group = 1.3412;
+  Housing o = testing::WaterHousing(gap_m, 0.003, tilt);
   o.window_width_m = window_m;
   o.window_height_m = window_m;
   return RefractiveCamera(Intrinsics::KinectV2(), FlatPort(o));

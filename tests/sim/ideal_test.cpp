@@ -23,7 +23,7 @@ struct ClosedForm {
 // d the unit air ray, n the port normal; the tangential direction is preserved and the sines
 // follow Snell's invariant; the water ray meets the plane {x : m.x = c}.
 ClosedForm Predict(const Eigen::Vector3d& d, const Eigen::Vector3d& n, double gap, double thick,
-                   const ResolvedOptics& o, const Eigen::Vector3d& m, double c) {
+                   const Housing& o, const Eigen::Vector3d& m, double c) {
   ClosedForm out;
   const double cos_a = n.dot(d);
   const double sin_a = std::sqrt(std::max(0.0, 1 - cos_a * cos_a));
@@ -75,7 +75,7 @@ void CheckIdeal(const std::vector<std::string>& overrides, const Eigen::Vector3d
     const int u = static_cast<int>(px[i].x), v = static_cast<int>(px[i].y);
     const Eigen::Vector3d d = Eigen::Vector3d(und[i].x, und[i].y, 1.0).normalized();
     const ClosedForm p = Predict(d, port_normal, scene.housing.air_gap_m, scene.housing.thickness_m,
-                                 r.optics(), m, c);
+                                 scene.housing, m, c);
     const std::size_t idx = f.index(u, v);
     ASSERT_TRUE(p.ok);
     // true_x/y/z: the hit of the pixel-centre ray, whatever the device reports.

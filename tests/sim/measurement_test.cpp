@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "aquatof/core/media.h"
 #include "sim_test_util.h"
 
 namespace aquatof {
@@ -62,13 +63,16 @@ TEST(Measurement, UnderWaterWorkingRangeAtTheImageCentre) {
 }
 
 TEST(Measurement, UnderWaterReportedZIsAbout134TimesTheActualDistance) {
-  // Oracle: thesis Table 3.2 (actual = 0.75 x measured, i.e. x1.333) and the group index of
-  // water, 1.3412 relative to air: the housing adds 2 mm + 1.496 x 3 mm of path for 5 mm of
-  // distance. Tolerance 0.01 on the ratio (noise averages out over 5043 pixel-frames).
+  // Oracle: thesis Table 3.2 (actual = 0.75 x measured, i.e. x1.333) and the group indices of
+  // media.h relative to air (water about 1.341, PMMA 1.496, at 850 nm and 20 C): the housing adds
+  // 2 mm + n_g,PMMA x 3 mm of path for 5 mm of distance. Tolerance 0.01 on the ratio (noise
+  // averages out over 5043 pixel-frames).
+  const double n_water = WaterOpticsRelativeToAir(850e-9, 20.0, 0.0).n_group;
+  const double n_pmma = PmmaOpticsRelativeToAir(850e-9, 20.0).n_group;
   for (double d : {0.4, 0.5, 0.6}) {
     const PatchStats s = CentrePatchUnderWater(d, 0.5);
     EXPECT_NEAR(s.mean_z / s.mean_true_z, 1.34, 0.01) << d;
-    const double expected = 0.002 + 1.496 * 0.003 + 1.3412 * (d - 0.005);
+    const double expected = 0.002 + n_pmma * 0.003 + n_water * (d - 0.005);
     EXPECT_NEAR(s.mean_z, expected, 0.002) << d;  // ~0.2 % of the path: quantisation + noise
   }
 }

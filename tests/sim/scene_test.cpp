@@ -11,8 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "aquatof/core/constants.h"
 #include "aquatof/core/error.h"
 #include "aquatof/core/media.h"
+#include "aquatof/core/port.h"
 #include "common/test_util.h"
 
 namespace aquatof {
@@ -135,7 +137,7 @@ TEST(Scene, DesignExampleParses) {
   EXPECT_DOUBLE_EQ(s.housing.air_gap_m, 0.002);
   EXPECT_EQ(s.housing.port_material, "pmma");
   EXPECT_DOUBLE_EQ(s.housing.thickness_m, 0.003);
-  EXPECT_FALSE(s.housing.port_n_phase.has_value());
+  EXPECT_FALSE(s.port_indices.n_phase.has_value());
   EXPECT_TRUE(s.housing.tilt_rad.isZero(0));
   EXPECT_EQ(s.medium.kind, "water");
   EXPECT_FALSE(s.medium.absorption_per_m.has_value());
@@ -405,64 +407,105 @@ TEST(SceneOverrides, MalformedOverride) {
   EXPECT_EQ(ParseError(kMinimal, {"=3"}), "--set =3: expected key.path=value");
 }
 
-// --- ResolveOptics -----------------------------------------------------------------------------
+// --- The resolved housing and ResolveOptics ----------------------------------------------------
 
 TEST(SceneOptics, WaterAt850nmAnd20C) {
   // Oracle: physics.md section 7 check values, relative to vacuum: n = 1.32777, n_g = 1.3416;
   // air 1.00027 (phase) and 1.00028 (group); the model uses ratios relative to air.
-  const ResolvedOptics o = ResolveOptics(Parse(kMinimal));
-  EXPECT_NEAR(o.outside.n_phase, 1.32777 / 1.00027, 3e-5);
-  EXPECT_NEAR(o.outside.n_group, 1.3416 / 1.00028, 2e-4);
+  const Scene scene = Parse(kMinimal);
+  const ResolvedOptics o = ResolveOptics(scene);
+  const Housing& h = scene.housing;
+  EXPECT_NEAR(h.outside.n_phase, 1.32777 / 1.00027, 3e-5);
+  EXPECT_NEAR(h.outside.n_group, 1.3416 / 1.00028, 2e-4);
   EXPECT_NEAR(o.outside_n_phase_vacuum, 1.32777, 2e-5);
   EXPECT_NEAR(o.air_n_phase_vacuum, 1.00027, 1e-5);
-  EXPECT_NEAR(o.outside.n_phase * o.air_n_phase_vacuum, o.outside_n_phase_vacuum, 1e-12);
+  EXPECT_NEAR(h.outside.n_phase * o.air_n_phase_vacuum, o.outside_n_phase_vacuum, 1e-12);
   // physics.md section 4: pure-water absorption 4.2 per metre at 850 nm (Kou, 22 C), shifted by
   // 0.015 per m per K to 20 C.
-  EXPECT_NEAR(o.outside.absorption_per_m, 4.199 - 2 * 0.015, 0.01);
-  EXPECT_DOUBLE_EQ(o.outside.scattering_per_m, 0.0);
+  EXPECT_NEAR(h.outside.absorption_per_m, 4.199 - 2 * 0.015, 0.01);
+  EXPECT_DOUBLE_EQ(h.outside.scattering_per_m, 0.0);
   // The port is PMMA at 850 nm: 1.4835 relative to vacuum.
   EXPECT_NEAR(o.port_n_phase_vacuum, 1.4835, 5e-4);
+  // The housing (a bare sensor here) records where its indices came from.
+  EXPECT_FALSE(h.present);
+  EXPECT_EQ(h.outside_medium, "water");
+  ASSERT_TRUE(h.conditions.has_value());
+  EXPECT_EQ(h.conditions->wavelength_m, scene.sensor.wavelength_m);
+  EXPECT_EQ(h.conditions->temperature_c, 20.0);
+  EXPECT_EQ(h.conditions->salinity_psu, 0.0);
 }
 
 TEST(SceneOptics, SalinityRaisesThePhaseIndex) {
   // Oracle: physics.md section 4, about +0.006 at 35 PSU.
-  const double fresh = ResolveOptics(Parse(kMinimal)).outside.n_phase;
-  const double sea = ResolveOptics(Parse(kMinimal, {"medium.salinity_psu=35"})).outside.n_phase;
+  const double fresh = Parse(kMinimal).housing.outside.n_phase;
+  const double sea = Parse(kMinimal, {"medium.salinity_psu=35"}).housing.outside.n_phase;
   EXPECT_NEAR(sea - fresh, 0.006, 0.001);
 }
 
+TEST(SceneOptics, IndicesComeFromMediaAtTheScenesConditions) {
+  // Oracle: media.h at the scene's wavelength, temperature and salinity (15 C sea water at
+  // 870 nm), bit for bit: the scene's housing is resolved by the same functions.
+  const Scene s = Parse(kMinimal, {"housing.air_gap_m=0.002", "medium.temperature_c=15",
+                                   "medium.salinity_psu=35", "sensor.wavelength_nm=870"});
+  ASSERT_TRUE(s.housing.present);
+  EXPECT_EQ(s.housing.port_material, "pmma");
+  EXPECT_EQ(s.housing.outside_medium, "water");
+  const MediumOptics water = WaterOpticsRelativeToAir(870e-9, 15.0, 35.0);
+  const MediumOptics pmma = PmmaOpticsRelativeToAir(870e-9, 15.0);
+  EXPECT_EQ(s.housing.outside.n_phase, water.n_phase);
+  EXPECT_EQ(s.housing.outside.n_group, water.n_group);
+  EXPECT_EQ(s.housing.port.n_phase, pmma.n_phase);
+  EXPECT_EQ(s.housing.port.n_group, pmma.n_group);
+  ASSERT_TRUE(s.housing.conditions.has_value());
+  EXPECT_EQ(s.housing.conditions->temperature_c, 15.0);
+  EXPECT_EQ(s.housing.conditions->salinity_psu, 35.0);
+  EXPECT_NEAR(s.housing.conditions->wavelength_m, 870e-9, 1e-20);
+}
+
+TEST(SceneOptics, TiltDegreesBecomeRadiansOnce) {
+  // Oracle: the scene's degrees times pi / 180, and the housing's normal is FlatPort's.
+  const Scene s = Parse(kMinimal, {"housing.tilt_deg=[2, -1]"});
+  EXPECT_EQ(s.housing.tilt_rad.x(), 2.0 * kDegToRad);
+  EXPECT_EQ(s.housing.tilt_rad.y(), -1.0 * kDegToRad);
+  EXPECT_EQ(PortNormal(s.housing.tilt_rad), FlatPort(s.housing).normal());
+}
+
 TEST(SceneOptics, IndexOverridesAreTakenAsGiven) {
-  const ResolvedOptics o = ResolveOptics(
-      Parse(kMinimal, {"medium.n_phase=1.33", "medium.n_group=1.35",
-                       "housing.port={material: custom, n_phase: 1.5, n_group: 1.52}"}));
-  EXPECT_DOUBLE_EQ(o.outside.n_phase, 1.33);
-  EXPECT_DOUBLE_EQ(o.outside.n_group, 1.35);
-  EXPECT_DOUBLE_EQ(o.port.n_phase, 1.5);
-  EXPECT_DOUBLE_EQ(o.port.n_group, 1.52);
+  const Scene s =
+      Parse(kMinimal, {"medium.n_phase=1.33", "medium.n_group=1.35", "housing.air_gap_m=0.002",
+                       "housing.port={material: custom, n_phase: 1.5, n_group: 1.52}"});
+  const ResolvedOptics o = ResolveOptics(s);
+  EXPECT_DOUBLE_EQ(s.housing.outside.n_phase, 1.33);
+  EXPECT_DOUBLE_EQ(s.housing.outside.n_group, 1.35);
+  EXPECT_DOUBLE_EQ(s.housing.port.n_phase, 1.5);
+  EXPECT_DOUBLE_EQ(s.housing.port.n_group, 1.52);
   EXPECT_NEAR(o.outside_n_phase_vacuum, 1.33 * o.air_n_phase_vacuum, 1e-12);
+  EXPECT_EQ(s.housing.port_material, "custom");
+  EXPECT_EQ(s.housing.outside_medium, "custom");
 }
 
 TEST(SceneOptics, AirIsTheReference) {
   // Oracle: indices are relative to air, so air outside is exactly 1, and air does not absorb.
-  const ResolvedOptics o = ResolveOptics(Parse(kMinimal, {"medium.kind=air"}));
-  EXPECT_EQ(o.outside.n_phase, 1.0);
-  EXPECT_EQ(o.outside.n_group, 1.0);
-  EXPECT_EQ(o.outside.absorption_per_m, 0.0);
-  EXPECT_EQ(o.outside.scattering_per_m, 0.0);
+  const Housing h = Parse(kMinimal, {"medium.kind=air"}).housing;
+  EXPECT_EQ(h.outside.n_phase, 1.0);
+  EXPECT_EQ(h.outside.n_group, 1.0);
+  EXPECT_EQ(h.outside.absorption_per_m, 0.0);
+  EXPECT_EQ(h.outside.scattering_per_m, 0.0);
 }
 
 TEST(SceneOptics, ScatteringReferenceWavelengthScalesAsInverseWavelength) {
   // Oracle: physics.md section 4, b scales with lambda^-1 from its reference wavelength.
-  const ResolvedOptics given = ResolveOptics(Parse(kMinimal, {"medium.scattering_per_m=0.22"}));
+  const Housing given = Parse(kMinimal, {"medium.scattering_per_m=0.22"}).housing;
   EXPECT_DOUBLE_EQ(given.outside.scattering_per_m, 0.22);
-  const ResolvedOptics scaled = ResolveOptics(
-      Parse(kMinimal, {"medium.scattering_per_m=0.22", "medium.scattering_reference_nm=530"}));
+  const Housing scaled =
+      Parse(kMinimal, {"medium.scattering_per_m=0.22", "medium.scattering_reference_nm=530"})
+          .housing;
   EXPECT_NEAR(scaled.outside.scattering_per_m, 0.22 * 530.0 / 850.0, 1e-12);
 }
 
 TEST(SceneOptics, AbsorptionOverrideIsTakenAsGiven) {
-  const ResolvedOptics o = ResolveOptics(Parse(kMinimal, {"medium.absorption_per_m=1.5"}));
-  EXPECT_DOUBLE_EQ(o.outside.absorption_per_m, 1.5);
+  const Housing h = Parse(kMinimal, {"medium.absorption_per_m=1.5"}).housing;
+  EXPECT_DOUBLE_EQ(h.outside.absorption_per_m, 1.5);
 }
 
 }  // namespace

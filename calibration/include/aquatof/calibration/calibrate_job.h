@@ -8,11 +8,14 @@
 //   --model refractive: the flat-port model in Ceres (refractive.h). In-air intrinsics from
 //   --air-intrinsics (a pinhole calib.json), else a dataset's own (the device's factory values),
 //   both kept fixed; for a folder without --air-intrinsics they start from the under-water
-//   pinhole solution and are refined. The port thickness and the indices are the dataset's
-//   nominal values (a folder: 3 mm PMMA, fresh water at 20 C, 850 nm).
+//   pinhole solution and are refined. The nominal housing (port thickness, the indices and the
+//   conditions they were computed at) is the dataset's; for a folder it is built from
+//   NominalHousingOptions with media.h's indices, and the summary says which values were
+//   defaults.
 //   --use-depth (datasets only): adds the ToF range residuals of the board plane.
 // Nothing here prints; the summary carries what the CLI reports.
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +24,23 @@
 #include "aquatof/core/calibration_file.h"
 
 namespace aquatof {
+
+// The nominal housing of a folder of images (a dataset records its own: giving any of these with
+// a dataset, or with the pinhole model, is bad input). Unset: the default in brackets.
+struct NominalHousingOptions {
+  std::optional<std::string> medium;       // --medium: water | air [water]
+  std::optional<double> temperature_c;     // --temperature-c [20]
+  std::optional<double> salinity_psu;      // --salinity-psu [0]
+  std::optional<double> wavelength_nm;     // --wavelength-nm [850, the Kinect v2's]
+  std::optional<double> port_thickness_m;  // --port-thickness-m [0.003]
+  // --port-n-phase, --port-n-group (both): a custom port with these indices relative to air
+  // [PMMA from media.h at the conditions]
+  std::optional<double> port_n_phase, port_n_group;
+  bool any() const {
+    return medium || temperature_c || salinity_psu || wavelength_nm || port_thickness_m ||
+           port_n_phase || port_n_group;
+  }
+};
 
 struct CalibrateJob {
   std::filesystem::path input;           // dataset directory or image folder
@@ -33,6 +53,7 @@ struct CalibrateJob {
   int threads = 0;                       // detection threads (0 = all); never changes the output
   int depth_stride_px = 4;               // ToF samples on every 4th pixel in u and v
   int min_boards = 3;                    // fewer detected boards is bad input
+  NominalHousingOptions nominal;
   DetectionOptions detection;
   RefractiveCalibrationOptions refractive;
 };
@@ -53,6 +74,8 @@ struct CalibrateSummary {
   bool converged = true;  // false: nothing was written (see solver_brief / solver_report)
   std::string solver_brief, solver_report;
   std::string intrinsics_source;  // "--air-intrinsics FILE", "dataset.json", "pinhole start"
+  Housing nominal;                // the refractive model's nominal housing
+  std::string nominal_source;     // where it came from: the dataset, or which values were defaults
   RefractiveCalibrationResult refractive;  // the refractive fit's details (model refractive)
   double seconds_detection = 0, seconds_solve = 0;
 };

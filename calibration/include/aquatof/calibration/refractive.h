@@ -91,13 +91,17 @@ struct RefractiveCalibrationInput {
   std::vector<BoardView> views;  // detected or synthetic corners, board frame object points
   // Optional per view (same order, empty or views.size() entries): ToF samples on the board.
   std::vector<std::vector<DepthSample>> depth;
-  Intrinsics air_intrinsics;   // the in-air calibration (or the device's factory values)
-  CalibrationHousing nominal;  // thickness, indices (n_water is the start/prior when refined)
+  Intrinsics air_intrinsics;  // the in-air calibration (or the device's factory values)
+  // The assumed housing: its thickness and indices (the outside phase index is the start and
+  // prior when refined), the conditions they came from, its window. Its air gap and tilt are not
+  // read: they start at the options' initial values.
+  Housing nominal;
 };
 
 struct RefractiveCalibrationResult {
-  Calibration calibration;  // model "refractive", housing, std, rms, images
-  Eigen::Vector2d tilt_rad = Eigen::Vector2d::Zero();
+  // Model "refractive"; the housing is the nominal one with the estimates (air gap, tilt, and
+  // thickness and outside indices when refined) and their standard deviations in its sigma.
+  Calibration calibration;
   std::vector<Rigid3> camera_from_board;  // per view
   bool converged = false;
   std::string solver_brief;    // Ceres' BriefReport of the final solve

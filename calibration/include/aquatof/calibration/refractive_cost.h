@@ -6,7 +6,7 @@
 //
 // Parameter blocks (shared by every functor, in this order where used):
 //   intrinsics[9]  fx, fy, cx, cy (px), k1, k2, p1, p2, k3: the IN-AIR camera, OpenCV's model
-//   tilt[2]        port tilt (tx, ty), rad: normal = Ry(ty) Rx(tx) z (FlatPort::Options)
+//   tilt[2]        port tilt (tx, ty), rad: normal = Ry(ty) Rx(tx) z (Housing::tilt_rad)
 //   air_gap[1]     centre of projection to the inner port face along the normal, m
 //   thickness[1]   port thickness, m
 //   n_water[1]     phase index of the outside medium, relative to air
@@ -130,9 +130,11 @@ struct RefractiveCornerCost {
 // the point where the refracted ray's group path is L). The undistortion is solved in double
 // (core's Undistort) and refined by one Newton step in T, like the air-angle sine.
 struct RefractiveInverseConstants {
-  double n_port_phase = 1.4831;
-  double n_port_group = 1.4959;
-  double water_group_per_phase = 1.3412 / 1.3274;  // n_group / n_phase of the outside medium
+  // The housing's indices the inverse holds constant, relative to air: the nominal Housing's
+  // (media.h's at the data's conditions), set by the caller.
+  double n_port_phase = 0;
+  double n_port_group = 0;
+  double water_group_per_phase = 0;  // n_group / n_phase of the outside medium
 };
 
 template <typename T>

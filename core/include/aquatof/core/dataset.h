@@ -6,13 +6,13 @@
 // A TUM-style sequence is a directory with `depth.txt` (lines "timestamp depth/NNN.png",
 // '#' comments), the 16-bit depth PNGs it lists, optionally `groundtruth.txt` (TUM poses,
 // matched to depth frames by nearest timestamp within 20 ms) and `sequence.json`:
-//   {"format": "aquatof-sequence/1", "depth_scale": 1000,
+//   {"format": "aquatof-sequence/2", "depth_scale": 1000,
 //    "intrinsics": {"fx":..,"fy":..,"cx":..,"cy":..,"k1":..,"k2":..,"p1":..,"p2":..,"k3":..},
 //    "width": 512, "height": 424,
-//    "housing": {"air_gap_m":.., "thickness_m":.., "normal_in_camera": [x,y,z],
-//                "n_phase":.., "n_group":..},          (optional: absent = bare sensor)
-//    "medium": {"n_phase":.., "n_group":..}}            (optional: absent = air)
-// Indices are relative to air, as in dataset.json.
+//    "housing": {...}}            the housing object of housing.h ({"present": false, ...}: bare)
+// aquatof-sequence/1 (still read) had "housing": {"air_gap_m", "thickness_m",
+// "normal_in_camera", "n_phase", "n_group"} (absent = bare sensor) and "medium": {"n_phase",
+// "n_group"} (absent = air). Indices are relative to air, as in dataset.json.
 #include <Eigen/Core>
 #include <filesystem>
 #include <optional>
@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "aquatof/core/camera.h"
+#include "aquatof/core/housing.h"
 #include "aquatof/core/image_io.h"
-#include "aquatof/core/port.h"
 #include "aquatof/core/rigid.h"
 
 namespace aquatof {
@@ -36,28 +36,28 @@ struct DatasetFrame {
 
 struct Dataset {
   std::filesystem::path directory;
-  std::string kind;  // "aquatof-dataset/1" or "aquatof-sequence/1"
+  std::string kind;  // its format: "aquatof-dataset/2", "aquatof-sequence/1", ...
   Intrinsics intrinsics;
-  FlatPort::Options housing;  // air gap 0 and thickness 0 with air optics when bare
-  bool has_housing = false;
+  Housing housing;  // !housing.present: a bare sensor (then only housing.outside counts)
   double depth_scale = 1000.0;                   // PNG units per metre
   double modulation_speed_of_light_m_per_s = 0;  // from dataset.json, 0 if unknown
   std::vector<DatasetFrame> frames;
   std::filesystem::path truth_ply;  // empty when absent
   bool has_ground_truth_poses() const;
-  FlatPort MakePort() const;
 };
 
+// The formats read: dataset.json aquatof-dataset/2 and /1, sequence.json aquatof-sequence/2
+// and /1.
+inline constexpr const char* kDatasetFormat = "aquatof-dataset/2";
+inline constexpr const char* kSequenceFormat = "aquatof-sequence/2";
+
 // Reads a dataset directory (dataset.json) or a TUM-style sequence (sequence.json).
-// Throws InputError naming the file (and JSON key) for anything missing or malformed, including
-// a depth image listed but absent.
+// Throws InputError naming the file and the JSON key path for anything missing, mistyped or
+// malformed, including a depth image listed but absent.
 Dataset ReadDataset(const std::filesystem::path& directory);
 
 // Reads a frame's depth PNG and checks it against the dataset (size, 16-bit). InputError names
 // the file on corruption or a wrong resolution.
 ImageU16 ReadDepthFrame(const Dataset& dataset, const DatasetFrame& frame);
-
-// The port normal -> tilt angles (about x, then y) of FlatPort::Options.
-Eigen::Vector2d TiltFromNormal(const Eigen::Vector3d& normal_in_camera);
 
 }  // namespace aquatof

@@ -63,4 +63,22 @@ struct MediumOptics {
   double attenuation_per_m() const { return absorption_per_m + scattering_per_m; }
 };
 
+// The nominal optics of the materials, RELATIVE TO AIR at the same wavelength and temperature
+// (n / n_air of the functions above, phase by phase and group by group); absorption and
+// scattering are left 0. Air relative to itself is exactly 1.
+MediumOptics WaterOpticsRelativeToAir(double wavelength_m, double temperature_c,
+                                      double salinity_psu);
+MediumOptics PmmaOpticsRelativeToAir(double wavelength_m, double temperature_c);
+
+// The indices the thesis states and its corrections use (Anwer 2017): air 1.00 and water 1.33
+// (its Fig. 3.12, phase indices), Perspex 1.49 (its section 3.2.1, a visible-light value).
+// Constants of the thesis's pipeline that we reproduce, not physics: the model's own indices are
+// the functions above.
+struct ThesisIndices {
+  double air;
+  double perspex;
+  double water;
+};
+extern const ThesisIndices kThesisIndices;
+
 }  // namespace aquatof

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "aquatof/core/housing.h"
 #include "aquatof/core/media.h"
 
 namespace aquatof {
@@ -43,25 +44,13 @@ double FresnelTransmittance(double n1, double n2, double cos_i, double cos_t);
 
 class FlatPort {
  public:
-  struct Options {
-    double air_gap_m = 0.002;    // centre of projection to the inner face, along the normal
-    double thickness_m = 0.003;  // port thickness
-    Eigen::Vector2d tilt_rad = Eigen::Vector2d::Zero();  // normal = Ry(ty) Rx(tx) * z
-    MediumOptics port;     // PMMA by default (set by the caller from media.h)
-    MediumOptics outside;  // water or air
-    // The window in the housing frame: a rectangle in the inner-face plane, centred on the port
-    // axis, edges along the tilted camera x and y axes. <= 0 means unlimited.
-    double window_width_m = 0.0;
-    double window_height_m = 0.0;
-    // Throws InputError naming the field if a value is out of range.
-    void Check() const;
-  };
-
-  explicit FlatPort(const Options& options);
+  // The housing's layers; !housing.present is a bare sensor (the outside medium starts at the
+  // centre of projection). Throws InputError (Housing::Check) for a value out of range.
+  explicit FlatPort(const Housing& housing);
   // A bare sensor: no housing, the outside medium starts at the centre of projection.
   static FlatPort Bare(const MediumOptics& outside);
 
-  const Options& options() const { return options_; }
+  const Housing& options() const { return options_; }        // the housing it was built from
   const Eigen::Vector3d& normal() const { return normal_; }  // unit, pointing away from camera
   const MediumOptics& outside() const { return options_.outside; }
   bool bare() const { return bare_; }
@@ -132,7 +121,7 @@ class FlatPort {
  private:
   bool InsideWindow(const Eigen::Vector3d& point_on_inner_face) const;
 
-  Options options_;
+  Housing options_;
   Eigen::Vector3d normal_;
   Eigen::Vector3d window_x_, window_y_;
   bool bare_ = false;
@@ -147,7 +136,7 @@ class FlatPort {
 // solves run in double and are then lifted to T by one Newton step (see SolveAirSineT).
 // tests/core/port_template_test.cpp checks every function here against FlatPort.
 
-// Port normal of FlatPort::Options::tilt_rad = (tx, ty): Ry(ty) Rx(tx) z =
+// Port normal of Housing::tilt_rad = (tx, ty): Ry(ty) Rx(tx) z =
 // (sin ty cos tx, -sin tx, cos ty cos tx).
 template <typename T>
 Eigen::Matrix<T, 3, 1> PortNormalFromTilt(const T& tilt_x_rad, const T& tilt_y_rad) {

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -123,6 +124,14 @@ struct SweepReport {
 // (done/total, failures, ETA) through `progress`; then Collect().
 SweepReport RunLocalSweep(const Experiment& e, const SweepOptions& options,
                           const std::function<void(const std::string&)>& progress);
+
+inline constexpr const char* kCellFormat = "aquatof-cell/1";
+
+// A finished cell's cell.json, its every key that Collect and ReconstructionTable read checked
+// for its type (frames, and per pipeline of `e` the score, observed, aligned score, recon and
+// calibration records): InputError naming the file and the key path, so a damaged or foreign
+// cell.json is bad input, not a crash.
+nlohmann::json ReadCellRecord(const std::filesystem::path& file, const Experiment& e);
 
 // Merges every cell.json into summary.csv (deterministic: no timings, fixed column order), writes
 // README.md (the table, next to the thesis's numbers where given) and runs the plot scripts.

@@ -6,7 +6,9 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "aquatof/core/housing.h"
 #include "aquatof/core/image_io.h"
+#include "aquatof/core/media.h"
 #include "aquatof/core/refractive_camera.h"
 #include "aquatof/recon/projective_model.h"
 
@@ -25,17 +27,17 @@ DepthMap DepthFromPng(const ImageU16& png, double depth_scale);
 // and the air and Perspex distances added back:
 //   z' = (z - d_air - n_perspex d_perspex / n_air) n_air / n_water + d_air + d_perspex.
 // Applied, as the thesis did, to the depth value the device reports (Z, not range), with the
-// thesis's (phase) indices. The housing's distances default to the dataset's.
+// thesis's (phase) indices (media.h's kThesisIndices) and the housing's distances d_air (air
+// gap) and d_perspex (port thickness); a bare sensor has neither.
 struct ThesisTofOptions {
-  double n_air = 1.00;      // thesis Fig. 3.12
-  double n_perspex = 1.49;  // thesis section 3.2.1 (visible-light value)
-  double n_water = 1.33;    // thesis Fig. 3.12 (phase index)
-  double air_gap_m = 0.002;
-  double perspex_thickness_m = 0.003;
+  double n_air = kThesisIndices.air;
+  double n_perspex = kThesisIndices.perspex;
+  double n_water = kThesisIndices.water;
   void Check() const;
 };
-double ThesisTofCorrect(double z_m, const ThesisTofOptions& options);
-DepthMap ThesisTofCorrect(const DepthMap& depth, const ThesisTofOptions& options);
+double ThesisTofCorrect(double z_m, const ThesisTofOptions& options, const Housing& housing);
+DepthMap ThesisTofCorrect(const DepthMap& depth, const ThesisTofOptions& options,
+                          const Housing& housing);
 
 // Thesis Algorithm 1: per-pixel incident angles taken linearly from the field of view (+FOV/2
 // to -FOV/2 across the image, horizontally and vertically), Snell's law applied to the
@@ -48,9 +50,9 @@ DepthMap ThesisTofCorrect(const DepthMap& depth, const ThesisTofOptions& options
 struct ThesisRefractionOptions {
   double horizontal_fov_deg = 70.6;  // Kinect v2 depth camera (thesis Table 2.x)
   double vertical_fov_deg = 60.0;
-  double n_air = 1.00;
-  double n_perspex = 1.49;
-  double n_water = 1.33;
+  double n_air = kThesisIndices.air;
+  double n_perspex = kThesisIndices.perspex;
+  double n_water = kThesisIndices.water;
   void Check() const;
 };
 // The correction factor of pixel (u, v) of a width x height image (computed as the algorithm

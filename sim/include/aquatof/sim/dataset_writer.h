@@ -7,12 +7,12 @@
 #include <string>
 #include <vector>
 
+#include "aquatof/core/dataset.h"
 #include "aquatof/sim/renderer.h"
 #include "aquatof/sim/scene.h"
 
 namespace aquatof {
 
-inline constexpr const char* kDatasetFormat = "aquatof-dataset/1";
 inline constexpr double kDepthScale = 1000.0;  // PNG depth units per metre
 
 struct RenderJob {

@@ -10,7 +10,7 @@
 
 #include "aquatof/core/camera.h"
 #include "aquatof/core/constants.h"
-#include "aquatof/core/port.h"
+#include "aquatof/core/housing.h"
 #include "aquatof/core/radiometry.h"
 #include "aquatof/core/rigid.h"
 #include "aquatof/core/tof.h"
@@ -29,18 +29,16 @@ struct SensorDescription {
   DecoderOptions decoder;
 };
 
-struct HousingDescription {
-  bool present = true;
-  double air_gap_m = 0.002;
-  std::string port_material = "pmma";  // pmma | custom
-  double thickness_m = 0.003;
-  std::optional<double> port_n_phase;  // overrides (relative to air); required for custom
-  std::optional<double> port_n_group;
-  Eigen::Vector2d tilt_rad = Eigen::Vector2d::Zero();
-  // The window in the housing frame (see port.h). The default is sized so that with the
-  // default intrinsics the image edges start to be lost at an air gap of about 4.5 mm, as the
-  // thesis observed (its section 3.2.1).
-  Eigen::Vector2d window_m = Eigen::Vector2d(0.0065, 0.0055);
+// A housing of the scene file has, unless given, a window sized so that with the default
+// intrinsics the image edges start to be lost at an air gap of about 4.5 mm, as the thesis
+// observed (its section 3.2.1).
+inline constexpr double kDefaultWindowWidth_m = 0.0065;
+inline constexpr double kDefaultWindowHeight_m = 0.0055;
+
+// The port's indices where the scene file gives them (relative to air; required for a custom
+// port), which the housing's resolved indices then are.
+struct PortIndexOverrides {
+  std::optional<double> n_phase, n_group;
 };
 
 struct ParticleDescription {
@@ -60,7 +58,7 @@ struct MediumDescription {
   double scattering_per_m = 0;                   // b at the reference wavelength
   std::optional<double> scattering_reference_m;  // nullopt = b is given at the sensor wavelength
   std::optional<double> n_phase;                 // overrides, relative to air
-  std::optional<double> n_group;
+  std::optional<double> n_group;                 // (the resolved values are the housing's)
   ParticleDescription particles;
 };
 
@@ -109,7 +107,12 @@ struct Scene {
   std::filesystem::path file;       // the scene file as given
   std::filesystem::path directory;  // its directory: asset paths resolve here
   SensorDescription sensor;
-  HousingDescription housing;
+  // The housing (!present without a `housing` key: a bare sensor), resolved: the geometry of the
+  // file, the port's indices those of media.h's PMMA at the sensor's wavelength and the medium's
+  // temperature (unless given), the outside medium's those of water (at its salinity) or air,
+  // with its absorption and scattering at the sensor's wavelength.
+  Housing housing;
+  PortIndexOverrides port_indices;
   MediumDescription medium;
   std::vector<ObjectDescription> objects;
   CameraDescription camera;
@@ -124,17 +127,15 @@ Scene LoadScene(const std::filesystem::path& file, const std::vector<std::string
 Scene ParseScene(const std::string& text, const std::string& name,
                  const std::filesystem::path& directory, const std::vector<std::string>& overrides);
 
-// The optical constants a scene resolves to, recorded in dataset.json.
+// The vacuum-referenced optical constants of a scene, recorded in dataset.json beside the
+// housing (whose indices are relative to air).
 struct ResolvedOptics {
   double wavelength_m = 0;
   double air_n_phase_vacuum = 1, air_n_group_vacuum = 1;
-  MediumOptics port;  // relative to air
   double port_n_phase_vacuum = 1, port_n_group_vacuum = 1;
-  MediumOptics outside;  // relative to air
   double outside_n_phase_vacuum = 1, outside_n_group_vacuum = 1;
   double speed_of_light_air_m_per_s = 0;
 };
 ResolvedOptics ResolveOptics(const Scene& scene);
-FlatPort MakePort(const Scene& scene, const ResolvedOptics& optics);
 
 }  // namespace aquatof
