@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <string>
 
@@ -219,6 +220,17 @@ TEST(Housing, BadRecordsNameTheKeyPath) {
               h.erase("normal_in_camera");
             }),
             "d.json: housing.tilt_rad: each tilt must be below 1 rad (57 degrees)");
+}
+
+TEST(Housing, TheCalibratorsBlocksAreInAddressOrder) {
+  // Oracle: the order Ceres sorts one elimination group by (the blocks' addresses) is part of
+  // the refractive calibrator's arithmetic: tilt, air gap, thickness, outside index, as the
+  // calibrator's State had them before they became a Housing's fields.
+  const Housing h;
+  const std::less<const double*> before;
+  EXPECT_TRUE(before(h.tilt_rad.data(), &h.air_gap_m));
+  EXPECT_TRUE(before(&h.air_gap_m, &h.thickness_m));
+  EXPECT_TRUE(before(&h.thickness_m, &h.outside.n_phase));
 }
 
 }  // namespace
