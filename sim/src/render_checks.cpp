@@ -23,14 +23,14 @@ std::string ObjectName(const Scene& scene, std::size_t i) {
 }
 
 // What usually makes most pixels invalid for `reason`.
-std::string Cause(InvalidReason reason, const Scene& scene, const ResolvedOptics& optics) {
+std::string Cause(InvalidReason reason, const Scene& scene) {
   const DecoderOptions& decoder = scene.sensor.decoder;
   const bool water = scene.medium.kind == "water";
   // Reported Z is the optical path in air-relative units: under water a distance reads about
   // n_group times longer.
   const auto limit = [&](double z_m) {
     std::string text = Format("%.2f m reported Z", z_m);
-    if (water) text += Format(" (~%.3f m true distance under water)", z_m / optics.outside.n_group);
+    if (water) text += Format(" (~%.3f m true distance under water)", z_m / scene.housing.outside.n_group);
     return text;
   };
   switch (reason) {
@@ -113,8 +113,7 @@ std::vector<std::string> SceneWarnings(const Scene& scene,
   return warnings;
 }
 
-std::vector<std::string> ValidityWarnings(const ReasonCounts& pixels_by_reason, const Scene& scene,
-                                          const ResolvedOptics& optics) {
+std::vector<std::string> ValidityWarnings(const ReasonCounts& pixels_by_reason, const Scene& scene) {
   std::uint64_t total = 0;
   for (const std::uint64_t n : pixels_by_reason) total += n;
   if (total == 0) return {};
@@ -132,7 +131,7 @@ std::vector<std::string> ValidityWarnings(const ReasonCounts& pixels_by_reason, 
                        static_cast<double>(total);
   return {Format("only %.2f %% of the pixels are valid", 100.0 * valid) + "; most are " +
           ReasonName(reason) + Format(" (%.1f %%): ", 100.0 * share) +
-          Cause(reason, scene, optics)};
+          Cause(reason, scene)};
 }
 
 }  // namespace aquatof

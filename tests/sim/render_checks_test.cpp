@@ -138,14 +138,13 @@ ReasonCounts Counts(std::uint64_t valid, std::uint64_t too_near, std::uint64_t l
 TEST(ValidityWarnings, AlmostNothingValid) {
   const Scene water = ParseScene(
       "format: aquatof-scene/1\nobjects:\n  - asset: builtin:pool_wall\n", "s.yaml", ".", {});
-  const ResolvedOptics optics = ResolveOptics(water);
   // The limit as a true distance: 0.5 m / 1.341 = 0.373 m.
-  EXPECT_EQ(ValidityWarnings(Counts(0, 900, 100), water, optics),
+  EXPECT_EQ(ValidityWarnings(Counts(0, 900, 100), water),
             std::vector<std::string>{
                 "only 0.00 % of the pixels are valid; most are too near (90.0 %): the scene is "
                 "closer than 0.50 m reported Z (~0.373 m true distance under water); move the "
                 "objects away or the camera back"});
-  const std::vector<std::string> dark = ValidityWarnings(Counts(9, 100, 891), water, optics);
+  const std::vector<std::string> dark = ValidityWarnings(Counts(9, 100, 891), water);
   ASSERT_EQ(dark.size(), 1u);
   EXPECT_EQ(dark[0].rfind("only 0.90 % of the pixels are valid; most are low amplitude (89.1 %): "
                           "too little signal",
@@ -153,9 +152,9 @@ TEST(ValidityWarnings, AlmostNothingValid) {
             0u)
       << dark[0];
   // At the threshold (1 %) and above: no warning; nothing rendered: no warning either.
-  EXPECT_TRUE(ValidityWarnings(Counts(10, 990, 0), water, optics).empty());
-  EXPECT_TRUE(ValidityWarnings(Counts(900, 100, 0), water, optics).empty());
-  EXPECT_TRUE(ValidityWarnings(Counts(0, 0, 0), water, optics).empty());
+  EXPECT_TRUE(ValidityWarnings(Counts(10, 990, 0), water).empty());
+  EXPECT_TRUE(ValidityWarnings(Counts(900, 100, 0), water).empty());
+  EXPECT_TRUE(ValidityWarnings(Counts(0, 0, 0), water).empty());
 
   // In air the reported Z is the distance: no under-water figure.
   const Scene air = ParseScene(
@@ -163,7 +162,7 @@ TEST(ValidityWarnings, AlmostNothingValid) {
       "s.yaml", ".", {});
   ReasonCounts far{};
   far[static_cast<std::size_t>(InvalidReason::kTooFar)] = 10;
-  EXPECT_EQ(ValidityWarnings(far, air, ResolveOptics(air)),
+  EXPECT_EQ(ValidityWarnings(far, air),
             std::vector<std::string>{
                 "only 0.00 % of the pixels are valid; most are too far (100.0 %): the scene is "
                 "farther than 4.50 m reported Z; move the objects closer or the camera forward"});
