@@ -15,7 +15,7 @@
 //    and on all (2 here: the wall clock the target is about);
 //  - Raycast, Integrate: those two stages alone with the ground-truth poses, 1 and 2 threads;
 //  - VoxelKernels: integration's inner kernels (recon/src/projectors.h: the refractive
-//    projection and the voxel update of 16 voxels) on one thread, for each instruction set the
+//    projection and the voxel update of 32 voxels) on one thread, for each instruction set the
 //    CPU has, ns per voxel and the ratio to SSE2 (printed at the end): what BestIsa's choice
 //    is worth;
 //  - Open3D 0.16 (Debian's python3-open3d, bench/open3d_peer.py) on the same frames and poses:
@@ -340,13 +340,12 @@ void BM_Integrate(benchmark::State& state, Scan* scan) {
 
 // Integration's inner loop (TsdfVolume::Integrate) without the volume: points near the surface
 // the under-water scan's first frame measures (each pixel's ray, at the measured distance plus
-// an offset in [-2, 2] truncation distances; pixels without a measurement at 0.5 m), 16 voxels
+// an offset in [-2, 2] truncation distances; pixels without a measurement at 0.5 m), 32 voxels
 // at a time in image order, projected through the refractive model and updated into a scratch
 // block, single-threaded.
 void BM_VoxelKernels(benchmark::State& state, fusion_detail::Isa isa) {
   const Scan& s = *g_water;
   const auto& model = dynamic_cast<const RefractiveModel&>(*s.model);
-  const fusion_detail::RefractiveParams params(model);
   const std::vector<float>& distance = s.distance[0].distance;
   const float truncation = static_cast<float>(TsdfVolume(TsdfOptions{}).truncation_m());
   std::vector<float> px, py, pz;
@@ -375,7 +374,8 @@ void BM_VoxelKernels(benchmark::State& state, fusion_detail::Isa isa) {
       const std::size_t k = b * fusion_detail::kLanes;
       const std::size_t slot = (b * fusion_detail::kLanes) % TsdfVolume::kBlockVoxels;
       fusion_detail::Projection projection;
-      fusion_detail::ProjectRefractive(isa, params, &px[k], &py[k], &pz[k], &projection);
+      fusion_detail::ProjectRefractive(isa, model.float_optics(), model.float_table(), &px[k],
+                                       &py[k], &pz[k], &projection);
       updated += static_cast<std::uint64_t>(
           std::popcount(fusion_detail::UpdateVoxels(isa, update, projection, tsdf.data() + slot,
                                                     weight.data() + slot)

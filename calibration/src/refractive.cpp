@@ -34,24 +34,6 @@ const char* const kIntrinsicKeys[kIntrinsicsBlockSize] = {"fx", "fy", "cx", "cy"
   throw InputError("", 0, "refractive." + key, msg.str());
 }
 
-std::array<double, kIntrinsicsBlockSize> ToBlock(const Intrinsics& k) {
-  return {k.fx_px, k.fy_px, k.cx_px, k.cy_px, k.k1, k.k2, k.p1, k.p2, k.k3};
-}
-
-Intrinsics FromBlock(const double* b, const Intrinsics& like) {
-  Intrinsics k = like;
-  k.fx_px = b[0];
-  k.fy_px = b[1];
-  k.cx_px = b[2];
-  k.cy_px = b[3];
-  k.k1 = b[4];
-  k.k2 = b[5];
-  k.p1 = b[6];
-  k.p2 = b[7];
-  k.k3 = b[8];
-  return k;
-}
-
 std::array<double, kPoseBlockSize> PoseBlock(const Rigid3& p) {
   const Eigen::AngleAxisd aa(p.rotation.normalized());
   const Eigen::Vector3d r = aa.angle() * aa.axis();
@@ -279,7 +261,7 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
 
   // Start.
   State s;
-  s.intrinsics = ToBlock(input.air_intrinsics);
+  s.intrinsics = IntrinsicsBlock(input.air_intrinsics);
   s.tilt = {options.initial_tilt_rad.x(), options.initial_tilt_rad.y()};
   s.air_gap = options.initial_air_gap_m;
   s.thickness = nominal.thickness_m;
@@ -344,7 +326,8 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
       problem->SetParameterUpperBound(s.tilt.data(), i, 0.9);
     }
     if (all && options.refine_intrinsics) {
-      std::array<double, kIntrinsicsBlockSize> mean = ToBlock(input.air_intrinsics), sigma{};
+      std::array<double, kIntrinsicsBlockSize> mean = IntrinsicsBlock(input.air_intrinsics),
+                                               sigma{};
       bool any = false;
       for (int i = 0; i < kIntrinsicsBlockSize; ++i) {
         const auto it = options.intrinsics_prior_sigma.find(kIntrinsicKeys[i]);
@@ -513,7 +496,7 @@ RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput
   // Output.
   Calibration& c = result.calibration;
   c.model = "refractive";
-  c.intrinsics = FromBlock(s.intrinsics.data(), input.air_intrinsics);
+  c.intrinsics = IntrinsicsFromBlock(s.intrinsics.data(), input.air_intrinsics);
   CalibrationHousing h = nominal;
   h.air_gap_m = s.air_gap;
   h.thickness_m = s.thickness;

@@ -21,27 +21,45 @@ void Intrinsics::Check() const {
     require(std::isfinite(c), "sensor.intrinsics", "distortion coefficients must be finite");
 }
 
-UndistortResult Undistort(const Intrinsics& k, const Eigen::Vector2d& xd) {
+LensT<double> LensOf(const Intrinsics& k) {
+  return {k.fx_px, k.fy_px, k.cx_px, k.cy_px, k.k1, k.k2, k.p1, k.p2, k.k3};
+}
+
+CameraOpticsT<double> CameraOpticsOf(const Intrinsics& k) {
+  return {LensOf(k), k.width_px - 0.5, k.height_px - 0.5};
+}
+
+std::array<double, kIntrinsicsBlockSize> IntrinsicsBlock(const Intrinsics& k) {
+  return {k.fx_px, k.fy_px, k.cx_px, k.cy_px, k.k1, k.k2, k.p1, k.p2, k.k3};
+}
+
+Intrinsics IntrinsicsFromBlock(const double* b, const Intrinsics& like) {
+  Intrinsics k = like;
+  k.fx_px = b[0];
+  k.fy_px = b[1];
+  k.cx_px = b[2];
+  k.cy_px = b[3];
+  k.k1 = b[4];
+  k.k2 = b[5];
+  k.p1 = b[6];
+  k.p2 = b[7];
+  k.k3 = b[8];
+  return k;
+}
+
+UndistortResult Undistort(const LensT<double>& k, const Eigen::Vector2d& xd) {
   UndistortResult r;
   Eigen::Vector2d x = xd;  // the distorted point is a good start for moderate distortion
   for (int it = 0; it < 50; ++it) {
-    const double x0 = x.x(), y0 = x.y();
-    const double r2 = x0 * x0 + y0 * y0;
-    const double radial = 1.0 + r2 * (k.k1 + r2 * (k.k2 + r2 * k.k3));
-    const double dradial_dr2 = k.k1 + r2 * (2.0 * k.k2 + 3.0 * r2 * k.k3);
     Eigen::Vector2d f;
-    DistortNormalized(k, x0, y0, &f.x(), &f.y());
+    DistortT(k, x.x(), x.y(), &f.x(), &f.y());
     f -= xd;
-    Eigen::Matrix2d j;
-    j(0, 0) = radial + 2.0 * x0 * x0 * dradial_dr2 + 2.0 * k.p1 * y0 + 6.0 * k.p2 * x0;
-    j(0, 1) = 2.0 * x0 * y0 * dradial_dr2 + 2.0 * k.p1 * x0 + 2.0 * k.p2 * y0;
-    j(1, 0) = 2.0 * x0 * y0 * dradial_dr2 + 2.0 * k.p1 * x0 + 2.0 * k.p2 * y0;
-    j(1, 1) = radial + 2.0 * y0 * y0 * dradial_dr2 + 6.0 * k.p1 * y0 + 2.0 * k.p2 * x0;
-    const Eigen::Vector2d step = j.partialPivLu().solve(f);
+    const Eigen::Vector2d step = DistortionJacobianT(k, x.x(), x.y()).partialPivLu().solve(f);
     x -= step;
     if (step.norm() < 1e-15) break;
   }
-  Eigen::Vector2d check = Distort(k, x);
+  Eigen::Vector2d check;
+  DistortT(k, x.x(), x.y(), &check.x(), &check.y());
   r.xu = x;
   r.residual = (check - xd).norm();
   r.converged = std::isfinite(r.residual) && r.residual < 1e-12;

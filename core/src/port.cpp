@@ -67,6 +67,24 @@ FlatPort::FlatPort(const Options& options) : options_(options) {
   normal_ = r * Eigen::Vector3d::UnitZ();
   window_x_ = r * Eigen::Vector3d::UnitX();
   window_y_ = r * Eigen::Vector3d::UnitY();
+  InitOptics();
+}
+
+void FlatPort::InitOptics() {
+  frame_.tilted = !(window_x_ == Eigen::Vector3d::UnitX() &&
+                    window_y_ == Eigen::Vector3d::UnitY() && normal_ == Eigen::Vector3d::UnitZ());
+  for (int i = 0; i < 3; ++i) {
+    frame_.r[i][0] = window_x_[i];
+    frame_.r[i][1] = window_y_[i];
+    frame_.r[i][2] = normal_[i];
+  }
+  layers_ =
+      PortLayersFrom(options_.air_gap_m, options_.thickness_m, options_.port.n_phase,
+                     options_.outside.n_phase, options_.port.n_group, options_.outside.n_group);
+  window_.limited_x = options_.window_width_m > 0;
+  window_.limited_y = options_.window_height_m > 0;
+  window_.half_width_m = 0.5 * options_.window_width_m;
+  window_.half_height_m = 0.5 * options_.window_height_m;
 }
 
 FlatPort FlatPort::Bare(const MediumOptics& outside) {
@@ -80,77 +98,65 @@ FlatPort FlatPort::Bare(const MediumOptics& outside) {
   return port;
 }
 
-bool FlatPort::InsideWindow(const Eigen::Vector3d& p) const {
-  if (options_.window_width_m > 0 && std::abs(window_x_.dot(p)) > 0.5 * options_.window_width_m)
-    return false;
-  if (options_.window_height_m > 0 && std::abs(window_y_.dot(p)) > 0.5 * options_.window_height_m)
-    return false;
-  return true;
-}
-
 FlatPort::Trace FlatPort::TraceFrom(const Eigen::Vector3d& origin, const Eigen::Vector3d& d,
                                     bool apply_window, bool fresnel) const {
   Trace tr;
-  const double g = options_.air_gap_m - normal_.dot(origin);
-  tr.cos_air = normal_.dot(d);
-  if (g < 0 || tr.cos_air <= 1e-12) return tr;  // kMissesPort
-  tr.axial_air_m = g;
-  const double t1 = g / tr.cos_air;
-  const Eigen::Vector3d p_in = origin + t1 * d;
-  if (apply_window && !InsideWindow(p_in)) {
+  LayerTraceT<double> t;
+  const bool reaches = TraceToInnerFaceT(origin, d, normal_, layers_, &t);
+  tr.cos_air = t.cos_air;
+  if (!reaches) return tr;  // kMissesPort
+  tr.axial_air_m = options_.air_gap_m - normal_.dot(origin);
+  if (apply_window &&
+      !WithinWindowT(window_, window_x_.dot(t.inner_point), window_y_.dot(t.inner_point), true)) {
     tr.status = RayStatus::kBlockedByFrame;
     return tr;
   }
-  const double n_p = options_.port.n_phase;
-  const double n_w = options_.outside.n_phase;
-  Eigen::Vector3d d_port, d_out;
-  if (!Refract(d, normal_, 1.0 / n_p, &d_port, &tr.cos_port) ||
-      !Refract(d_port, normal_, n_p / n_w, &d_out, &tr.cos_out)) {
+  if (!TraceThroughPortT(d, normal_, layers_, &t)) {
     tr.status = RayStatus::kTotalInternalReflection;
     return tr;
   }
-  const double t2 = options_.thickness_m / tr.cos_port;
-  tr.exit_point = p_in + t2 * d_port;
-  tr.direction_out = d_out.normalized();
-  tr.group_path_to_exit_m = t1 + options_.port.n_group * t2;  // air's group index is 1 (relative)
+  tr.cos_port = t.cos_port;
+  tr.cos_out = t.cos_out;
+  tr.exit_point = t.exit_point;
+  tr.direction_out = t.direction_out;
+  tr.group_path_to_exit_m = t.group_path_to_exit_m;
   if (fresnel)
-    tr.transmittance = FresnelTransmittance(1.0, n_p, tr.cos_air, tr.cos_port) *
-                       FresnelTransmittance(n_p, n_w, tr.cos_port, tr.cos_out);
+    tr.transmittance = FresnelTransmittance(1.0, layers_.n_port, tr.cos_air, tr.cos_port) *
+                       FresnelTransmittance(layers_.n_port, layers_.n_out, tr.cos_port, tr.cos_out);
   tr.status = RayStatus::kOk;
   return tr;
+}
+
+Eigen::Vector3d FlatPort::PointAtPath(const Trace& trace, double path_m) const {
+  LayerTraceT<double> t;
+  t.exit_point = trace.exit_point;
+  t.direction_out = trace.direction_out;
+  t.group_path_to_exit_m = trace.group_path_to_exit_m;
+  return PointAtPathT(layers_, t, path_m);
 }
 
 FlatPort::Connection FlatPort::Connect(const Eigen::Vector3d& origin, const Eigen::Vector3d& point,
                                        bool apply_window) const {
   Connection c;
+  // The layers as the origin sees them: its own air gap.
   const double g = options_.air_gap_m - normal_.dot(origin);
-  const double t = options_.thickness_m;
+  if (g < 0) return c;  // kPointNotBeyondPort
+  const PortLayersT<double> layers =
+      PortLayersFrom(g, layers_.thickness_m, layers_.n_port, layers_.n_out, layers_.n_port_group,
+                     layers_.n_out_group);
   const Eigen::Vector3d rel = point - origin;
-  const double z = normal_.dot(rel);
-  const double w = z - g - t;
-  if (g < 0 || w <= 0) return c;  // kPointNotBeyondPort
-  const Eigen::Vector3d radial = rel - z * normal_;
-  const double rho = radial.norm();
-  double s = 0;  // sine of the air angle to the normal
-  if (rho > 0) {
-    s = SolveAirSine(g, w, rho, -1.0, 100);
-    c.dir_air = s * (radial / rho) + std::sqrt(1.0 - s * s) * normal_;
-  } else {
-    c.dir_air = normal_;
-  }
+  const AxialPointT<double> q = PortAxialPoint(frame_, layers, rel.x(), rel.y(), rel.z());
+  if (!(q.outside_m > 0)) return c;  // kPointNotBeyondPort
+  const AirRayT<double> ray =
+      AirRayToPoint(frame_, layers, q, SolveAirSine(layers, q.outside_m, q.rho_m, -1.0, 100));
+  c.dir_air = Eigen::Vector3d(ray.dx, ray.dy, ray.dz);
+  c.xu = Eigen::Vector2d(ray.xn, ray.yn);
   c.trace = TraceFrom(origin, c.dir_air, apply_window);
   c.status = c.trace.status;
   if (c.status != RayStatus::kOk) return c;
   c.outside_length_m = (point - c.trace.exit_point).norm();
   c.group_path_m = PathAtOutsideLength(c.trace, c.outside_length_m);
   return c;
-}
-
-double FlatPort::SolveAirSine(double g, double w, double rho, double initial_sine,
-                              int max_iterations) const {
-  // The one air-angle solver of core/ (port.h), with this port's thickness and indices.
-  return SolveAirSineStack(g, options_.thickness_m, w, rho, options_.port.n_phase,
-                           options_.outside.n_phase, initial_sine, max_iterations);
 }
 
 double FlatPort::Spreading(const Trace& tr, double s) const {

@@ -62,7 +62,8 @@ RefractiveCamera::RefractiveCamera(const Intrinsics& intrinsics, const FlatPort&
                 l.status == RayStatus::kOk && r.status == RayStatus::kOk &&
                 t.status == RayStatus::kOk && b.status == RayStatus::kOk;
       for (int dj = -1; dj <= 1 && ok; dj += 2)
-        for (int di = -1; di <= 1 && ok; di += 2) ok = trace_node(ci + di, cj + dj).status == RayStatus::kOk;
+        for (int di = -1; di <= 1 && ok; di += 2)
+          ok = trace_node(ci + di, cj + dj).status == RayStatus::kOk;
       PixelJacobian& jac = jacobians_[static_cast<std::size_t>(v) * w + u];
       jac.linear = ok;
       if (!ok) continue;
@@ -141,10 +142,9 @@ RefractiveCamera::Projection RefractiveCamera::Project(const Eigen::Vector3d& po
     out.status = RayStatus::kMissesPort;
     return out;
   }
-  const Eigen::Vector2d xu(c.dir_air.x() / c.dir_air.z(), c.dir_air.y() / c.dir_air.z());
-  out.pixel = PixelFromDistorted(intrinsics_, Distort(intrinsics_, xu));
+  PixelFromUndistortedT(LensOf(intrinsics_), c.xu.x(), c.xu.y(), &out.pixel.x(), &out.pixel.y());
   out.path_m = c.group_path_m;
-  out.reported_z_m = ReportedZFromPath(c.group_path_m, xu);
+  out.reported_z_m = ReportedZFromPath(c.group_path_m, c.xu);
   return out;
 }
 

@@ -244,6 +244,19 @@ bool DownsampledModel::Project(const Eigen::Vector3f& p, float* u, float* v,
   return true;
 }
 
+void DownsampledModel::ProjectBatch(const float* px, const float* py, const float* pz,
+                                    ProjectionBatch* out) const {
+  // The base model's batch, rescaled (a power of two: exact in float), within the level's image.
+  base_.ProjectBatch(px, py, pz, out);
+  const float u_end = static_cast<float>(width_) - 0.5f, v_end = static_cast<float>(height_) - 0.5f;
+  for (int k = 0; k < ProjectionBatch::kSize; ++k) {
+    const float lu = (out->u[k] + 0.5f) / scale_ - 0.5f, lv = (out->v[k] + 0.5f) / scale_ - 0.5f;
+    out->ok[k] = out->ok[k] && lu >= -0.5f && lu < u_end && lv >= -0.5f && lv < v_end;
+    out->u[k] = lu;
+    out->v[k] = lv;
+  }
+}
+
 RayDistanceImage DownsampleDistances(const RayDistanceImage& finer, const PyramidOptions& options) {
   options.Check();
   CheckImage(finer, "pyramid input");

@@ -121,12 +121,11 @@ double Dot(const double* x, const double* y, int n) {
 }
 
 // One image row. The frame vertices are moved into the model camera and projected 32 at a time
-// (projectors.h: the model's projection in float, vectorised); association is per vertex. The
-// inliers' Jacobian rows, residuals and lever arms (float, as computed) are kept as columns in
-// double and summed afterwards (Dot: exact products, double sums), which keeps the 6 x 6 system
-// out of the association loop's registers.
-template <typename Projector>
-RowSums AccumulateRow(const Association& a, const Projector& projector, int v) {
+// (the model's ProjectBatch: its projection in float, vectorised, projectors.h); association is per
+// vertex. The inliers' Jacobian rows, residuals and lever arms (float, as computed) are kept as
+// columns in double and summed afterwards (Dot: exact products, double sums), which keeps the 6 x 6
+// system out of the association loop's registers.
+RowSums AccumulateRow(const Association& a, int v) {
   using fusion_detail::kLanes;
   using fusion_detail::Lane;
   RowSums s;
@@ -155,8 +154,8 @@ RowSums AccumulateRow(const Association& a, const Projector& projector, int v) {
       const Eigen::Vector3f q = r * vertex + t;
       px[k] = q.x(), py[k] = q.y(), pz[k] = q.z();
     }
-    fusion_detail::Projection projection;
-    projector.Project(px, py, pz, &projection);
+    ProjectionBatch projection;
+    a.model->ProjectBatch(px.data(), py.data(), pz.data(), &projection);
     for (int k = 0; k < lanes; ++k) {
       if (!usable[k] || !projection.ok[k]) continue;
       const float pu = projection.u[k], pv = projection.v[k];
@@ -200,13 +199,11 @@ RowSums AccumulateRow(const Association& a, const Projector& projector, int v) {
 
 RowSums Accumulate(const Association& a) {
   std::vector<RowSums> rows(static_cast<std::size_t>(a.frame->height));
-  fusion_detail::WithProjector(*a.model, [&](const auto& projector) {
-    tbb::parallel_for(tbb::blocked_range<int>(0, a.frame->height),
-                      [&](const tbb::blocked_range<int>& range) {
-                        for (int v = range.begin(); v != range.end(); ++v)
-                          rows[static_cast<std::size_t>(v)] = AccumulateRow(a, projector, v);
-                      });
-  });
+  tbb::parallel_for(tbb::blocked_range<int>(0, a.frame->height),
+                    [&](const tbb::blocked_range<int>& range) {
+                      for (int v = range.begin(); v != range.end(); ++v)
+                        rows[static_cast<std::size_t>(v)] = AccumulateRow(a, v);
+                    });
   RowSums total;
   for (const RowSums& row : rows) total.Add(row);
   return total;

@@ -3,10 +3,21 @@
 #include <cmath>
 
 #include "aquatof/core/error.h"
+#include "projectors.h"
 
 namespace aquatof {
 
-PinholeModel::PinholeModel(const Intrinsics& intrinsics) : intrinsics_(intrinsics) {
+void ProjectiveModel::ProjectBatch(const float* px, const float* py, const float* pz,
+                                   ProjectionBatch* out) const {
+  for (int k = 0; k < ProjectionBatch::kSize; ++k)
+    out->ok[k] =
+        Project(Eigen::Vector3f(px[k], py[k], pz[k]), &out->u[k], &out->v[k], &out->distance[k]);
+}
+
+PinholeModel::PinholeModel(const Intrinsics& intrinsics)
+    : intrinsics_(intrinsics),
+      optics_(CameraOpticsOf(intrinsics)),
+      float_optics_(CameraOpticsCast<float>(optics_)) {
   intrinsics_.Check();
   rays_.resize(static_cast<std::size_t>(intrinsics_.width_px) * intrinsics_.height_px);
   for (int v = 0; v < intrinsics_.height_px; ++v)
@@ -19,20 +30,20 @@ PinholeModel::PinholeModel(const Intrinsics& intrinsics) : intrinsics_(intrinsic
 }
 
 bool PinholeModel::Project(const Eigen::Vector3f& p, float* u, float* v, float* distance) const {
-  if (!(p.z() > 1e-6f)) return false;
-  const double x = static_cast<double>(p.x()) / static_cast<double>(p.z());
-  const double y = static_cast<double>(p.y()) / static_cast<double>(p.z());
-  double xd = 0, yd = 0;
-  DistortNormalized(intrinsics_, x, y, &xd, &yd);
-  const double pu = intrinsics_.fx_px * xd + intrinsics_.cx_px;
-  const double pv = intrinsics_.fy_px * yd + intrinsics_.cy_px;
-  if (!(pu >= -0.5 && pu < intrinsics_.width_px - 0.5 && pv >= -0.5 &&
-        pv < intrinsics_.height_px - 0.5))
+  double pu = 0, pv = 0, d = 0;
+  if (!fusion_detail::ProjectPinholeT(optics_, static_cast<double>(p.x()),
+                                      static_cast<double>(p.y()), static_cast<double>(p.z()), &pu,
+                                      &pv, &d))
     return false;
   *u = static_cast<float>(pu);
   *v = static_cast<float>(pv);
-  *distance = p.norm();
+  *distance = static_cast<float>(d);
   return true;
+}
+
+void PinholeModel::ProjectBatch(const float* px, const float* py, const float* pz,
+                                ProjectionBatch* out) const {
+  fusion_detail::ProjectPinhole(float_optics_, px, py, pz, out);
 }
 
 }  // namespace aquatof

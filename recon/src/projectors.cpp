@@ -8,10 +8,14 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <type_traits>
 
 namespace aquatof {
 namespace fusion_detail {
 namespace {
+
+// The templates' constants, rounded to float by the lanes' V(c), are the kernels' float constants.
+static_assert(static_cast<float>(1e-6) == 1e-6f && static_cast<float>(1e-9) == 1e-9f);
 
 namespace sse2 {
 
@@ -292,9 +296,10 @@ namespace {
 
 // The kernels of one instruction set.
 struct Kernels {
-  void (*pinhole)(const PinholeParams&, const float*, const float*, const float*, Projection*);
-  void (*refractive)(const RefractiveParams&, const float*, const float*, const float*,
-                     Projection*);
+  void (*pinhole)(const CameraOpticsT<float>&, const float*, const float*, const float*,
+                  Projection*);
+  void (*refractive)(const RefractiveOpticsT<float>&, const AirSineTable<float>&, const float*,
+                     const float*, const float*, Projection*);
   VoxelUpdateBits (*update)(const VoxelUpdateParams&, const Projection&, float*, float*);
 };
 
@@ -311,14 +316,15 @@ const Kernels& KernelsFor(Isa isa) {
 
 }  // namespace
 
-void ProjectPinhole(Isa isa, const PinholeParams& k, const float* px, const float* py,
+void ProjectPinhole(Isa isa, const CameraOpticsT<float>& camera, const float* px, const float* py,
                     const float* pz, Projection* out) {
-  KernelsFor(isa).pinhole(k, px, py, pz, out);
+  KernelsFor(isa).pinhole(camera, px, py, pz, out);
 }
 
-void ProjectRefractive(Isa isa, const RefractiveParams& m, const float* px, const float* py,
+void ProjectRefractive(Isa isa, const RefractiveOpticsT<float>& optics,
+                       const AirSineTable<float>& table, const float* px, const float* py,
                        const float* pz, Projection* out) {
-  KernelsFor(isa).refractive(m, px, py, pz, out);
+  KernelsFor(isa).refractive(optics, table, px, py, pz, out);
 }
 
 VoxelUpdateBits UpdateVoxels(Isa isa, const VoxelUpdateParams& p, const Projection& projection,
@@ -331,28 +337,15 @@ VoxelUpdateBits UpdateVoxels(const VoxelUpdateParams& p, const Projection& proje
   return UpdateVoxels(BestIsa(), p, projection, tsdf, weight);
 }
 
-void ProjectPinhole(const PinholeParams& k, const float* px, const float* py, const float* pz,
-                    Projection* out) {
-  ProjectPinhole(BestIsa(), k, px, py, pz, out);
+void ProjectPinhole(const CameraOpticsT<float>& camera, const float* px, const float* py,
+                    const float* pz, Projection* out) {
+  ProjectPinhole(BestIsa(), camera, px, py, pz, out);
 }
 
-void ProjectRefractive(const RefractiveParams& m, const float* px, const float* py, const float* pz,
-                       Projection* out) {
-  ProjectRefractive(BestIsa(), m, px, py, pz, out);
+void ProjectRefractive(const RefractiveOpticsT<float>& optics, const AirSineTable<float>& table,
+                       const float* px, const float* py, const float* pz, Projection* out) {
+  ProjectRefractive(BestIsa(), optics, table, px, py, pz, out);
 }
-
-PinholeParams::PinholeParams(const Intrinsics& k)
-    : fx(static_cast<float>(k.fx_px)),
-      fy(static_cast<float>(k.fy_px)),
-      cx(static_cast<float>(k.cx_px)),
-      cy(static_cast<float>(k.cy_px)),
-      u_end(static_cast<float>(k.width_px) - 0.5f),
-      v_end(static_cast<float>(k.height_px) - 0.5f),
-      k1(static_cast<float>(k.k1)),
-      k2(static_cast<float>(k.k2)),
-      k3(static_cast<float>(k.k3)),
-      p1(static_cast<float>(k.p1)),
-      p2(static_cast<float>(k.p2)) {}
 
 }  // namespace fusion_detail
 }  // namespace aquatof

@@ -1,21 +1,20 @@
 #pragma once
-// Batched float projection for fusion's inner loops (TSDF integration: every voxel of the
-// touched blocks; ICP: every frame vertex at every iteration): 32 camera-frame points at a time,
-// laid out so that the arithmetic vectorises and independent registers (2 to 8 by instruction set)
-// hide each other's latency; and TSDF integration's voxel update on the same lanes. Internal to
-// recon/.
+// Fusion's projections, written once as templates on the number type (core/number.h) and
+// instantiated twice: in double for the models' Project() (RefractiveModel, PinholeModel), and in
+// float lanes for their ProjectBatch(): 32 camera-frame points at a time, laid out so that the
+// arithmetic vectorises and independent registers (2 to 8 by instruction set) hide each other's
+// latency (projector_kernels.inc, compiled for SSE2, AVX2 and AVX-512 with the same bits). Also
+// TsdfVolume::Integrate's voxel update on the same lanes. Internal to recon/.
 //
-// Each projector evaluates its model's Project() (projective_model.h) in float, with exactly
-// rounded IEEE operations (no approximate square roots), vectorised with SSE2, AVX2 or AVX-512
-// (the same bits: projector_kernels.inc):
-//  - PinholeProjector: PinholeModel::Project (DistortNormalized, the same image bounds);
-//  - RefractiveProjector: RefractiveModel::Project: the same table over the housing's axial
-//    symmetry (in float), one Newton step of the air-angle equation in float (the double path
-//    takes one in double), the same window, direction, distortion and bounds;
-//  - LevelProjector: a pyramid level (DownsampledModel::Project) over one of the above;
-//  - ModelProjector: any other model through the virtual Project(), point by point.
+// The optics are core's (core/port_optics.h, core/camera.h); what is fusion's is the table of the
+// air-angle sine over the housing's axial symmetry (RefractiveModel) that gives the Newton step
+// its start, the validity rules and the image bounds:
+//  - ProjectPinholeT: PinholeModel::Project (core's PinholePixelT, the image bounds);
+//  - ProjectRefractiveT: RefractiveModel::Project: the table's guess, one safeguarded Newton step
+//    (core's SafeguardedAirSineStep), the air ray, the lens, the window and the distance from
+//    the exit point (core's ProjectThroughPortT).
 // Float moves a projection by ~1e-4 pixels and a distance by ~1e-7 m, which changes the nearest
-// pixel only for points within that of a pixel boundary; tests compare each fast path with the
+// pixel only for points within that of a pixel boundary; tests compare each batch with the
 // model's Project(). Everything here is a pure function of its inputs: no thread dependence.
 #include <Eigen/Core>
 #include <algorithm>
@@ -25,6 +24,7 @@
 #include <vector>
 
 #include "aquatof/core/camera.h"
+#include "aquatof/core/port_optics.h"
 #include "aquatof/recon/depth_maps.h"
 #include "aquatof/recon/projective_model.h"
 #include "aquatof/recon/refractive_model.h"
@@ -32,32 +32,89 @@
 namespace aquatof {
 namespace fusion_detail {
 
-constexpr int kLanes = 32;
+constexpr int kLanes = ProjectionBatch::kSize;
 using Lane = Eigen::Array<float, kLanes, 1>;
+using Projection = ProjectionBatch;
 
-struct Projection {
-  float u[kLanes], v[kLanes], distance[kLanes];
-  bool ok[kLanes];
-};
+// The table's index arithmetic for plain numbers (the lanes have their own, found by
+// argument-dependent lookup): truncation toward zero to an index (T(index) converts it back) and
+// a table read.
+template <typename T>
+requires std::is_floating_point_v<T>
+int Truncate(T x) {
+  return static_cast<int>(x);
+}
+template <typename Scalar>
+Scalar Gather(const Scalar* table, int i) {
+  return table[i];
+}
 
-// The pinhole's constants in float (Intrinsics, DistortNormalized's coefficients).
-struct PinholeParams {
-  float fx, fy, cx, cy, u_end, v_end, k1, k2, k3, p1, p2;  // u_end = width - 0.5, ...
-  explicit PinholeParams(const Intrinsics& k);
-};
+// PinholeModel::Project in number type T: the pixel of (x, y, z), its range, and (the mask) z >
+// 1 um and the pixel in the image.
+template <typename T>
+auto ProjectPinholeT(const CameraOpticsT<T>& c, const T& x, const T& y, const T& z, T* u, T* v,
+                     T* distance) {
+  PinholePixelT(c.lens, x, y, z, u, v);
+  *distance = Sqrt(x * x + y * y + z * z);
+  return And(Gt(z, T(1e-6)), InImageT(*u, *v, c.u_end, c.v_end));
+}
 
-// The refractive model's constants and table in float (RefractiveModel::Project).
-struct RefractiveParams {
-  explicit RefractiveParams(const RefractiveModel& model);
-  PinholeParams camera;
-  bool tilted = false;
-  float r[3][3] = {};  // camera_from_port
-  float gap = 0, thickness = 0, gt = 0, n_port2 = 1, n_out2 = 1, s_max = 1;
-  float half_window_w = 0, half_window_h = 0;  // 0 = unlimited
-  int nx = 0, nq = 0;
-  const float* q_max = nullptr;  // the model's table, rounded to float
-  const float* sine = nullptr;
-};
+// The first guess of the air-angle sine from RefractiveModel's table, bilinear in
+// x = outer_face / (w + outer_face) in (0, 1] and q_norm = (rho / w) / q_max(x) in [0, 1], for the
+// lanes where `usable` (beyond the port and off the axis); the others read entry 0 and get 0.
+// *in_view: q_norm <= 1 (false for NaN): within the field of view the table covers.
+template <typename T, typename Scalar, typename Mask>
+T TableAirSine(const AirSineTable<Scalar>& t, const PortLayersT<T>& l, const AxialPointT<T>& q,
+               const Mask& usable, Mask* in_view) {
+  const T fx = Div(l.outer_face_m, q.outside_m + l.outer_face_m) * T(t.nx - 1);
+  const T q_per_w = Div(q.rho_m, q.outside_m);
+  const T fxc = Select(usable, fx, T(0));
+  const T fi = T(Truncate(Min(fxc, T(t.nx - 2))));  // the knot below: floor
+  const T a = fxc - fi;
+  const T q_max0 = Gather(t.q_max, Truncate(fi));
+  const T q_max = q_max0 + a * (Gather(t.q_max, Truncate(fi + T(1))) - q_max0);
+  const T q_norm = Div(q_per_w, q_max);
+  *in_view = Le(q_norm, T(1));
+  const auto guess = And(usable, *in_view);
+  const T fq = Select(guess, q_norm, T(0)) * T(t.nq - 1);
+  const T fj = T(Truncate(Min(fq, T(t.nq - 2))));
+  const T b = fq - fj;
+  // Row-major index i nq + j, exact in float (< 2^24).
+  const T index = fi * T(t.nq) + fj;
+  const T r00 = Gather(t.sine, Truncate(index)), r01 = Gather(t.sine, Truncate(index + T(1)));
+  const T r10 = Gather(t.sine, Truncate(index + T(t.nq)));
+  const T r11 = Gather(t.sine, Truncate(index + T(t.nq + 1)));
+  const T interpolated =
+      (T(1) - a) * ((T(1) - b) * r00 + b * r01) + a * ((T(1) - b) * r10 + b * r11);
+  return Select(guess, interpolated, T(0));
+}
+
+// RefractiveModel::Project in number type T: the pixel of (x, y, z), its distance along the
+// outside ray from the exit point, and (the mask) the point is more than 1 um beyond the port,
+// within the table's field of view (or on the axis), its air ray points forward, its pixel is in
+// the image and its ray crosses the inner face inside the window.
+template <typename T, typename Scalar>
+auto ProjectRefractiveT(const RefractiveOpticsT<T>& o, const AirSineTable<Scalar>& table,
+                        const T& x, const T& y, const T& z, T* u, T* v, T* distance) {
+  using Mask = decltype(Gt(x, x));
+  Mask valid{};
+  const PortProjectionT<T> p = ProjectThroughPortT(o, x, y, z, [&](const AxialPointT<T>& q) {
+    const Mask beyond_port = Gt(q.outside_m, T(1e-6));  // false for NaN
+    const Mask off_axis = Gt(q.rho_m, T(0));
+    Mask in_view{};
+    const T guess = TableAirSine(table, o.layers, q, And(beyond_port, off_axis), &in_view);
+    valid = And(beyond_port, Or(in_view, Not(off_axis)));
+    return Select(off_axis, SafeguardedAirSineStep(o.layers, q.outside_m, q.rho_m, guess), T(0));
+  });
+  *u = p.u;
+  *v = p.v;
+  *distance = p.outside_length_m;
+  T lateral_x, lateral_y;
+  InnerFaceLateral(o.layers, p.point, p.ray, &lateral_x, &lateral_y);
+  return WithinWindowT(
+      o.window, lateral_x, lateral_y,
+      And(And(valid, Gt(p.ray.dz, T(1e-9))), InImageT(p.u, p.v, o.camera.u_end, o.camera.v_end)));
+}
 
 // The instruction sets the kernels are compiled for. All give the same bits.
 enum class Isa { kSse2, kAvx2, kAvx512 };
@@ -65,15 +122,18 @@ const char* IsaName(Isa isa);
 bool IsaSupported(Isa isa);  // by this CPU (and compiler)
 Isa BestIsa();               // the widest supported: what ProjectPinhole/ProjectRefractive use
 
-// The kernels (projectors.cpp), kLanes points each, with the best ISA.
-void ProjectPinhole(const PinholeParams& k, const float* px, const float* py, const float* pz,
-                    Projection* out);
-void ProjectRefractive(const RefractiveParams& m, const float* px, const float* py, const float* pz,
-                       Projection* out);
-// The same with a chosen supported ISA (for tests and benchmarks: all must give the same bits).
-void ProjectPinhole(Isa isa, const PinholeParams& k, const float* px, const float* py,
+// The kernels (projectors.cpp), kLanes points each, with the best ISA: ProjectPinholeT and
+// ProjectRefractiveT on float lanes, with the models' constants rounded to float
+// (PinholeModel::float_optics(), RefractiveModel::float_optics() and float_table()).
+void ProjectPinhole(const CameraOpticsT<float>& camera, const float* px, const float* py,
                     const float* pz, Projection* out);
-void ProjectRefractive(Isa isa, const RefractiveParams& m, const float* px, const float* py,
+void ProjectRefractive(const RefractiveOpticsT<float>& optics, const AirSineTable<float>& table,
+                       const float* px, const float* py, const float* pz, Projection* out);
+// The same with a chosen supported ISA (for tests and benchmarks: all must give the same bits).
+void ProjectPinhole(Isa isa, const CameraOpticsT<float>& camera, const float* px, const float* py,
+                    const float* pz, Projection* out);
+void ProjectRefractive(Isa isa, const RefractiveOpticsT<float>& optics,
+                       const AirSineTable<float>& table, const float* px, const float* py,
                        const float* pz, Projection* out);
 
 // TsdfVolume::Integrate's voxel update (tsdf.cpp), for kLanes consecutive voxels of a block.
@@ -105,90 +165,6 @@ VoxelUpdateBits UpdateVoxels(const VoxelUpdateParams& p, const Projection& proje
 VoxelUpdateBits UpdateVoxels(Isa isa, const VoxelUpdateParams& p, const Projection& projection,
                              float* tsdf, float* weight);
 static_assert(kLanes <= 64);
-
-class PinholeProjector {
- public:
-  explicit PinholeProjector(const Intrinsics& k) : params_(k) {}
-  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection* out) const {
-    ProjectPinhole(params_, px.data(), py.data(), pz.data(), out);
-  }
-
- private:
-  PinholeParams params_;
-};
-
-class RefractiveProjector {
- public:
-  explicit RefractiveProjector(const RefractiveModel& model) : params_(model) {}
-  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection* out) const {
-    ProjectRefractive(params_, px.data(), py.data(), pz.data(), out);
-  }
-
- private:
-  RefractiveParams params_;
-};
-
-class ModelProjector {
- public:
-  explicit ModelProjector(const ProjectiveModel& model) : model_(&model) {}
-  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection* out) const {
-    for (int k = 0; k < kLanes; ++k)
-      out->ok[k] = model_->Project(Eigen::Vector3f(px[k], py[k], pz[k]), &out->u[k], &out->v[k],
-                                   &out->distance[k]);
-  }
-
- private:
-  const ProjectiveModel* model_;
-};
-
-// A pyramid level's camera (DownsampledModel::Project): the base model's projection, rescaled
-// (a power of two: exact in float), within the level's image.
-template <typename Base>
-class LevelProjector {
- public:
-  LevelProjector(const Base& base, const DownsampledModel& level)
-      : base_(base),
-        scale_(static_cast<float>(1 << level.level())),
-        u_end_(static_cast<float>(level.width()) - 0.5f),
-        v_end_(static_cast<float>(level.height()) - 0.5f) {}
-  void Project(const Lane& px, const Lane& py, const Lane& pz, Projection* out) const {
-    base_.Project(px, py, pz, out);
-    for (int k = 0; k < kLanes; ++k) {
-      const float lu = (out->u[k] + 0.5f) / scale_ - 0.5f, lv = (out->v[k] + 0.5f) / scale_ - 0.5f;
-      out->ok[k] = out->ok[k] && lu >= -0.5f && lu < u_end_ && lv >= -0.5f && lv < v_end_;
-      out->u[k] = lu;
-      out->v[k] = lv;
-    }
-  }
-
- private:
-  Base base_;
-  float scale_, u_end_, v_end_;
-};
-
-// Calls f(projector) with the fastest projector for a model that is not a pyramid level.
-template <typename F>
-void WithBaseProjector(const ProjectiveModel& model, F&& f) {
-  if (const auto* pinhole = dynamic_cast<const PinholeModel*>(&model)) {
-    f(PinholeProjector(pinhole->intrinsics()));
-  } else if (const auto* refractive = dynamic_cast<const RefractiveModel*>(&model)) {
-    f(RefractiveProjector(*refractive));
-  } else {
-    f(ModelProjector(model));
-  }
-}
-
-// Calls f(projector) with the fastest projector for the model's dynamic type.
-template <typename F>
-void WithProjector(const ProjectiveModel& model, F&& f) {
-  if (const auto* level = dynamic_cast<const DownsampledModel*>(&model)) {
-    WithBaseProjector(level->base(), [&](const auto& base) {
-      f(LevelProjector<std::decay_t<decltype(base)>>(base, *level));
-    });
-  } else {
-    WithBaseProjector(model, f);
-  }
-}
 
 }  // namespace fusion_detail
 }  // namespace aquatof

@@ -123,9 +123,9 @@ void MarkSegmentBlocks(const Eigen::Vector3f& a, const Eigen::Vector3f& b, int n
 }
 
 // Integrate projects and updates every voxel of the touched blocks, ~10^6 per frame, four rows of
-// 8 at a time (projectors.h: the model's projection in float, vectorised for the pinhole and the
-// refractive model, and the voxel update; tsdf_test and refractive_fusion_test compare them with
-// the models' Project()).
+// 8 at a time (the model's ProjectBatch: for the pinhole and the refractive model their
+// projection in float, vectorised, projectors.h; and the voxel update; tsdf_test and
+// refractive_fusion_test compare them with the models' Project()).
 constexpr int kRowsPerBatch = fusion_detail::kLanes / TsdfVolume::kBlockSide;
 static_assert(kRowsPerBatch * TsdfVolume::kBlockSide == fusion_detail::kLanes &&
               TsdfVolume::kBlockSide % kRowsPerBatch == 0);
@@ -133,9 +133,8 @@ constexpr std::uint64_t kBatchBits = (std::uint64_t{1} << fusion_detail::kLanes)
 // Projects rows y0 .. y0 + kRowsPerBatch - 1 of slice z of a block whose first voxel centre is at
 // first; the columns of step are the steps of +1 voxel in x, y and z. Voxel (x, y, z) is at
 // (first + y step_y + z step_z) + x step_x, whatever the batching.
-template <typename Projector>
-void ProjectRows(const Projector& projector, const Eigen::Vector3f& first,
-                 const Eigen::Matrix3f& step, int y0, int z, fusion_detail::Projection* out) {
+void ProjectRows(const ProjectiveModel& model, const Eigen::Vector3f& first,
+                 const Eigen::Matrix3f& step, int y0, int z, ProjectionBatch* out) {
   using fusion_detail::kLanes;
   using fusion_detail::Lane;
   static const Lane x = [] {
@@ -152,7 +151,8 @@ void ProjectRows(const Projector& projector, const Eigen::Vector3f& first,
     oz.segment<TsdfVolume::kBlockSide>(r * TsdfVolume::kBlockSide).setConstant(row.z());
   }
   const Eigen::Vector3f dx = step.col(0);
-  projector.Project(ox + x * dx.x(), oy + x * dx.y(), oz + x * dx.z(), out);
+  const Lane px = ox + x * dx.x(), py = oy + x * dx.y(), pz = oz + x * dx.z();
+  model.ProjectBatch(px.data(), py.data(), pz.data(), out);
 }
 
 }  // namespace
@@ -409,35 +409,32 @@ void TsdfVolume::Integrate(const ProjectiveModel& model, const std::vector<float
       (camera_from_world.rotation.toRotationMatrix() * voxel_size_m_).cast<float>();
   const fusion_detail::VoxelUpdateParams voxel_update(ray_distance.data(), width, height,
                                                       truncation, options_.max_weight);
-  const auto integrate = [&](const auto& project) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, touched.size()), [&](const auto& range) {
-      for (std::size_t k = range.begin(); k < range.end(); ++k) {
-        const std::size_t index = touched[k];
-        const Eigen::Vector3d first_centre_w =
-            origin +
-            voxel_size_m_ * (kSide * Eigen::Vector3d(static_cast<double>(index % un),
-                                                     static_cast<double>(index / un % un),
-                                                     static_cast<double>(index / (un * un))) +
-                             Eigen::Vector3d::Constant(0.5));
-        const Eigen::Vector3f first_centre_c = (camera_from_world * first_centre_w).cast<float>();
-        Block& block = *blocks_[index];
-        for (int z = 0; z < kSide; ++z)
-          for (int y0 = 0; y0 < kSide; y0 += kRowsPerBatch) {
-            const int first = (z * kSide + y0) * kSide;
-            fusion_detail::Projection projection;
-            ProjectRows(project, first_centre_c, step, y0, z, &projection);
-            const fusion_detail::VoxelUpdateBits bits = fusion_detail::UpdateVoxels(
-                voxel_update, projection, block.tsdf + first, block.weight + first);
-            // The batch's rows are consecutive: bit x is voxel (x mod 8, y0 + x / 8).
-            const int shift = 8 * y0;
-            block.observed[z] |= bits.updated << shift;
-            block.negative[z] =
-                (block.negative[z] & ~(kBatchBits << shift)) | (bits.negative << shift);
-          }
-      }
-    });
-  };
-  fusion_detail::WithProjector(model, integrate);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, touched.size()), [&](const auto& range) {
+    for (std::size_t k = range.begin(); k < range.end(); ++k) {
+      const std::size_t index = touched[k];
+      const Eigen::Vector3d first_centre_w =
+          origin +
+          voxel_size_m_ * (kSide * Eigen::Vector3d(static_cast<double>(index % un),
+                                                   static_cast<double>(index / un % un),
+                                                   static_cast<double>(index / (un * un))) +
+                           Eigen::Vector3d::Constant(0.5));
+      const Eigen::Vector3f first_centre_c = (camera_from_world * first_centre_w).cast<float>();
+      Block& block = *blocks_[index];
+      for (int z = 0; z < kSide; ++z)
+        for (int y0 = 0; y0 < kSide; y0 += kRowsPerBatch) {
+          const int first = (z * kSide + y0) * kSide;
+          ProjectionBatch projection;
+          ProjectRows(model, first_centre_c, step, y0, z, &projection);
+          const fusion_detail::VoxelUpdateBits bits = fusion_detail::UpdateVoxels(
+              voxel_update, projection, block.tsdf + first, block.weight + first);
+          // The batch's rows are consecutive: bit x is voxel (x mod 8, y0 + x / 8).
+          const int shift = 8 * y0;
+          block.observed[z] |= bits.updated << shift;
+          block.negative[z] =
+              (block.negative[z] & ~(kBatchBits << shift)) | (bits.negative << shift);
+        }
+    }
+  });
 
   // 3. The cells whose voxels changed: of the touched blocks and of their -x, -y, -z neighbours.
   std::vector<std::uint8_t> affected(blocks_.size(), 0);

@@ -48,7 +48,7 @@ TEST(RefractiveCost, DistortionMatchesCore) {
     for (double y : {-0.55, 0.0, 0.1, 0.5}) {
       const Eigen::Vector2d ref = Distort(kt, Eigen::Vector2d(x, y));
       double xd = 0, yd = 0;
-      DistortT(b.data(), x, y, &xd, &yd);
+      DistortT(LensFromBlock(b.data()), x, y, &xd, &yd);
       EXPECT_NEAR(xd, ref.x(), 1e-15);
       EXPECT_NEAR(yd, ref.y(), 1e-15);
     }

@@ -1,9 +1,10 @@
-// The templated optics of port.h (what the calibration's Ceres cost functors differentiate)
-// against the reference FlatPort. Oracles: FlatPort::Connect / TraceFrom / normal() for the
-// values (same equations, so agreement to rounding, 1e-12); central finite differences of
-// FlatPort::Connect with perturbed options for the derivatives that ceres::Jet carries through
-// (fourth-order differences with h = 1e-4 of the parameter's scale: truncation O(h^4) and
-// rounding ~1e-12 / h, both far below the 1e-7 relative tolerance).
+// The templated port optics of core/port_optics.h (what the calibration's Ceres cost functors
+// differentiate and fusion's kernels evaluate in float lanes) against the reference FlatPort.
+// Oracles: FlatPort::Connect / TraceFrom / normal() for the values (same equations, so agreement to
+// rounding, 1e-12); central finite differences of FlatPort::Connect with perturbed options for the
+// derivatives that ceres::Jet carries through (fourth-order differences with h = 1e-4 of the
+// parameter's scale: truncation O(h^4) and rounding ~1e-12 / h, both far below the 1e-7 relative
+// tolerance).
 #include <gtest/gtest.h>
 
 #include <ceres/jet.h>
@@ -20,8 +21,22 @@ namespace {
 
 using Jet4 = ceres::Jet<double, 4>;  // d/d(air gap, thickness, n_water, tilt_x)
 
-constexpr auto kDoubleValue = [](double x) { return x; };
-constexpr auto kJetValue = [](const Jet4& x) { return x.a; };
+// The unit air direction from the centre of projection that reaches p (FlatPort::Connect's
+// dir_air): the axial point, the lifted air-angle sine, the air ray. False if p is not beyond the
+// outer face.
+template <typename T>
+bool ConnectFromCamera(const Eigen::Matrix<T, 3, 1>& p, const PortFrameT<T>& frame,
+                       const PortLayersT<T>& layers, Eigen::Matrix<T, 3, 1>* dir) {
+  const AxialPointT<T> q = PortAxialPoint(frame, layers, p.x(), p.y(), p.z());
+  if (!(Value(q.outside_m) > 0.0) || Value(layers.air_gap_m) < 0.0) return false;
+  const AirRayT<T> a = AirRayToPoint(frame, layers, q, SolveAirSineT(layers, q.outside_m, q.rho_m));
+  *dir = Eigen::Matrix<T, 3, 1>(a.dx, a.dy, a.dz);
+  return true;
+}
+template <typename T>
+PortLayersT<T> Layers(const T& gap, const T& thickness, const T& n_port, const T& n_water) {
+  return PortLayersFrom(gap, thickness, n_port, n_water, T(1.4959), n_water * T(1.3412 / 1.3274));
+}
 
 FlatPort::Options Port(double gap, double thickness, double n_water, double tx, double ty) {
   FlatPort::Options o;
@@ -68,9 +83,9 @@ TEST(PortTemplate, ConnectFromCameraMatchesFlatPortConnect) {
     for (const Eigen::Vector3d& p : Targets()) {
       const FlatPort::Connection ref = port.Connect(Eigen::Vector3d::Zero(), p, false);
       Eigen::Vector3d dir;
-      const bool ok =
-          ConnectFromCameraT(p, port.normal(), c.gap, c.thickness, port.options().port.n_phase,
-                             c.n_water, kDoubleValue, &dir);
+      const bool ok = ConnectFromCamera(
+          p, port.frame(), Layers(c.gap, c.thickness, port.options().port.n_phase, c.n_water),
+          &dir);
       ASSERT_EQ(ok, ref.status == RayStatus::kOk) << p.transpose();
       if (!ok) continue;
       EXPECT_LT((dir - ref.dir_air).norm(), 1e-13) << p.transpose();
@@ -84,12 +99,12 @@ TEST(PortTemplate, ConnectFromCameraMatchesFlatPortConnect) {
 
 TEST(PortTemplate, PointsInsideTheHousingAreRejected) {
   const FlatPort::Options o = Port(0.002, 0.003, 1.3274, 0.0, 0.0);
-  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  const PortFrameT<double> z = PortFrameFromTilt(0.0, 0.0);
+  const PortLayersT<double> layers =
+      Layers(o.air_gap_m, o.thickness_m, o.port.n_phase, o.outside.n_phase);
   Eigen::Vector3d dir;
-  EXPECT_FALSE(ConnectFromCameraT(Eigen::Vector3d(0.0, 0.0, 0.004), z, o.air_gap_m, o.thickness_m,
-                                  o.port.n_phase, o.outside.n_phase, kDoubleValue, &dir));
-  EXPECT_TRUE(ConnectFromCameraT(Eigen::Vector3d(0.0, 0.0, 0.0051), z, o.air_gap_m, o.thickness_m,
-                                 o.port.n_phase, o.outside.n_phase, kDoubleValue, &dir));
+  EXPECT_FALSE(ConnectFromCamera(Eigen::Vector3d(0.0, 0.0, 0.004), z, layers, &dir));
+  EXPECT_TRUE(ConnectFromCamera(Eigen::Vector3d(0.0, 0.0, 0.0051), z, layers, &dir));
   EXPECT_LT((dir - Eigen::Vector3d::UnitZ()).norm(), 1e-15);  // on the axis: along the normal
 }
 
@@ -102,10 +117,13 @@ TEST(PortTemplate, TraceFromCameraMatchesFlatPortTrace) {
         const Eigen::Vector3d d(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
                                 std::cos(theta));
         const FlatPort::Trace ref = port.TraceFromCamera(d);
+        const PortLayersT<double> layers =
+            PortLayersFrom(o.air_gap_m, o.thickness_m, o.port.n_phase, o.outside.n_phase,
+                           o.port.n_group, o.outside.n_group);
         LayerTraceT<double> tr;
         const bool ok =
-            TraceFromCameraT(d, port.normal(), o.air_gap_m, o.thickness_m, o.port.n_phase,
-                             o.port.n_group, o.outside.n_phase, kDoubleValue, &tr);
+            TraceToInnerFaceT(Eigen::Vector3d::Zero().eval(), d, port.normal(), layers, &tr) &&
+            TraceThroughPortT(d, port.normal(), layers, &tr);
         ASSERT_EQ(ok, ref.status == RayStatus::kOk);
         if (!ok) continue;
         EXPECT_LT((tr.exit_point - ref.exit_point).norm(), 1e-15);
@@ -132,8 +150,8 @@ TEST(PortTemplate, JetDerivativesMatchFiniteDifferencesOfFlatPort) {
       if (p.z() < 0.1) continue;  // keep the finite differences away from the outer face
       const Eigen::Matrix<Jet4, 3, 1> pj = p.cast<Jet4>();
       Eigen::Matrix<Jet4, 3, 1> dir;
-      ASSERT_TRUE(ConnectFromCameraT(pj, PortNormalFromTilt(tx, ty), gap, thickness, n_port,
-                                     n_water, kJetValue, &dir));
+      ASSERT_TRUE(ConnectFromCamera(pj, PortFrameFromTilt(tx, ty),
+                                    Layers(gap, thickness, n_port, n_water), &dir));
       for (int k = 0; k < 4; ++k) {
         const double h = 1e-4 * scale[k];
         auto at = [&](double offset) {

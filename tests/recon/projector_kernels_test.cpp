@@ -56,11 +56,13 @@ TEST(ProjectorKernels, EveryInstructionSetGivesTheSameBitsAsSse2) {
   o.tilt_rad.setZero();
   const RefractiveCamera straight(k, FlatPort(o));
   const RandomStream rng(42, 0x9e0, 0);
-  const fusion_detail::PinholeParams pinhole(k);
+  const PinholeModel pinhole_model(k);
+  const CameraOpticsT<float>& pinhole = pinhole_model.float_optics();
   long ok = 0, lanes = 0;
   for (const RefractiveCamera* camera : {&tilted, &straight}) {
     const RefractiveModel model(*camera);
-    const fusion_detail::RefractiveParams refractive(model);
+    const RefractiveOpticsT<float>& optics = model.float_optics();
+    const AirSineTable<float> table = model.float_table();
     for (int batch = 0; batch < 10000; ++batch) {
       float px[kLanes], py[kLanes], pz[kLanes];
       for (int i = 0; i < kLanes; ++i) {
@@ -71,17 +73,17 @@ TEST(ProjectorKernels, EveryInstructionSetGivesTheSameBitsAsSse2) {
       }
       if (batch % 100 == 0) px[0] = py[0] = 0.0f;  // on the axis
       Projection sse2_refractive, sse2_pinhole, a;
-      fusion_detail::ProjectRefractive(Isa::kSse2, refractive, px, py, pz, &sse2_refractive);
+      fusion_detail::ProjectRefractive(Isa::kSse2, optics, table, px, py, pz, &sse2_refractive);
       fusion_detail::ProjectPinhole(Isa::kSse2, pinhole, px, py, pz, &sse2_pinhole);
       for (Isa isa : isas) {
-        fusion_detail::ProjectRefractive(isa, refractive, px, py, pz, &a);
+        fusion_detail::ProjectRefractive(isa, optics, table, px, py, pz, &a);
         ASSERT_TRUE(SameBits(a, sse2_refractive))
             << fusion_detail::IsaName(isa) << " refractive, batch " << batch;
         fusion_detail::ProjectPinhole(isa, pinhole, px, py, pz, &a);
         ASSERT_TRUE(SameBits(a, sse2_pinhole))
             << fusion_detail::IsaName(isa) << " pinhole, batch " << batch;
       }
-      fusion_detail::ProjectRefractive(refractive, px, py, pz, &a);
+      fusion_detail::ProjectRefractive(optics, table, px, py, pz, &a);
       ASSERT_TRUE(SameBits(a, sse2_refractive)) << "dispatching refractive, batch " << batch;
       for (int i = 0; i < kLanes; ++i) ok += sse2_refractive.ok[i];
       lanes += kLanes;

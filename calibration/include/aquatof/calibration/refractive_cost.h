@@ -1,8 +1,11 @@
 #pragma once
-// The residual model of the refractive calibration (issue 5) as Ceres cost functors: a detected
-// board corner through the exact forward projection of core/ (port.h's ConnectFromCameraT), a
-// ToF range sample through the exact inverse (the same optics as RefractiveCamera's
-// PointFromReportedZ), and scalar priors. Public so that tests and benchmarks can evaluate them.
+// The residual model of the refractive calibration as Ceres cost functors: a detected board
+// corner through the exact forward projection of core/ (core/port_optics.h's
+// ProjectThroughPortT with the air-angle sine lifted to Jets, SolveAirSineT), a ToF range sample
+// through the exact inverse (camera.h's UndistortT and PathFromReportedZT, port_optics.h's trace
+// and PointAtPathT: RefractiveCamera::PointFromReportedZ's optics), and scalar priors. The
+// equations are core's templates, instantiated with ceres::Jet. Public so that tests and
+// benchmarks can evaluate them.
 //
 // Parameter blocks (shared by every functor, in this order where used):
 //   intrinsics[9]  fx, fy, cx, cy (px), k1, k2, p1, p2, k3: the IN-AIR camera, OpenCV's model
@@ -28,41 +31,12 @@
 #pragma GCC diagnostic pop
 
 #include "aquatof/core/camera.h"
-#include "aquatof/core/port.h"
+#include "aquatof/core/number.h"
+#include "aquatof/core/port_optics.h"
 
 namespace aquatof {
 
-inline constexpr int kIntrinsicsBlockSize = 9;
 inline constexpr int kPoseBlockSize = 6;
-
-// The double value of a scalar or a (nested) Ceres Jet: what core's templated solvers need.
-struct ScalarValue {
-  double operator()(double x) const { return x; }
-  template <typename T, int N>
-  double operator()(const ceres::Jet<T, N>& x) const {
-    return (*this)(x.a);
-  }
-};
-
-// Brown-Conrady with the coefficients as T (core's DistortNormalized, camera.h, takes them as
-// double; tests/calibration checks the two agree): undistorted normalised (x, y) -> distorted
-// normalised, with k the intrinsics block (k[4..8] = k1, k2, p1, p2, k3).
-template <typename T>
-void DistortT(const T* k, const T& x, const T& y, T* xd, T* yd) {
-  const T r2 = x * x + y * y;
-  const T radial = T(1) + r2 * (k[4] + r2 * (k[5] + r2 * k[8]));
-  *xd = x * radial + T(2) * k[6] * x * y + k[7] * (r2 + T(2) * x * x);
-  *yd = y * radial + k[6] * (r2 + T(2) * y * y) + T(2) * k[7] * x * y;
-}
-
-// Pinhole + Brown-Conrady: undistorted normalised (x, y) -> pixel (integer = pixel centre).
-template <typename T>
-void PixelFromUndistortedT(const T* k, const T& x, const T& y, T* u, T* v) {
-  T xd, yd;
-  DistortT(k, x, y, &xd, &yd);
-  *u = k[0] * xd + k[2];
-  *v = k[1] * yd + k[3];
-}
 
 // Board point -> camera frame with the pose block.
 template <typename T>
@@ -73,19 +47,36 @@ Eigen::Matrix<T, 3, 1> CameraFromBoardT(const T* pose, const Eigen::Vector3d& p_
   return {pc[0] + pose[3], pc[1] + pose[4], pc[2] + pose[5]};
 }
 
-// The exact refractive forward projection of a camera-frame point to a pixel. False if the
-// point is not beyond the port (or its air ray does not point forward).
+// The camera in its housing from the parameter blocks (n_port and the group indices are
+// constants; only the phase indices refract).
+template <typename T>
+RefractiveOpticsT<T> OpticsFromBlocks(const T* intrinsics, const T* tilt, const T& air_gap_m,
+                                      const T& thickness_m, const T& n_port, const T& n_water,
+                                      const T& n_port_group, const T& n_water_group) {
+  RefractiveOpticsT<T> o;
+  o.camera.lens = LensFromBlock(intrinsics);
+  o.frame = PortFrameFromTilt(tilt[0], tilt[1]);
+  o.layers = PortLayersFrom(air_gap_m, thickness_m, n_port, n_water, n_port_group, n_water_group);
+  return o;
+}
+
+// The exact refractive forward projection of a camera-frame point to a pixel (no window or
+// image bounds: a detected corner passed both). False if the point is not beyond the port (or
+// its air ray does not point forward).
 template <typename T>
 bool ProjectRefractiveT(const T* intrinsics, const T* tilt, const T& air_gap_m,
                         const T& thickness_m, const T& n_port, const T& n_water,
                         const Eigen::Matrix<T, 3, 1>& p_camera, T* u, T* v) {
-  const Eigen::Matrix<T, 3, 1> normal = PortNormalFromTilt(tilt[0], tilt[1]);
-  Eigen::Matrix<T, 3, 1> dir;
-  if (!ConnectFromCameraT(p_camera, normal, air_gap_m, thickness_m, n_port, n_water, ScalarValue(),
-                          &dir))
-    return false;
-  if (!(ScalarValue()(dir.z()) > 1e-9)) return false;
-  PixelFromUndistortedT(intrinsics, dir.x() / dir.z(), dir.y() / dir.z(), u, v);
+  if (!(Value(air_gap_m) >= 0.0)) return false;
+  // (The group indices do not enter a pixel.)
+  const RefractiveOpticsT<T> o =
+      OpticsFromBlocks(intrinsics, tilt, air_gap_m, thickness_m, n_port, n_water, T(1), T(1));
+  const PortProjectionT<T> p = ProjectThroughPortT(
+      o, p_camera.x(), p_camera.y(), p_camera.z(),
+      [&](const AxialPointT<T>& q) { return SolveAirSineT(o.layers, q.outside_m, q.rho_m); });
+  if (!(Value(p.point.outside_m) > 0.0) || !(Value(p.ray.dz) > 1e-9)) return false;
+  *u = p.u;
+  *v = p.v;
   return true;
 }
 
@@ -139,54 +130,20 @@ template <typename T>
 bool PointFromReportedZT(const T* k, const T* tilt, const T& air_gap_m, const T& thickness_m,
                          const T& n_water, const RefractiveInverseConstants& c, double u_px,
                          double v_px, double reported_z_m, Eigen::Matrix<T, 3, 1>* point) {
-  using std::sqrt;
-  const ScalarValue value;
-  // Distorted normalised coordinate (a function of the intrinsics) and its undistortion.
-  const T xd = (T(u_px) - k[2]) / k[0], yd = (T(v_px) - k[3]) / k[1];
-  Intrinsics kd;
-  kd.fx_px = value(k[0]);
-  kd.fy_px = value(k[1]);
-  kd.cx_px = value(k[2]);
-  kd.cy_px = value(k[3]);
-  kd.k1 = value(k[4]);
-  kd.k2 = value(k[5]);
-  kd.p1 = value(k[6]);
-  kd.p2 = value(k[7]);
-  kd.k3 = value(k[8]);
-  const UndistortResult und = Undistort(kd, Eigen::Vector2d(value(xd), value(yd)));
-  if (!und.converged) return false;
-  // One Newton step xu <- xu0 - J^-1 (D(xu0; k) - xd(k)) with the double Jacobian J of D at xu0
-  // (at the root the derivative of J^-1 multiplies a zero residual).
-  const double x0 = und.xu.x(), y0 = und.xu.y();
-  const double r2d = x0 * x0 + y0 * y0;
-  const double rad = 1.0 + r2d * (kd.k1 + r2d * (kd.k2 + r2d * kd.k3));
-  const double drad = kd.k1 + r2d * (2.0 * kd.k2 + 3.0 * r2d * kd.k3);  // d radial / d r2
-  Eigen::Matrix2d jac;
-  jac(0, 0) = rad + 2.0 * x0 * x0 * drad + 2.0 * kd.p1 * y0 + 6.0 * kd.p2 * x0;
-  jac(0, 1) = 2.0 * x0 * y0 * drad + 2.0 * kd.p1 * x0 + 2.0 * kd.p2 * y0;
-  jac(1, 0) = jac(0, 1);
-  jac(1, 1) = rad + 2.0 * y0 * y0 * drad + 6.0 * kd.p1 * y0 + 2.0 * kd.p2 * x0;
-  const Eigen::Matrix2d jinv = jac.inverse();
-  const T tx0(x0), ty0(y0);
-  T dx0, dy0;
-  DistortT(k, tx0, ty0, &dx0, &dy0);
-  const T ex = dx0 - xd, ey = dy0 - yd;
-  const T xu = tx0 - (T(jinv(0, 0)) * ex + T(jinv(0, 1)) * ey);
-  const T yu = ty0 - (T(jinv(1, 0)) * ex + T(jinv(1, 1)) * ey);
-
-  // From here on FlatPort's trace (port.h, TraceFromCameraT) and RefractiveCamera's inverse:
-  // the one-way group path L = Z sqrt(xu^2 + yu^2 + 1) (camera.h, PathFromReportedZ), the point
-  // on the outside ray where the group path is L.
-  const T path = T(reported_z_m) * sqrt(xu * xu + yu * yu + T(1));
-  Eigen::Matrix<T, 3, 1> d(xu, yu, T(1));
-  d /= d.norm();
+  const RefractiveOpticsT<T> o =
+      OpticsFromBlocks(k, tilt, air_gap_m, thickness_m, T(c.n_port_phase), n_water,
+                       T(c.n_port_group), n_water * T(c.water_group_per_phase));
+  T xd, yd, xu, yu;
+  DistortedFromPixelT(o.camera.lens, T(u_px), T(v_px), &xd, &yd);
+  if (!UndistortT(o.camera.lens, xd, yd, &xu, &yu)) return false;
+  const T path = PathFromReportedZT(T(reported_z_m), xu, yu);
+  const Eigen::Matrix<T, 3, 1> d = RayFromUndistortedT(xu, yu);
+  const Eigen::Matrix<T, 3, 1> normal(o.frame.r[0][2], o.frame.r[1][2], o.frame.r[2][2]);
   LayerTraceT<T> trace;
-  if (!TraceFromCameraT(d, PortNormalFromTilt(tilt[0], tilt[1]), air_gap_m, thickness_m,
-                        T(c.n_port_phase), T(c.n_port_group), n_water, value, &trace))
+  if (!TraceToInnerFaceT(Eigen::Matrix<T, 3, 1>::Zero().eval(), d, normal, o.layers, &trace) ||
+      !TraceThroughPortT(d, normal, o.layers, &trace))
     return false;
-  const T n_water_group = n_water * T(c.water_group_per_phase);
-  *point = trace.exit_point +
-           ((path - trace.group_path_to_exit_m) / n_water_group) * trace.direction_out;
+  *point = PointAtPathT(o.layers, trace, path);
   return true;
 }
 

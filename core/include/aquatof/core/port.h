@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "aquatof/core/media.h"
+#include "aquatof/core/port_optics.h"
 
 namespace aquatof {
 
@@ -21,22 +22,6 @@ enum class RayStatus : std::uint8_t {
   kPointNotBeyondPort = 4,       // Connect(): the target is not in the outside medium
 };
 const char* ToString(RayStatus status);
-
-// Vector Snell refraction with the PHASE index (physics.md section 2). `normal` is the interface
-// normal oriented ALONG the propagation (dot(normal, d) > 0), d a unit vector, eta = n1 / n2.
-// d_out = eta d + (cos_t - eta cos_i) normal, cos_t = sqrt(1 - eta^2 (1 - cos_i^2)).
-// Returns false on total internal reflection (the root is imaginary); *out is then untouched.
-template <typename Vec, typename T>
-bool Refract(const Vec& d, const Vec& normal, const T& eta, Vec* out, T* cos_t_out = nullptr) {
-  using std::sqrt;
-  const T cos_i = normal.dot(d);
-  const T k = T(1) - eta * eta * (T(1) - cos_i * cos_i);
-  if (k < T(0)) return false;
-  const T cos_t = sqrt(k);
-  *out = eta * d + (cos_t - eta * cos_i) * normal;
-  if (cos_t_out) *cos_t_out = cos_t;
-  return true;
-}
 
 // Unpolarised Fresnel power transmittance of a dielectric interface, 1 - (Rs + Rp) / 2.
 double FresnelTransmittance(double n1, double n2, double cos_i, double cos_t);
@@ -65,6 +50,10 @@ class FlatPort {
   const Eigen::Vector3d& normal() const { return normal_; }  // unit, pointing away from camera
   const MediumOptics& outside() const { return options_.outside; }
   bool bare() const { return bare_; }
+  // The port as port_optics.h's templates take it (from the centre of projection).
+  const PortFrameT<double>& frame() const { return frame_; }
+  const PortLayersT<double>& layers() const { return layers_; }
+  const PortWindowT<double>& window() const { return window_; }
 
   // A ray traced from a point in the air behind the port to the outer face.
   struct Trace {
@@ -87,10 +76,7 @@ class FlatPort {
                   bool apply_window, bool fresnel = true) const;
 
   // The exact inverse along a traced ray: the point whose one-way group path is path_m.
-  Eigen::Vector3d PointAtPath(const Trace& trace, double path_m) const {
-    return trace.exit_point +
-           ((path_m - trace.group_path_to_exit_m) / options_.outside.n_group) * trace.direction_out;
-  }
+  Eigen::Vector3d PointAtPath(const Trace& trace, double path_m) const;
   // One-way group path of a geometric length in the outside medium.
   double OutsidePath(double outside_length_m) const {
     return options_.outside.n_group * outside_length_m;
@@ -105,19 +91,14 @@ class FlatPort {
   struct Connection {
     RayStatus status = RayStatus::kPointNotBeyondPort;
     Eigen::Vector3d dir_air = Eigen::Vector3d::UnitZ();
+    Eigen::Vector2d xu = Eigen::Vector2d::Zero();  // dir_air's x / z and y / z (valid if z > 0)
     Trace trace;
     double outside_length_m = 0;  // geometric length from the exit point to the target
     double group_path_m = 0;      // one-way group path origin -> target
   };
+  // (port_optics.h: PortAxialPoint, SolveAirSine, AirRayToPoint, then TraceFrom.)
   Connection Connect(const Eigen::Vector3d& origin_air, const Eigen::Vector3d& point,
                      bool apply_window) const;
-  // The core of Connect: the sine of the air angle to the normal of the ray from a point at
-  // axial distance `axial_air_m` behind the inner face that reaches a point `axial_outside_m`
-  // beyond the outer face and `radial_m` off the axis through the origin. Newton on
-  // g tan(a) + t tan(p) + w tan(o) = rho, from `initial_sine` (< 0: a paraxial guess), at most
-  // `max_iterations` steps (converged to 1e-16 long before 100).
-  double SolveAirSine(double axial_air_m, double axial_outside_m, double radial_m,
-                      double initial_sine, int max_iterations) const;
 
   // Beam spreading dA_perp / dOmega_air (m^2 per steradian of air-side solid angle) at geometric
   // distance s past the exit point, for a point source at the trace's origin: the generalised
@@ -130,136 +111,15 @@ class FlatPort {
                         double* meridional_m) const;
 
  private:
-  bool InsideWindow(const Eigen::Vector3d& point_on_inner_face) const;
+  void InitOptics();
 
   Options options_;
   Eigen::Vector3d normal_;
   Eigen::Vector3d window_x_, window_y_;
   bool bare_ = false;
+  PortFrameT<double> frame_;
+  PortLayersT<double> layers_;
+  PortWindowT<double> window_;
 };
-
-// ---- Templated optics (calibration: Ceres Jets pass through) ----
-// The same optics as FlatPort::Connect and FlatPort::TraceFrom from the centre of projection,
-// with every quantity an argument of scalar type T, so that a cost functor can differentiate a
-// projected pixel or an inverse-model point with respect to the port's normal, air gap,
-// thickness and indices. No window check (a detected corner's ray passed it). `value(x)` is the
-// double value of a T (the identity for double, the scalar part of a Ceres Jet): the iterative
-// solves run in double and are then lifted to T by one Newton step (see SolveAirSineT).
-// tests/core/port_template_test.cpp checks every function here against FlatPort.
-
-// Port normal of FlatPort::Options::tilt_rad = (tx, ty): Ry(ty) Rx(tx) z =
-// (sin ty cos tx, -sin tx, cos ty cos tx).
-template <typename T>
-Eigen::Matrix<T, 3, 1> PortNormalFromTilt(const T& tilt_x_rad, const T& tilt_y_rad) {
-  using std::cos;
-  using std::sin;
-  return {sin(tilt_y_rad) * cos(tilt_x_rad), -sin(tilt_x_rad), cos(tilt_y_rad) * cos(tilt_x_rad)};
-}
-
-// One Newton update of the air-angle sine s on F(s) = g tan(a) + t tan(p) + w tan(o) - rho with
-// Snell's invariant s = sin(a) = n_port sin(p) = n_out sin(o) (tan = s / sqrt(n^2 - s^2)): the
-// equation FlatPort::SolveAirSine solves (g, t, w: axial air, port and outside lengths, m; rho:
-// the target's distance from the port axis, m; indices phase, relative to air).
-template <typename T>
-T AirSineNewtonStep(const T& g, const T& t, const T& w, const T& rho, const T& n_port,
-                    const T& n_out, const T& s) {
-  using std::sqrt;
-  const T ca = T(1) - s * s, cp = n_port * n_port - s * s, co = n_out * n_out - s * s;
-  const T sa = sqrt(ca), sp = sqrt(cp), so = sqrt(co);
-  const T df = g / (ca * sa) + t * n_port * n_port / (cp * sp) + w * n_out * n_out / (co * so);
-  const T f = g * s / sa + t * s / sp + w * s / so - rho;
-  return s - f / df;
-}
-
-// The air-angle solve with the thickness and indices as arguments (FlatPort::SolveAirSine calls
-// it with its own): a safeguarded Newton iteration (F is increasing and convex on [0, s_max), so
-// the iterates land right of the root after one step and then decrease to it), from the
-// paraxial start.
-inline double SolveAirSineStack(double g, double t, double w, double rho, double n_port,
-                                double n_out, double initial_sine, int max_iterations) {
-  if (!(rho > 0)) return 0.0;
-  const double s_max = std::min({1.0, n_port, n_out});
-  double s = initial_sine >= 0 && initial_sine < s_max
-                 ? initial_sine
-                 : std::min(rho / (g + t / n_port + w / n_out), 0.5 * s_max);
-  for (int it = 0; it < max_iterations; ++it) {
-    double next = AirSineNewtonStep(g, t, w, rho, n_port, n_out, s);
-    if (next >= s_max) next = 0.5 * (s + s_max);
-    if (next < 0) next = 0.5 * s;
-    const double step = std::abs(next - s);
-    s = next;
-    if (step < 1e-16) break;
-  }
-  return s;
-}
-
-// The templated solve. The root s0 is found in double, then refined by ONE Newton step in T:
-// its value is s0 (F(s0) = 0 to rounding) and its derivatives are those of the implicit
-// function theorem, ds/dq = -(dF/dq) / (dF/ds), exact at the root (the step's other terms carry
-// the factor F(s0) = 0).
-template <typename T, typename ValueFn>
-T SolveAirSineT(const T& g, const T& t, const T& w, const T& rho, const T& n_port, const T& n_out,
-                ValueFn value) {
-  const double s0 = SolveAirSineStack(value(g), value(t), value(w), value(rho), value(n_port),
-                                      value(n_out), -1.0, 100);
-  return AirSineNewtonStep(g, t, w, rho, n_port, n_out, T(s0));
-}
-
-// Forward projection from the centre of projection: the unit air direction that reaches
-// `point` (camera frame, m, in the outside medium) through parallel layers with unit `normal`
-// (pointing away from the camera), air gap g and port thickness t (m), phase indices relative
-// to air. Returns false if the point is not beyond the outer face. FlatPort::Connect's dir_air.
-template <typename T, typename ValueFn>
-bool ConnectFromCameraT(const Eigen::Matrix<T, 3, 1>& point, const Eigen::Matrix<T, 3, 1>& normal,
-                        const T& air_gap_m, const T& thickness_m, const T& n_port, const T& n_out,
-                        ValueFn value, Eigen::Matrix<T, 3, 1>* dir_air) {
-  using std::sqrt;
-  const T z = normal.dot(point);
-  const T w = z - air_gap_m - thickness_m;
-  if (!(value(w) > 0.0) || value(air_gap_m) < 0.0) return false;
-  const Eigen::Matrix<T, 3, 1> radial = point - z * normal;
-  const T rho2 = radial.squaredNorm();
-  if (!(value(rho2) > 1e-30)) {
-    // On the axis: the normal itself, plus the paraxial first-order term (s / rho -> 1 / (g +
-    // t / n_port + w / n_out) as rho -> 0), so that the derivatives are right there too (rho's
-    // own derivative is undefined on the axis, dir_air's is not).
-    *dir_air = normal + radial / (air_gap_m + thickness_m / n_port + w / n_out);
-    return true;
-  }
-  const T rho = sqrt(rho2);
-  const T s = SolveAirSineT(air_gap_m, thickness_m, w, rho, n_port, n_out, value);
-  *dir_air = (s / rho) * radial + sqrt(T(1) - s * s) * normal;
-  return true;
-}
-
-// A ray from the centre of projection along the unit air direction `dir_air`, traced through
-// the layers (FlatPort::TraceFrom from the origin): the exit point on the outer face, the unit
-// direction in the outside medium and the one-way group path to the exit point (air's group
-// index is 1; the port's is n_port_group). False if the ray misses the port (or, as a guard,
-// is totally internally reflected).
-template <typename T>
-struct LayerTraceT {
-  Eigen::Matrix<T, 3, 1> exit_point;
-  Eigen::Matrix<T, 3, 1> direction_out;
-  T group_path_to_exit_m;
-};
-template <typename T, typename ValueFn>
-bool TraceFromCameraT(const Eigen::Matrix<T, 3, 1>& dir_air, const Eigen::Matrix<T, 3, 1>& normal,
-                      const T& air_gap_m, const T& thickness_m, const T& n_port,
-                      const T& n_port_group, const T& n_out, ValueFn value, LayerTraceT<T>* trace) {
-  const T cos_air = normal.dot(dir_air);
-  if (!(value(cos_air) > 1e-12) || value(air_gap_m) < 0.0) return false;
-  const T t1 = air_gap_m / cos_air;
-  Eigen::Matrix<T, 3, 1> d_port, d_out;
-  T cos_port, cos_out;
-  if (!Refract(dir_air, normal, T(1) / n_port, &d_port, &cos_port) ||
-      !Refract(d_port, normal, n_port / n_out, &d_out, &cos_out))
-    return false;
-  const T t2 = thickness_m / cos_port;
-  trace->exit_point = t1 * dir_air + t2 * d_port;
-  trace->direction_out = d_out / d_out.norm();
-  trace->group_path_to_exit_m = t1 + n_port_group * t2;
-  return true;
-}
 
 }  // namespace aquatof

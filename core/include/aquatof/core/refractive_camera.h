@@ -18,6 +18,10 @@ class RefractiveCamera {
 
   const Intrinsics& intrinsics() const { return intrinsics_; }
   const FlatPort& port() const { return port_; }
+  // Lens, image and port as core/port_optics.h's templates take them.
+  RefractiveOpticsT<double> optics() const {
+    return {CameraOpticsOf(intrinsics_), port_.frame(), port_.layers(), port_.window()};
+  }
   int width() const { return intrinsics_.width_px; }
   int height() const { return intrinsics_.height_px; }
 

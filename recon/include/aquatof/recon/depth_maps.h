@@ -77,6 +77,8 @@ class DownsampledModel final : public ProjectiveModel {
     return rays_[static_cast<std::size_t>(v) * width_ + u];
   }
   bool Project(const Eigen::Vector3f& p, float* u, float* v, float* distance) const override;
+  void ProjectBatch(const float* px, const float* py, const float* pz,
+                    ProjectionBatch* out) const override;
   int level() const { return level_; }
   const ProjectiveModel& base() const { return base_; }
 

@@ -10,8 +10,17 @@
 #include <vector>
 
 #include "aquatof/core/camera.h"
+#include "aquatof/core/port_optics.h"
 
 namespace aquatof {
+
+// ProjectionBatch::kSize points projected at once (ProjectiveModel::ProjectBatch): what fusion's
+// inner loops (TSDF integration, ICP association) consume.
+struct ProjectionBatch {
+  static constexpr int kSize = 32;
+  float u[kSize], v[kSize], distance[kSize];
+  bool ok[kSize];
+};
 
 struct MeasurementRay {
   Eigen::Vector3f origin = Eigen::Vector3f::Zero();      // camera frame, metres
@@ -30,6 +39,11 @@ class ProjectiveModel {
   // through it and its distance along that ray from the ray's origin. False if the point is
   // behind the camera, inside the housing, or outside the image.
   virtual bool Project(const Eigen::Vector3f& p, float* u, float* v, float* distance) const = 0;
+  // Project() of the points (px[k], py[k], pz[k]), k < ProjectionBatch::kSize. The models here
+  // override it with their projection evaluated in float, vectorised (recon/src/projectors.h:
+  // within ~1e-4 px and ~1e-7 m of Project()); this default calls Project() point by point.
+  virtual void ProjectBatch(const float* px, const float* py, const float* pz,
+                            ProjectionBatch* out) const;
 };
 
 // Pinhole with Brown-Conrady distortion (what the thesis's pipeline and Kinect Fusion assume).
@@ -43,10 +57,18 @@ class PinholeModel final : public ProjectiveModel {
     return rays_[static_cast<std::size_t>(v) * intrinsics_.width_px + u];
   }
   bool Project(const Eigen::Vector3f& p, float* u, float* v, float* distance) const override;
+  void ProjectBatch(const float* px, const float* py, const float* pz,
+                    ProjectionBatch* out) const override;
   const Intrinsics& intrinsics() const { return intrinsics_; }
+  // The lens and image as the projection templates take them (core/port_optics.h), in double
+  // (Project) and rounded to float (ProjectBatch).
+  const CameraOpticsT<double>& optics() const { return optics_; }
+  const CameraOpticsT<float>& float_optics() const { return float_optics_; }
 
  private:
   Intrinsics intrinsics_;
+  CameraOpticsT<double> optics_;
+  CameraOpticsT<float> float_optics_;
   std::vector<MeasurementRay> rays_;
 };
 
