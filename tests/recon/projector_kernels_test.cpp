@@ -1,10 +1,15 @@
 // Fusion's projection kernels (recon/src/projectors.h, internal to recon/): every instruction set
-// this CPU supports (AVX2, AVX-512) against SSE2, bit for bit.
+// this CPU supports (AVX2, AVX-512) against SSE2, bit for bit; the lanes against the scalar float
+// instantiation of the same templates, bit for bit; and against the models' double Project()
+// within the tolerance derived for float.
 #include <gtest/gtest.h>
+
+#include <ceres/jet.h>
 
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <iostream>
 #include <limits>
@@ -29,6 +34,39 @@ bool SameBits(const Projection& a, const Projection& b) {
   return true;
 }
 
+// The housings of the kernel tests: tilted with a clipping window (6 mm gap, 6.2 mm window) and
+// straight with the same window, behind a lens with a tangential term.
+FlatPort::Options KernelTestPort(bool tilted) {
+  FlatPort::Options o;
+  if (tilted) o.tilt_rad = Eigen::Vector2d(0.04, -0.03);
+  o.port.n_phase = 1.4831;
+  o.outside.n_phase = 1.3274;
+  o.window_width_m = 0.0062;
+  o.window_height_m = 0.0062;
+  o.air_gap_m = 0.006;
+  return o;
+}
+Intrinsics KernelTestLens() {
+  Intrinsics k = Intrinsics::KinectV2();
+  k.p1 = 0.001;
+  return k;
+}
+// kLanes points of batch `batch`: in front of the camera and around it (behind, inside the
+// housing, out of view), every 100th batch with a point on the axis.
+void KernelTestPoints(const RandomStream& rng, int batch, float* px, float* py, float* pz) {
+  for (int i = 0; i < kLanes; ++i) {
+    const std::uint64_t n = static_cast<std::uint64_t>(batch) * 3 * kLanes + 3 * i;
+    px[i] = static_cast<float>(1.6 * rng.Uniform(n) - 0.8);
+    py[i] = static_cast<float>(1.4 * rng.Uniform(n + 1) - 0.7);
+    pz[i] = static_cast<float>(2.2 * rng.Uniform(n + 2) - 0.2);
+  }
+  if (batch % 100 == 0) px[0] = py[0] = 0.0f;
+}
+
+bool SameFloat(float a, float b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
 // Oracle: the kernels' construction (projector_kernels.inc): the same IEEE-754 operations in the
 // same order for all instruction sets, no contraction, so the same bits for every point: random
 // points in front of the camera and around it (behind, inside the housing, out of view, on the
@@ -43,18 +81,9 @@ TEST(ProjectorKernels, EveryInstructionSetGivesTheSameBitsAsSse2) {
       std::cout << fusion_detail::IsaName(isa) << " is not supported here: not compared\n";
   }
   EXPECT_TRUE(fusion_detail::IsaSupported(fusion_detail::BestIsa()));
-  FlatPort::Options o;
-  o.tilt_rad = Eigen::Vector2d(0.04, -0.03);
-  o.port.n_phase = 1.4831;
-  o.outside.n_phase = 1.3274;
-  o.window_width_m = 0.0062;
-  o.window_height_m = 0.0062;
-  o.air_gap_m = 0.006;
-  Intrinsics k = Intrinsics::KinectV2();
-  k.p1 = 0.001;
-  const RefractiveCamera tilted(k, FlatPort(o));
-  o.tilt_rad.setZero();
-  const RefractiveCamera straight(k, FlatPort(o));
+  const Intrinsics k = KernelTestLens();
+  const RefractiveCamera tilted(k, FlatPort(KernelTestPort(true)));
+  const RefractiveCamera straight(k, FlatPort(KernelTestPort(false)));
   const RandomStream rng(42, 0x9e0, 0);
   const PinholeModel pinhole_model(k);
   const CameraOpticsT<float>& pinhole = pinhole_model.float_optics();
@@ -65,13 +94,7 @@ TEST(ProjectorKernels, EveryInstructionSetGivesTheSameBitsAsSse2) {
     const AirSineTable<float> table = model.float_table();
     for (int batch = 0; batch < 10000; ++batch) {
       float px[kLanes], py[kLanes], pz[kLanes];
-      for (int i = 0; i < kLanes; ++i) {
-        const std::uint64_t n = static_cast<std::uint64_t>(batch) * 3 * kLanes + 3 * i;
-        px[i] = static_cast<float>(1.6 * rng.Uniform(n) - 0.8);
-        py[i] = static_cast<float>(1.4 * rng.Uniform(n + 1) - 0.7);
-        pz[i] = static_cast<float>(2.2 * rng.Uniform(n + 2) - 0.2);
-      }
-      if (batch % 100 == 0) px[0] = py[0] = 0.0f;  // on the axis
+      KernelTestPoints(rng, batch, px, py, pz);
       Projection sse2_refractive, sse2_pinhole, a;
       fusion_detail::ProjectRefractive(Isa::kSse2, optics, table, px, py, pz, &sse2_refractive);
       fusion_detail::ProjectPinhole(Isa::kSse2, pinhole, px, py, pz, &sse2_pinhole);
@@ -91,6 +114,132 @@ TEST(ProjectorKernels, EveryInstructionSetGivesTheSameBitsAsSse2) {
   }
   EXPECT_GT(ok, lanes / 10);  // a good share of the points is in view
   EXPECT_LT(ok, lanes);       // and some are not
+}
+
+// Oracle: the lanes are the scalar float instantiation of the same templates (projectors.h's
+// ProjectRefractiveT and ProjectPinholeT, on core's optics), each V operation being the IEEE-754
+// float operation the scalar code performs (Select, Min and the comparisons with the same NaN
+// rules): so every lane, valid or not, has the bits of the scalar float evaluation (which
+// tests/core/optics_typed_test.cpp holds within a derived tolerance of double).
+TEST(ProjectorKernels, LanesGiveTheBitsOfTheScalarFloatTemplates) {
+  const RandomStream rng(43, 0x9e1, 0);
+  long lanes = 0;
+  for (bool tilted : {true, false}) {
+    const RefractiveCamera camera(KernelTestLens(), FlatPort(KernelTestPort(tilted)));
+    const RefractiveModel model(camera);
+    const PinholeModel pinhole(KernelTestLens());
+    for (int batch = 0; batch < 2000; ++batch) {
+      float px[kLanes], py[kLanes], pz[kLanes];
+      KernelTestPoints(rng, batch, px, py, pz);
+      Projection refractive, straight;
+      fusion_detail::ProjectRefractive(Isa::kSse2, model.float_optics(), model.float_table(), px,
+                                       py, pz, &refractive);
+      fusion_detail::ProjectPinhole(Isa::kSse2, pinhole.float_optics(), px, py, pz, &straight);
+      for (int i = 0; i < kLanes; ++i, ++lanes) {
+        float u, v, d;
+        bool ok = fusion_detail::ProjectRefractiveT(model.float_optics(), model.float_table(),
+                                                    px[i], py[i], pz[i], &u, &v, &d);
+        ASSERT_TRUE(ok == refractive.ok[i] && SameFloat(u, refractive.u[i]) &&
+                    SameFloat(v, refractive.v[i]) && SameFloat(d, refractive.distance[i]))
+            << "refractive, batch " << batch << " lane " << i << ": " << u << " " << v << " " << d
+            << " " << ok;
+        ok =
+            fusion_detail::ProjectPinholeT(pinhole.float_optics(), px[i], py[i], pz[i], &u, &v, &d);
+        ASSERT_TRUE(ok == straight.ok[i] && SameFloat(u, straight.u[i]) &&
+                    SameFloat(v, straight.v[i]) && SameFloat(d, straight.distance[i]))
+            << "pinhole, batch " << batch << " lane " << i;
+      }
+    }
+  }
+  EXPECT_EQ(lanes, 2 * 2000 * kLanes);
+}
+
+// Oracle: the model's Project() in double, and the tolerance derived in
+// tests/core/optics_typed_test.cpp for float: 4 eps_f (S + |f|) with S = sum_i |c_i df/dc_i| over
+// the constants the kernel rounds to float (lens, port frame, layers) and the point, from core's
+// forward projection in ceres::Jet. (The kernel starts its one Newton step from the float table's
+// guess, the Jet from the double solve; the table's guess is within ~1e-5 of the root, so after
+// the step the two differ by ~1e-10 in the sine, far below float.) A lane may be valid in one and
+// not the other only where the point is within the float error of a boundary (the image edge,
+// the window, the table's field of view): at most 1 in 10^4 lanes.
+TEST(ProjectorKernels, FloatLanesAreWithinTheDerivedToleranceOfTheDoubleProjection) {
+  using Jet = ceres::Jet<double, 30>;
+  const RandomStream rng(44, 0x9e2, 0);
+  const double eps = std::numeric_limits<float>::epsilon();
+  long compared = 0, disagree = 0, lanes = 0, unconverged = 0;
+  double worst = 0;
+  for (bool tilted : {true, false}) {
+    const RefractiveCamera camera(KernelTestLens(), FlatPort(KernelTestPort(tilted)));
+    const RefractiveModel model(camera);
+    // The double constants as Jets: lens 9, frame 9, layers 5 (those the projection reads), and
+    // the point's 3 coordinates last.
+    RefractiveOpticsT<Jet> o = RefractiveOpticsCast<Jet>(model.optics());
+    Jet* seeded[] = {
+        &o.camera.lens.fx,      &o.camera.lens.fy,   &o.camera.lens.cx,   &o.camera.lens.cy,
+        &o.camera.lens.k1,      &o.camera.lens.k2,   &o.camera.lens.p1,   &o.camera.lens.p2,
+        &o.camera.lens.k3,      &o.frame.r[0][0],    &o.frame.r[0][1],    &o.frame.r[0][2],
+        &o.frame.r[1][0],       &o.frame.r[1][1],    &o.frame.r[1][2],    &o.frame.r[2][0],
+        &o.frame.r[2][1],       &o.frame.r[2][2],    &o.layers.air_gap_m, &o.layers.thickness_m,
+        &o.layers.outer_face_m, &o.layers.n_port_sq, &o.layers.n_out_sq};
+    constexpr int kConstants = 23;
+    for (int i = 0; i < kConstants; ++i) seeded[i]->v[i] = 1.0;
+    o.frame.tilted = true;  // the rotation's entries have derivatives even where it is I
+    for (int batch = 0; batch < 3000; ++batch) {
+      float px[kLanes], py[kLanes], pz[kLanes];
+      KernelTestPoints(rng, batch, px, py, pz);
+      Projection fast;
+      model.ProjectBatch(px, py, pz, &fast);
+      for (int i = 0; i < kLanes; ++i, ++lanes) {
+        float u = 0, v = 0, d = 0;
+        const bool ok = model.Project(Eigen::Vector3f(px[i], py[i], pz[i]), &u, &v, &d);
+        if (ok != fast.ok[i]) ++disagree;
+        if (!ok || !fast.ok[i]) continue;
+        const Jet x(px[i], kConstants), y(py[i], kConstants + 1), z(pz[i], kConstants + 2);
+        const PortProjectionT<Jet> p =
+            ProjectThroughPortT(o, x, y, z, [&](const AxialPointT<Jet>& q) {
+              return SolveAirSineT(o.layers, q.outside_m, q.rho_m);
+            });
+        const Jet* outputs[] = {&p.u, &p.v, &p.outside_length_m};
+        const float fast_values[] = {fast.u[i], fast.v[i], fast.distance[i]};
+        const float double_values[] = {u, v, d};
+        // Where the table's guess is too far for one step (points within ~0.1 mm of the outer
+        // face far off the axis: the table's last x knot is the face itself), both fast paths
+        // are off the root and the Jet's condition is not theirs: not compared (counted).
+        if (std::abs(static_cast<double>(u) - p.u.a) > 1e-3 ||
+            std::abs(static_cast<double>(v) - p.v.a) > 1e-3 ||
+            std::abs(static_cast<double>(d) - p.outside_length_m.a) > 1e-6) {
+          ++unconverged;
+          continue;
+        }
+        for (int j = 0; j < 3; ++j) {
+          double condition = 0;
+          for (int c = 0; c < kConstants; ++c)
+            condition += std::abs(seeded[c]->a * outputs[j]->v[c]);
+          condition += std::abs(x.a * outputs[j]->v[kConstants]) +
+                       std::abs(y.a * outputs[j]->v[kConstants + 1]) +
+                       std::abs(z.a * outputs[j]->v[kConstants + 2]);
+          // Project() rounds its double result to float: half an ulp of the value more.
+          const double tolerance =
+              4 * eps * (condition + std::abs(outputs[j]->a)) + 0.5 * eps * std::abs(outputs[j]->a);
+          const double err =
+              std::abs(static_cast<double>(fast_values[j]) - static_cast<double>(double_values[j]));
+          worst = std::max(worst, err / tolerance);
+          ASSERT_LE(err, tolerance)
+              << "output " << j << ", batch " << batch << " lane " << i << ": point " << px[i]
+              << " " << py[i] << " " << pz[i] << ", float " << fast_values[j] << ", double "
+              << double_values[j] << ", Jet " << outputs[j]->a << ", condition " << condition;
+        }
+        ++compared;
+      }
+    }
+  }
+  std::printf(
+      "float lanes vs double: %ld valid lanes compared, worst %.3g of the tolerance; %ld "
+      "of %ld lanes valid in only one; %ld not converged\n",
+      compared, worst, disagree, lanes, unconverged);
+  EXPECT_GT(compared, lanes / 10);
+  EXPECT_LE(unconverged, compared / 1000);
+  EXPECT_LE(disagree, lanes / 10000);
 }
 
 // Oracle: the update's rule (projectors.h, as TsdfVolume::Integrate applied it voxel by voxel

@@ -143,7 +143,7 @@ bool UndistortT(const LensT<T>& k, const T& xd, const T& yd, T* xu, T* yu) {
   if (!und.converged) return false;
   const double x0 = und.xu.x(), y0 = und.xu.y();
   const Eigen::Matrix2d jinv = DistortionJacobianT(kd, x0, y0).inverse();
-  const T tx0(x0), ty0(y0);
+  const T tx0 = T(x0), ty0 = T(y0);
   T dx0, dy0;
   DistortT(k, tx0, ty0, &dx0, &dy0);
   const T ex = dx0 - xd, ey = dy0 - yd;

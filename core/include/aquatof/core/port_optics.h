@@ -14,13 +14,22 @@
 
 namespace aquatof {
 
+// a . b summed left to right (as Eigen's vectorised double dot product does; its unvectorised
+// reduction, which a Jet takes, associates (a0 b0 + (a1 b1 + a2 b2))), so that every number type
+// rounds alike.
+template <typename T>
+T Dot3(const Eigen::Matrix<T, 3, 1>& a, const Eigen::Matrix<T, 3, 1>& b) {
+  return a.x() * b.x() + a.y() * b.y() + a.z() * b.z();
+}
+
 // Vector Snell refraction with the PHASE index. `normal` is the interface normal oriented ALONG
 // the propagation (dot(normal, d) > 0), d a unit vector, eta = n1 / n2.
 // d_out = eta d + (cos_t - eta cos_i) normal, cos_t = sqrt(1 - eta^2 (1 - cos_i^2)).
 // Returns false on total internal reflection (the root is imaginary); *out is then untouched.
-template <typename Vec, typename T>
-bool Refract(const Vec& d, const Vec& normal, const T& eta, Vec* out, T* cos_t_out = nullptr) {
-  const T cos_i = normal.dot(d);
+template <typename T>
+bool Refract(const Eigen::Matrix<T, 3, 1>& d, const Eigen::Matrix<T, 3, 1>& normal, const T& eta,
+             Eigen::Matrix<T, 3, 1>* out, T* cos_t_out = nullptr) {
+  const T cos_i = Dot3(normal, d);
   const T k = T(1) - eta * eta * (T(1) - cos_i * cos_i);
   if (Lt(k, T(0))) return false;
   const T cos_t = Sqrt(k);
@@ -268,7 +277,9 @@ T ExitRadiusT(const PortLayersT<T>& l, const AirRayT<T>& a) {
 // The geometric length from the exit point to the point, in the outside medium.
 template <typename T>
 T OutsideLengthT(const PortLayersT<T>& l, const AxialPointT<T>& q, const AirRayT<T>& a) {
-  const T along = q.rho_m - ExitRadiusT(l, a);
+  T along = q.rho_m - ExitRadiusT(l, a);
+  // On the axis it is 0 and enters squared: no derivative (rho's is undefined there).
+  if constexpr (DualNumber<T>) along = Select(Gt(q.rho_m, T(0)), along, T(0));
   return Sqrt(along * along + q.outside_m * q.outside_m);
 }
 // The port-frame position of the ray's inner-face crossing (for WithinWindowT).
@@ -345,8 +356,8 @@ template <typename T>
 bool TraceToInnerFaceT(const Eigen::Matrix<T, 3, 1>& origin, const Eigen::Matrix<T, 3, 1>& d,
                        const Eigen::Matrix<T, 3, 1>& normal, const PortLayersT<T>& l,
                        LayerTraceT<T>* tr) {
-  const T g = l.air_gap_m - normal.dot(origin);
-  tr->cos_air = normal.dot(d);
+  const T g = l.air_gap_m - Dot3(normal, origin);
+  tr->cos_air = Dot3(normal, d);
   if (Lt(g, T(0)) || !Gt(tr->cos_air, T(1e-12))) return false;
   tr->inner_path_m = Div(g, tr->cos_air);
   tr->inner_point = origin + tr->inner_path_m * d;
@@ -363,7 +374,7 @@ bool TraceThroughPortT(const Eigen::Matrix<T, 3, 1>& d, const Eigen::Matrix<T, 3
     return false;
   const T port_path = Div(l.thickness_m, tr->cos_port);
   tr->exit_point = tr->inner_point + port_path * d_port;
-  const T norm = Sqrt(d_out.squaredNorm());
+  const T norm = Sqrt(Dot3(d_out, d_out));
   tr->direction_out = {Div(d_out.x(), norm), Div(d_out.y(), norm), Div(d_out.z(), norm)};
   tr->group_path_to_exit_m = tr->inner_path_m + l.n_port_group * port_path;
   return true;
