@@ -563,6 +563,238 @@ bool TsdfVolume::Gradient(const Eigen::Vector3f& g, Eigen::Vector3f* gradient) c
   return true;
 }
 
+// The raycaster, step by step: a pixel's ray is clipped to the box of the blocks with a valid
+// cell (Start), marched by jumps over space where no crossing can be and samples elsewhere
+// (Step), its bracketed zero crossing refined (RefineCrossing), and the surface point, normal
+// and distance written (WriteHit). The rays of an image row march in lockstep (CastRow).
+class TsdfVolume::Raycaster {
+ public:
+  Raycaster(const TsdfVolume& volume, const Rigid3& world_from_camera, double max_distance_m)
+      : volume_(volume),
+        r_wc_(world_from_camera.rotation.toRotationMatrix().cast<float>()),
+        t_wc_(world_from_camera.translation.cast<float>()),
+        origin_(volume.options_.origin_m.cast<float>()),
+        voxel_(static_cast<float>(volume.voxel_size_m_)),
+        inv_voxel_(static_cast<float>(volume.options_.voxels_per_m)),
+        // Step in observed space: tsdf * truncation approximates the distance to the surface;
+        // 3/4 of it keeps clear of stepping over the negative band behind a surface seen at a
+        // slant.
+        step_per_tsdf_(static_cast<float>(0.75 * volume.truncation_m_)),
+        last_(static_cast<float>(volume.options_.resolution - 1)),
+        max_distance_(static_cast<float>(max_distance_m)),
+        eps_(1e-3f * voxel_),
+        // Where a sample's first voxel lies in an allocated block, within the volume (voxel-centre
+        // coordinates).
+        box_min_((kSide * volume.valid_min_).cast<float>()),
+        box_max_(
+            (kSide * (volume.valid_max_ + Eigen::Vector3i::Ones())).cast<float>().cwiseMin(last_)),
+        last_cell_(volume.options_.resolution - 2) {}
+
+  // One marching ray, in voxel-centre coordinates: g(t) = g0 + t * gd, t in metres along it.
+  struct March {
+    Eigen::Vector3f g0, gd, inv_gd;
+    float t, t_far;
+    // The last valid sample, if have_previous (f_previous NaN: not sampled, after a jump).
+    float t_previous = 0.0f, f_previous = 0.0f;
+    bool have_previous = false;
+    bool hit = false;
+    int u;
+  };
+
+  // The ray of pixel u in voxel-centre coordinates, clipped to the box and max_distance_m: false
+  // if nothing of it is left.
+  bool Start(const MeasurementRay& ray, int u, March* m) const {
+    m->g0 = (r_wc_ * ray.origin + t_wc_ - origin_) * inv_voxel_ - Eigen::Vector3f::Constant(0.5f);
+    m->gd = r_wc_ * ray.direction * inv_voxel_;
+    m->inv_gd = m->gd.cwiseInverse();  // inf for a zero component: never used
+    float t_near = 0.0f, t_far = max_distance_;
+    for (int k = 0; k < 3; ++k) {
+      if (m->gd[k] == 0.0f) {
+        if (!(m->g0[k] >= box_min_[k] && m->g0[k] <= box_max_[k])) t_near = kInf;
+        continue;
+      }
+      float t0 = (box_min_[k] - m->g0[k]) * m->inv_gd[k],
+            t1 = (box_max_[k] - m->g0[k]) * m->inv_gd[k];
+      if (t0 > t1) std::swap(t0, t1);
+      t_near = std::max(t_near, t0);
+      t_far = std::min(t_far, t1);
+    }
+    if (!(t_near <= t_far)) return false;
+    m->t = t_near;
+    m->t_far = t_far;
+    m->u = u;
+    return true;
+  }
+
+  // Advances a ray by one jump or one sample; false once it has hit (bracket in t_previous,
+  // f_previous .. t, *f_after) or left its range.
+  bool Step(March& m, float* f_after) const {
+    const Eigen::Vector3f g = m.g0 + m.t * m.gd;
+    // The sample's first voxel (g >= 0 up to rounding: clamped, then truncation is floor).
+    const int x = static_cast<int>(std::clamp(g.x(), 0.0f, last_));
+    const int y = static_cast<int>(std::clamp(g.y(), 0.0f, last_));
+    const int z = static_cast<int>(std::clamp(g.z(), 0.0f, last_));
+    const std::size_t index = volume_.BlockIndex(x >> 3, y >> 3, z >> 3);
+    if (const int e = volume_.crossing_distance_[index]; e != 0)
+      return JumpCrossingFree(m, x, y, z, e);
+    const std::uint64_t bricks = volume_.valid_bricks_[index];
+    if (!(bricks & kOctantBricks[Octant(x, y, z)])) {
+      // The sample's first voxel is in an octant without the first voxel of a single valid
+      // cell: every sample whose first voxel is there is invalid. Leave the octant, [4 o, 4 o + 4).
+      const int lo[3] = {x & ~3, y & ~3, z & ~3};
+      const int hi[3] = {lo[0] + 4, lo[1] + 4, lo[2] + 4};
+      return Leave(m, lo, hi);
+    }
+    if (!(bricks & (std::uint64_t{1} << Brick(x, y, z)))) {
+      // The same for the first voxel's brick, [2 b, 2 b + 2).
+      const int lo[3] = {x & ~1, y & ~1, z & ~1};
+      const int hi[3] = {lo[0] + 2, lo[1] + 2, lo[2] + 2};
+      return Leave(m, lo, hi);
+    }
+    return SampleStep(m, g, x, y, z, volume_.blocks_[index], f_after);
+  }
+
+  // False position on the bracket while it is long or an end is clamped (where the TSDF is not
+  // linear along the ray), then a final linear interpolation: the crossing's t.
+  float RefineCrossing(const March& m, float f_hit_side) const {
+    float t_a = m.t_previous, f_a = m.f_previous, t_b = m.t, f_b = f_hit_side;
+    for (int iteration = 0;
+         iteration < 2 && (t_b - t_a > 1.5f * voxel_ || f_a >= 1.0f || f_b <= -1.0f); ++iteration) {
+      const float t_m = t_a + (t_b - t_a) * f_a / (f_a - f_b);
+      float f_m;
+      if (!volume_.Sample(m.g0 + t_m * m.gd, &f_m)) break;
+      if (f_m > 0.0f) {
+        t_a = t_m, f_a = f_m;
+      } else if (f_m < 0.0f) {
+        t_b = t_m, f_b = f_m;
+      } else {
+        t_a = t_b = t_m, f_a = 1.0f, f_b = -1.0f;
+        break;
+      }
+    }
+    return t_a == t_b ? t_a : t_a + (t_b - t_a) * f_a / (f_a - f_b);
+  }
+
+  // The surface at t_hit into pixel i: world point, unit normal (the TSDF gradient) and distance;
+  // nothing where the gradient is undefined.
+  void WriteHit(const March& m, float t_hit, std::size_t i, RaycastResult* result) const {
+    const Eigen::Vector3f g_hit = m.g0 + t_hit * m.gd;
+    Eigen::Vector3f gradient;
+    if (!volume_.Gradient(g_hit, &gradient)) return;
+    const float norm = gradient.norm();
+    if (!(norm > 0.0f)) return;
+    const Eigen::Vector3f g_origin = m.g0 + Eigen::Vector3f::Constant(0.5f);
+    result->points[i] = (g_origin + t_hit * m.gd) * voxel_ + origin_;
+    result->normals[i] = gradient / norm;
+    result->distance[i] = t_hit;
+  }
+
+  // Scratch of one thread, reused across rows.
+  struct Rows {
+    std::vector<March> marches;
+    std::vector<float> f_hit_side;
+    std::vector<int> active, next;
+  };
+  // Image row v: the rays march in lockstep, one step each per pass, so that consecutive steps
+  // belong to different rays and their dependency chains (sample -> step -> next sample) overlap.
+  void CastRow(const ProjectiveModel& model, int v, Rows* rows, RaycastResult* result) const {
+    std::vector<March>& marches = rows->marches;
+    marches.clear();
+    for (int u = 0; u < result->width; ++u) {
+      const MeasurementRay& ray = model.Ray(u, v);
+      March m;
+      if (ray.valid && Start(ray, u, &m)) marches.push_back(m);
+    }
+    rows->f_hit_side.assign(marches.size(), 0.0f);
+    rows->active.resize(marches.size());
+    for (std::size_t r = 0; r < marches.size(); ++r) rows->active[r] = static_cast<int>(r);
+    while (!rows->active.empty()) {
+      rows->next.clear();
+      for (int r : rows->active)
+        if (Step(marches[static_cast<std::size_t>(r)],
+                 &rows->f_hit_side[static_cast<std::size_t>(r)]))
+          rows->next.push_back(r);
+      rows->active.swap(rows->next);
+    }
+    for (std::size_t r = 0; r < marches.size(); ++r) {
+      const March& m = marches[r];
+      if (!m.hit) continue;
+      WriteHit(m, RefineCrossing(m, rows->f_hit_side[r]),
+               static_cast<std::size_t>(v) * result->width + m.u, result);
+    }
+  }
+
+ private:
+  // The time at which the ray leaves the cube [lo, hi) (voxel-centre coordinates, per axis).
+  float ExitTime(const March& m, const int lo[3], const int hi[3]) const {
+    float t_exit = kInf;
+    for (int k = 0; k < 3; ++k)
+      if (m.gd[k] != 0.0f)
+        t_exit = std::min(
+            t_exit, (static_cast<float>(m.gd[k] > 0.0f ? hi[k] : lo[k]) - m.g0[k]) * m.inv_gd[k]);
+    return std::max(t_exit, m.t);
+  }
+  // Leaves a cube in which every sample is invalid.
+  bool Leave(March& m, const int lo[3], const int hi[3]) const {
+    m.t = ExitTime(m, lo, hi) + eps_;
+    m.have_previous = false;
+    return m.t <= m.t_far;
+  }
+  // No block within Chebyshev distance e - 1 of the sample's has a valid cell with a negative
+  // voxel: every sample whose first voxel is in that cube of blocks, [8 (b - e + 1), 8 (b + e)),
+  // is positive or invalid, so no crossing ends there. Leave it; the bracket of a crossing right
+  // after it starts half a voxel before its exit (sampled if it is needed).
+  bool JumpCrossingFree(March& m, int x, int y, int z, int e) const {
+    const int lo[3] = {kSide * ((x >> 3) - e + 1), kSide * ((y >> 3) - e + 1),
+                       kSide * ((z >> 3) - e + 1)};
+    const int hi[3] = {kSide * ((x >> 3) + e), kSide * ((y >> 3) + e), kSide * ((z >> 3) + e)};
+    const float t_exit = ExitTime(m, lo, hi);
+    m.t_previous = std::max(m.t, t_exit - 0.5f * voxel_);
+    m.f_previous = kNaN;
+    m.have_previous = true;
+    m.t = t_exit + eps_;
+    return m.t <= m.t_far;
+  }
+  // A sample at g (first voxel (x, y, z), in `block`): an invalid one is stepped over by a voxel;
+  // a negative one after a positive one is a hit; otherwise the next sample is
+  // max(1 voxel, 0.75 tsdf truncation) further.
+  bool SampleStep(March& m, const Eigen::Vector3f& g, int x, int y, int z, const Block* block,
+                  float* f_after) const {
+    float f;
+    // An unobserved first voxel (NaN) makes the sample invalid: tested before the other seven.
+    if (x > last_cell_ || y > last_cell_ || z > last_cell_ ||
+        std::isnan(block->tsdf[LocalIndex(x, y, z)]) ||
+        !volume_.SampleCell(g, x, y, z, block, &f)) {
+      m.have_previous = false;
+      m.t += voxel_;
+      return m.t <= m.t_far;
+    }
+    if (m.have_previous && f < 0.0f) {
+      // After a jump over a crossing-free cube, the bracket's start is sampled now: positive or
+      // invalid (no bracket then).
+      if (std::isnan(m.f_previous) && !volume_.Sample(m.g0 + m.t_previous * m.gd, &m.f_previous))
+        m.f_previous = kNaN;
+      if (m.f_previous > 0.0f) {
+        m.hit = true;
+        *f_after = f;
+        return false;
+      }
+    }
+    m.have_previous = true;
+    m.t_previous = m.t;
+    m.f_previous = f;
+    m.t += std::max(voxel_, step_per_tsdf_ * std::abs(f));
+    return m.t <= m.t_far;
+  }
+
+  const TsdfVolume& volume_;
+  const Eigen::Matrix3f r_wc_;
+  const Eigen::Vector3f t_wc_, origin_;
+  const float voxel_, inv_voxel_, step_per_tsdf_, last_, max_distance_, eps_;
+  const Eigen::Vector3f box_min_, box_max_;
+  const int last_cell_;
+};
+
 TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
                                               const Rigid3& world_from_camera,
                                               double max_distance_m) const {
@@ -578,197 +810,14 @@ TsdfVolume::RaycastResult TsdfVolume::Raycast(const ProjectiveModel& model,
   result.normals.assign(num_pixels, nan3);
   result.distance.assign(num_pixels, 0.0f);
   if (storage_.empty()) return result;
-
-  const Eigen::Matrix3f r_wc = world_from_camera.rotation.toRotationMatrix().cast<float>();
-  const Eigen::Vector3f t_wc = world_from_camera.translation.cast<float>();
-  const Eigen::Vector3f origin = options_.origin_m.cast<float>();
-  const float voxel = static_cast<float>(voxel_size_m_);
-  const float inv_voxel = static_cast<float>(options_.voxels_per_m);
-  // Step in observed space: tsdf * truncation approximates the distance to the surface; 3/4 of it
-  // keeps clear of stepping over the negative band behind a surface seen at a slant.
-  const float step_per_tsdf = static_cast<float>(0.75 * truncation_m_);
-  const float last = static_cast<float>(options_.resolution - 1);
-  const float max_distance = static_cast<float>(max_distance_m);
-  const float eps = 1e-3f * voxel;
-  // Where a sample's first voxel lies in an allocated block, within the volume (voxel-centre
-  // coordinates).
-  const Eigen::Vector3f box_min = (kSide * valid_min_).cast<float>();
-  const Eigen::Vector3f box_max =
-      (kSide * (valid_max_ + Eigen::Vector3i::Ones())).cast<float>().cwiseMin(last);
-
-  // One marching ray, in voxel-centre coordinates: g(t) = g0 + t * gd, t in metres along it.
-  struct March {
-    Eigen::Vector3f g0, gd, inv_gd;
-    float t, t_far;
-    // The last valid sample, if have_previous (f_previous NaN: not sampled, after a jump).
-    float t_previous = 0.0f, f_previous = 0.0f;
-    bool have_previous = false;
-    bool hit = false;
-    int u;
-  };
-  // Advances a ray by one jump or one sample; false once it has hit (bracket in t_previous,
-  // f_previous .. t, f_hit_side) or left its range.
-  const int last_cell = options_.resolution - 2;
-  const auto step = [&](March& m, float* f_after) {
-    const Eigen::Vector3f g = m.g0 + m.t * m.gd;
-    // The sample's first voxel (g >= 0 up to rounding: clamped, then truncation is floor).
-    const int x = static_cast<int>(std::clamp(g.x(), 0.0f, last));
-    const int y = static_cast<int>(std::clamp(g.y(), 0.0f, last));
-    const int z = static_cast<int>(std::clamp(g.z(), 0.0f, last));
-    const std::size_t index = BlockIndex(x >> 3, y >> 3, z >> 3);
-    // The time at which the ray leaves the cube [lo, hi) (voxel-centre coordinates, per axis).
-    const auto exit_time = [&](const int lo[3], const int hi[3]) {
-      float t_exit = kInf;
-      for (int k = 0; k < 3; ++k)
-        if (m.gd[k] != 0.0f)
-          t_exit = std::min(
-              t_exit, (static_cast<float>(m.gd[k] > 0.0f ? hi[k] : lo[k]) - m.g0[k]) * m.inv_gd[k]);
-      return std::max(t_exit, m.t);
-    };
-    // Leaves a cube in which every sample is invalid.
-    const auto leave = [&](const int lo[3], const int hi[3]) {
-      m.t = exit_time(lo, hi) + eps;
-      m.have_previous = false;
-      return m.t <= m.t_far;
-    };
-    if (const int e = crossing_distance_[index]; e != 0) {
-      // No block within Chebyshev distance e - 1 of this one has a valid cell with a negative
-      // voxel: every sample whose first voxel is in that cube of blocks, [8 (b - e + 1),
-      // 8 (b + e)), is positive or invalid, so no crossing ends there. Leave it; the bracket of a
-      // crossing right after it starts half a voxel before its exit (sampled if it is needed).
-      const int lo[3] = {kSide * ((x >> 3) - e + 1), kSide * ((y >> 3) - e + 1),
-                         kSide * ((z >> 3) - e + 1)};
-      const int hi[3] = {kSide * ((x >> 3) + e), kSide * ((y >> 3) + e), kSide * ((z >> 3) + e)};
-      const float t_exit = exit_time(lo, hi);
-      m.t_previous = std::max(m.t, t_exit - 0.5f * voxel);
-      m.f_previous = kNaN;
-      m.have_previous = true;
-      m.t = t_exit + eps;
-      return m.t <= m.t_far;
-    }
-    const std::uint64_t bricks = valid_bricks_[index];
-    if (!(bricks & kOctantBricks[Octant(x, y, z)])) {
-      // The sample's first voxel is in an octant without the first voxel of a single valid
-      // cell: every sample whose first voxel is there is invalid. Leave the octant, [4 o, 4 o + 4).
-      const int lo[3] = {x & ~3, y & ~3, z & ~3};
-      const int hi[3] = {lo[0] + 4, lo[1] + 4, lo[2] + 4};
-      return leave(lo, hi);
-    }
-    if (!(bricks & (std::uint64_t{1} << Brick(x, y, z)))) {
-      // The same for the first voxel's brick, [2 b, 2 b + 2).
-      const int lo[3] = {x & ~1, y & ~1, z & ~1};
-      const int hi[3] = {lo[0] + 2, lo[1] + 2, lo[2] + 2};
-      return leave(lo, hi);
-    }
-    const Block* block = blocks_[index];
-    float f;
-    // An unobserved first voxel (NaN) makes the sample invalid: tested before the other seven.
-    if (x > last_cell || y > last_cell || z > last_cell ||
-        std::isnan(block->tsdf[LocalIndex(x, y, z)]) || !SampleCell(g, x, y, z, block, &f)) {
-      m.have_previous = false;
-      m.t += voxel;
-      return m.t <= m.t_far;
-    }
-    if (m.have_previous && f < 0.0f) {
-      // After a jump over a crossing-free cube, the bracket's start is sampled now: positive or
-      // invalid (no bracket then).
-      if (std::isnan(m.f_previous) && !Sample(m.g0 + m.t_previous * m.gd, &m.f_previous))
-        m.f_previous = kNaN;
-      if (m.f_previous > 0.0f) {
-        m.hit = true;
-        *f_after = f;
-        return false;
-      }
-    }
-    m.have_previous = true;
-    m.t_previous = m.t;
-    m.f_previous = f;
-    m.t += std::max(voxel, step_per_tsdf * std::abs(f));
-    return m.t <= m.t_far;
-  };
-
-  tbb::parallel_for(
-      tbb::blocked_range<int>(0, result.height), [&](const tbb::blocked_range<int>& rows) {
-        // The rays of a row march in lockstep, one step each per pass: consecutive steps belong to
-        // different rays, so their dependency chains (sample -> step -> next sample) overlap.
-        std::vector<March> marches;
-        std::vector<float> f_hit_side;
-        std::vector<int> active, next;
-        marches.reserve(static_cast<std::size_t>(result.width));
-        for (int v = rows.begin(); v < rows.end(); ++v) {
-          marches.clear();
-          for (int u = 0; u < result.width; ++u) {
-            const MeasurementRay& ray = model.Ray(u, v);
-            if (!ray.valid) continue;
-            March m;
-            m.g0 =
-                (r_wc * ray.origin + t_wc - origin) * inv_voxel - Eigen::Vector3f::Constant(0.5f);
-            m.gd = r_wc * ray.direction * inv_voxel;
-            m.inv_gd = m.gd.cwiseInverse();  // inf for a zero component: never used
-            float t_near = 0.0f, t_far = max_distance;
-            for (int k = 0; k < 3; ++k) {
-              if (m.gd[k] == 0.0f) {
-                if (!(m.g0[k] >= box_min[k] && m.g0[k] <= box_max[k])) t_near = kInf;
-                continue;
-              }
-              float t0 = (box_min[k] - m.g0[k]) * m.inv_gd[k],
-                    t1 = (box_max[k] - m.g0[k]) * m.inv_gd[k];
-              if (t0 > t1) std::swap(t0, t1);
-              t_near = std::max(t_near, t0);
-              t_far = std::min(t_far, t1);
-            }
-            if (!(t_near <= t_far)) continue;
-            m.t = t_near;
-            m.t_far = t_far;
-            m.u = u;
-            marches.push_back(m);
-          }
-          f_hit_side.assign(marches.size(), 0.0f);
-          active.resize(marches.size());
-          for (std::size_t r = 0; r < marches.size(); ++r) active[r] = static_cast<int>(r);
-          while (!active.empty()) {
-            next.clear();
-            for (int r : active)
-              if (step(marches[static_cast<std::size_t>(r)],
-                       &f_hit_side[static_cast<std::size_t>(r)]))
-                next.push_back(r);
-            active.swap(next);
-          }
-          for (std::size_t r = 0; r < marches.size(); ++r) {
-            const March& m = marches[r];
-            if (!m.hit) continue;
-            float t_a = m.t_previous, f_a = m.f_previous, t_b = m.t, f_b = f_hit_side[r];
-            // False position on the bracket while it is long or an end is clamped (where the TSDF
-            // is not linear along the ray), then a final linear interpolation.
-            for (int iteration = 0;
-                 iteration < 2 && (t_b - t_a > 1.5f * voxel || f_a >= 1.0f || f_b <= -1.0f);
-                 ++iteration) {
-              const float t_m = t_a + (t_b - t_a) * f_a / (f_a - f_b);
-              float f_m;
-              if (!Sample(m.g0 + t_m * m.gd, &f_m)) break;
-              if (f_m > 0.0f) {
-                t_a = t_m, f_a = f_m;
-              } else if (f_m < 0.0f) {
-                t_b = t_m, f_b = f_m;
-              } else {
-                t_a = t_b = t_m, f_a = 1.0f, f_b = -1.0f;
-                break;
-              }
-            }
-            const float t_hit = t_a == t_b ? t_a : t_a + (t_b - t_a) * f_a / (f_a - f_b);
-            const Eigen::Vector3f g_hit = m.g0 + t_hit * m.gd;
-            Eigen::Vector3f gradient;
-            if (!Gradient(g_hit, &gradient)) continue;
-            const float norm = gradient.norm();
-            if (!(norm > 0.0f)) continue;
-            const std::size_t i = static_cast<std::size_t>(v) * result.width + m.u;
-            const Eigen::Vector3f g_origin = m.g0 + Eigen::Vector3f::Constant(0.5f);
-            result.points[i] = (g_origin + t_hit * m.gd) * voxel + origin;
-            result.normals[i] = gradient / norm;
-            result.distance[i] = t_hit;
-          }
-        }
-      });
+  const Raycaster raycaster(*this, world_from_camera, max_distance_m);
+  tbb::parallel_for(tbb::blocked_range<int>(0, result.height),
+                    [&](const tbb::blocked_range<int>& range) {
+                      Raycaster::Rows rows;
+                      rows.marches.reserve(static_cast<std::size_t>(result.width));
+                      for (int v = range.begin(); v < range.end(); ++v)
+                        raycaster.CastRow(model, v, &rows, &result);
+                    });
   return result;
 }
 

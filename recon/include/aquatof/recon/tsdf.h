@@ -62,14 +62,14 @@ class TsdfVolume {
   // measurement ray (model.Ray(u, v)) to the measured surface, row-major, 0 (or non-finite) =
   // invalid. Only the blocks that the segments [d - truncation, d + truncation] of the valid
   // pixels cross are touched (allocated if new; a block next to a segment may be included too).
-  // Each of their voxels is projected with model.Project (camera frame = world_from_camera^-1 *
-  // voxel centre; for a PinholeModel the same projection is evaluated inline, in float); with d_m
-  // the measured distance of the nearest pixel and d_v the voxel's distance along that pixel's
-  // ray, sdf = d_m - d_v; voxels with sdf < -truncation (occluded) or an invalid pixel are
-  // skipped, the others get tsdf += (min(1, sdf / truncation) - tsdf) / (weight + 1), weight =
-  // min(weight + 1, max_weight) (a first observation sets tsdf; in this form a frame integrated
-  // again leaves tsdf bit-identical). Throws InputError if ray_distance does not have
-  // width * height values.
+  // Each of their voxels is projected with model.ProjectBatch (camera frame = world_from_camera^-1
+  // * voxel centre; the pinhole and refractive models evaluate their Project() there in float,
+  // 32 voxels at a time, vectorised); with d_m the measured distance of the nearest pixel and d_v
+  // the voxel's distance along that pixel's ray, sdf = d_m - d_v; voxels with sdf < -truncation
+  // (occluded) or an invalid pixel are skipped, the others get tsdf += (min(1, sdf / truncation) -
+  // tsdf) / (weight + 1), weight = min(weight + 1, max_weight) (a first observation sets tsdf; in
+  // this form a frame integrated again leaves tsdf bit-identical). Throws InputError if
+  // ray_distance does not have width * height values.
   void Integrate(const ProjectiveModel& model, const std::vector<float>& ray_distance,
                  const Rigid3& world_from_camera);
 
@@ -164,6 +164,7 @@ class TsdfVolume {
   bool SampleCell(const Eigen::Vector3f& g, int x, int y, int z, const Block* block,
                   float* tsdf) const;
   bool Gradient(const Eigen::Vector3f& g, Eigen::Vector3f* gradient) const;
+  class Raycaster;  // Raycast's steps (tsdf.cpp)
 
   TsdfOptions options_;
   double voxel_size_m_ = 0;
