@@ -145,10 +145,11 @@ FlatPort::Connection FlatPort::Connect(const Eigen::Vector3d& origin, const Eige
       PortLayersFrom(g, layers_.thickness_m, layers_.n_port, layers_.n_out, layers_.n_port_group,
                      layers_.n_out_group);
   const Eigen::Vector3d rel = point - origin;
-  const AxialPointT<double> q = PortAxialPoint(frame_, layers, rel.x(), rel.y(), rel.z());
+  AxialPointT<double> q;
+  PortAxialPoint(frame_, layers, rel.x(), rel.y(), rel.z(), &q);
   if (!(q.outside_m > 0)) return c;  // kPointNotBeyondPort
-  const AirRayT<double> ray =
-      AirRayToPoint(frame_, layers, q, SolveAirSine(layers, q.outside_m, q.rho_m, -1.0, 100));
+  AirRayT<double> ray;
+  AirRayToPoint(frame_, layers, q, SolveAirSine(layers, q.outside_m, q.rho_m, -1.0, 100), &ray);
   c.dir_air = Eigen::Vector3d(ray.dx, ray.dy, ray.dz);
   c.xu = Eigen::Vector2d(ray.xn, ray.yn);
   c.trace = TraceFrom(origin, c.dir_air, apply_window);

@@ -39,22 +39,24 @@ inline void StoreMask(V mask, bool* out) {
   for (int k = 0; k < kLanes; ++k) out[k] = lanes[k] != 0.0f;
 }
 
-void Pinhole(const CameraOpticsT<float>& camera, const float* px, const float* py, const float* pz,
-             Projection* out) {
+// The templates are defined outside this ISA's target region, so they are compiled for the
+// default target unless inlined into a kernel compiled for it: flatten inlines the whole call
+// tree (and with it this ISA's operations) into each kernel.
+[[gnu::flatten]] void Pinhole(const CameraOpticsT<float>& camera, const float* px, const float* py,
+                              const float* pz, Projection* out) {
   V u, v, distance;
-  const V ok =
-      ProjectPinholeT(CameraOpticsCast<V>(camera), Load(px), Load(py), Load(pz), &u, &v, &distance);
+  const V ok = ProjectPinholeT(camera, Load(px), Load(py), Load(pz), &u, &v, &distance);
   Store(out->u, u);
   Store(out->v, v);
   Store(out->distance, distance);
   StoreMask(ok, out->ok);
 }
 
-void Refractive(const RefractiveOpticsT<float>& optics, const AirSineTable<float>& table,
-                const float* px, const float* py, const float* pz, Projection* out) {
+[[gnu::flatten]] void Refractive(const RefractiveOpticsT<float>& optics,
+                                 const AirSineTable<float>& table, const float* px, const float* py,
+                                 const float* pz, Projection* out) {
   V u, v, distance;
-  const V ok = ProjectRefractiveT(RefractiveOpticsCast<V>(optics), table, Load(px), Load(py),
-                                  Load(pz), &u, &v, &distance);
+  const V ok = ProjectRefractiveT(optics, table, Load(px), Load(py), Load(pz), &u, &v, &distance);
   Store(out->u, u);
   Store(out->v, v);
   Store(out->distance, distance);

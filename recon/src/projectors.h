@@ -51,8 +51,8 @@ Scalar Gather(const Scalar* table, int i) {
 
 // PinholeModel::Project in number type T: the pixel of (x, y, z), its range, and (the mask) z >
 // 1 um and the pixel in the image.
-template <typename T>
-auto ProjectPinholeT(const CameraOpticsT<T>& c, const T& x, const T& y, const T& z, T* u, T* v,
+template <typename C, typename T>
+auto ProjectPinholeT(const CameraOpticsT<C>& c, const T& x, const T& y, const T& z, T* u, T* v,
                      T* distance) {
   PinholePixelT(c.lens, x, y, z, u, v);
   *distance = Sqrt(x * x + y * y + z * z);
@@ -63,10 +63,10 @@ auto ProjectPinholeT(const CameraOpticsT<T>& c, const T& x, const T& y, const T&
 // x = outer_face / (w + outer_face) in (0, 1] and q_norm = (rho / w) / q_max(x) in [0, 1], for the
 // lanes where `usable` (beyond the port and off the axis); the others read entry 0 and get 0.
 // *in_view: q_norm <= 1 (false for NaN): within the field of view the table covers.
-template <typename T, typename Scalar, typename Mask>
-T TableAirSine(const AirSineTable<Scalar>& t, const PortLayersT<T>& l, const AxialPointT<T>& q,
+template <typename C, typename T, typename Scalar, typename Mask>
+T TableAirSine(const AirSineTable<Scalar>& t, const PortLayersT<C>& l, const AxialPointT<T>& q,
                const Mask& usable, Mask* in_view) {
-  const T fx = Div(l.outer_face_m, q.outside_m + l.outer_face_m) * T(t.nx - 1);
+  const T fx = Div(T(l.outer_face_m), q.outside_m + l.outer_face_m) * T(t.nx - 1);
   const T q_per_w = Div(q.rho_m, q.outside_m);
   const T fxc = Select(usable, fx, T(0));
   const T fi = T(Truncate(Min(fxc, T(t.nx - 2))));  // the knot below: floor
@@ -93,19 +93,21 @@ T TableAirSine(const AirSineTable<Scalar>& t, const PortLayersT<T>& l, const Axi
 // outside ray from the exit point, and (the mask) the point is more than 1 um beyond the port,
 // within the table's field of view (or on the axis), its air ray points forward, its pixel is in
 // the image and its ray crosses the inner face inside the window.
-template <typename T, typename Scalar>
-auto ProjectRefractiveT(const RefractiveOpticsT<T>& o, const AirSineTable<Scalar>& table,
+template <typename C, typename T, typename Scalar>
+auto ProjectRefractiveT(const RefractiveOpticsT<C>& o, const AirSineTable<Scalar>& table,
                         const T& x, const T& y, const T& z, T* u, T* v, T* distance) {
   using Mask = decltype(Gt(x, x));
   Mask valid{};
-  const PortProjectionT<T> p = ProjectThroughPortT(o, x, y, z, [&](const AxialPointT<T>& q) {
+  PortProjectionT<T> p;
+  const auto air_sine = [&](const AxialPointT<T>& q) {
     const Mask beyond_port = Gt(q.outside_m, T(1e-6));  // false for NaN
     const Mask off_axis = Gt(q.rho_m, T(0));
     Mask in_view{};
     const T guess = TableAirSine(table, o.layers, q, And(beyond_port, off_axis), &in_view);
     valid = And(beyond_port, Or(in_view, Not(off_axis)));
     return Select(off_axis, SafeguardedAirSineStep(o.layers, q.outside_m, q.rho_m, guess), T(0));
-  });
+  };
+  ProjectThroughPortT(o, x, y, z, air_sine, &p);
   *u = p.u;
   *v = p.v;
   *distance = p.outside_length_m;

@@ -210,9 +210,10 @@ struct ProjectionCase {
   static bool Eval(const std::vector<T>& in, std::vector<T>* out) {
     const RefractiveOpticsT<T> o = OpticsOf(in);
     const T& x = in[kHousingInputs];
-    const PortProjectionT<T> p = ProjectThroughPortT(
+    PortProjectionT<T> p;
+    ProjectThroughPortT(
         o, x, in[kHousingInputs + 1], in[kHousingInputs + 2],
-        [&](const AxialPointT<T>& q) { return SolveAirSineT(o.layers, q.outside_m, q.rho_m); });
+        [&](const AxialPointT<T>& q) { return SolveAirSineT(o.layers, q.outside_m, q.rho_m); }, &p);
     if (!(Value(p.point.outside_m) > 0.0) || !(Value(p.ray.dz) > 1e-9)) return false;
     *out = {p.u, p.v, p.outside_length_m};
     return true;

@@ -27,9 +27,11 @@ using Jet4 = ceres::Jet<double, 4>;  // d/d(air gap, thickness, n_water, tilt_x)
 template <typename T>
 bool ConnectFromCamera(const Eigen::Matrix<T, 3, 1>& p, const PortFrameT<T>& frame,
                        const PortLayersT<T>& layers, Eigen::Matrix<T, 3, 1>* dir) {
-  const AxialPointT<T> q = PortAxialPoint(frame, layers, p.x(), p.y(), p.z());
+  AxialPointT<T> q;
+  PortAxialPoint(frame, layers, p.x(), p.y(), p.z(), &q);
   if (!(Value(q.outside_m) > 0.0) || Value(layers.air_gap_m) < 0.0) return false;
-  const AirRayT<T> a = AirRayToPoint(frame, layers, q, SolveAirSineT(layers, q.outside_m, q.rho_m));
+  AirRayT<T> a;
+  AirRayToPoint(frame, layers, q, SolveAirSineT(layers, q.outside_m, q.rho_m), &a);
   *dir = Eigen::Matrix<T, 3, 1>(a.dx, a.dy, a.dz);
   return true;
 }

@@ -195,10 +195,13 @@ TEST(ProjectorKernels, FloatLanesAreWithinTheDerivedToleranceOfTheDoubleProjecti
         if (ok != fast.ok[i]) ++disagree;
         if (!ok || !fast.ok[i]) continue;
         const Jet x(px[i], kConstants), y(py[i], kConstants + 1), z(pz[i], kConstants + 2);
-        const PortProjectionT<Jet> p =
-            ProjectThroughPortT(o, x, y, z, [&](const AxialPointT<Jet>& q) {
+        PortProjectionT<Jet> p;
+        ProjectThroughPortT(
+            o, x, y, z,
+            [&](const AxialPointT<Jet>& q) {
               return SolveAirSineT(o.layers, q.outside_m, q.rho_m);
-            });
+            },
+            &p);
         const Jet* outputs[] = {&p.u, &p.v, &p.outside_length_m};
         const float fast_values[] = {fast.u[i], fast.v[i], fast.distance[i]};
         const float double_values[] = {u, v, d};

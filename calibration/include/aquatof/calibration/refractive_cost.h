@@ -71,9 +71,10 @@ bool ProjectRefractiveT(const T* intrinsics, const T* tilt, const T& air_gap_m,
   // (The group indices do not enter a pixel.)
   const RefractiveOpticsT<T> o =
       OpticsFromBlocks(intrinsics, tilt, air_gap_m, thickness_m, n_port, n_water, T(1), T(1));
-  const PortProjectionT<T> p = ProjectThroughPortT(
+  PortProjectionT<T> p;
+  ProjectThroughPortT(
       o, p_camera.x(), p_camera.y(), p_camera.z(),
-      [&](const AxialPointT<T>& q) { return SolveAirSineT(o.layers, q.outside_m, q.rho_m); });
+      [&](const AxialPointT<T>& q) { return SolveAirSineT(o.layers, q.outside_m, q.rho_m); }, &p);
   if (!(Value(p.point.outside_m) > 0.0) || !(Value(p.ray.dz) > 1e-9)) return false;
   *u = p.u;
   *v = p.v;

@@ -59,13 +59,16 @@ LensT<To> LensCast(const LensT<From>& k) {
   return {c(k.fx), c(k.fy), c(k.cx), c(k.cy), c(k.k1), c(k.k2), c(k.p1), c(k.p2), c(k.k3)};
 }
 
+// The templates fusion's lanes run take the coefficients' number type C apart from the values'
+// T: float constants beside float lanes, broadcast where they are used (C = T everywhere else).
+
 // Brown-Conrady forward model: undistorted normalised (x, y) -> distorted normalised.
-template <typename T>
-void DistortT(const LensT<T>& k, const T& x, const T& y, T* xd, T* yd) {
+template <typename C, typename T>
+void DistortT(const LensT<C>& k, const T& x, const T& y, T* xd, T* yd) {
   const T r2 = x * x + y * y;
   const T radial = T(1) + r2 * (k.k1 + r2 * (k.k2 + r2 * k.k3));
-  *xd = x * radial + T(2) * k.p1 * x * y + k.p2 * (r2 + T(2) * x * x);
-  *yd = y * radial + k.p1 * (r2 + T(2) * y * y) + T(2) * k.p2 * x * y;
+  *xd = x * radial + C(2) * k.p1 * x * y + k.p2 * (r2 + T(2) * x * x);
+  *yd = y * radial + k.p1 * (r2 + T(2) * y * y) + C(2) * k.p2 * x * y;
 }
 // Its Jacobian d(xd, yd) / d(x, y) (what Undistort's Newton steps solve with).
 template <typename T>
@@ -82,8 +85,8 @@ Eigen::Matrix<T, 2, 2> DistortionJacobianT(const LensT<T>& k, const T& x, const 
 }
 
 // Pixel (integer = pixel centre) <-> distorted normalised coordinate.
-template <typename T>
-void PixelFromDistortedT(const LensT<T>& k, const T& xd, const T& yd, T* u, T* v) {
+template <typename C, typename T>
+void PixelFromDistortedT(const LensT<C>& k, const T& xd, const T& yd, T* u, T* v) {
   *u = k.fx * xd + k.cx;
   *v = k.fy * yd + k.cy;
 }
@@ -93,22 +96,22 @@ void DistortedFromPixelT(const LensT<T>& k, const T& u, const T& v, T* xd, T* yd
   *yd = Div(v - k.cy, k.fy);
 }
 // Undistorted normalised coordinate -> pixel.
-template <typename T>
-void PixelFromUndistortedT(const LensT<T>& k, const T& x, const T& y, T* u, T* v) {
+template <typename C, typename T>
+void PixelFromUndistortedT(const LensT<C>& k, const T& x, const T& y, T* u, T* v) {
   T xd, yd;
   DistortT(k, x, y, &xd, &yd);
   PixelFromDistortedT(k, xd, yd, u, v);
 }
 // A camera-frame point through the pinhole (no housing) -> pixel.
-template <typename T>
-void PinholePixelT(const LensT<T>& k, const T& x, const T& y, const T& z, T* u, T* v) {
+template <typename C, typename T>
+void PinholePixelT(const LensT<C>& k, const T& x, const T& y, const T& z, T* u, T* v) {
   const T inv_z = Div(T(1), z);
   PixelFromUndistortedT(k, x * inv_z, y * inv_z, u, v);
 }
 // -0.5 <= u < u_end and -0.5 <= v < v_end (u_end = width - 0.5): the image; false for NaN.
-template <typename T>
-auto InImageT(const T& u, const T& v, const T& u_end, const T& v_end) {
-  return And(And(Ge(u, T(-0.5)), Lt(u, u_end)), And(Ge(v, T(-0.5)), Lt(v, v_end)));
+template <typename C, typename T>
+auto InImageT(const T& u, const T& v, const C& u_end, const C& v_end) {
+  return And(And(Ge(u, T(-0.5)), Lt(u, T(u_end))), And(Ge(v, T(-0.5)), Lt(v, T(v_end))));
 }
 
 // The lens and the image it falls on, as the projection templates take them.

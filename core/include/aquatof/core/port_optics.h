@@ -60,9 +60,10 @@ Eigen::Matrix<T, 3, 1> PortNormalFromTilt(const T& tilt_x_rad, const T& tilt_y_r
   const PortFrameT<T> f = PortFrameFromTilt(tilt_x_rad, tilt_y_rad);
   return {f.r[0][2], f.r[1][2], f.r[2][2]};
 }
-// port_from_camera (the transpose) applied to (x, y, z), and camera_from_port.
-template <typename T>
-void PortFromCamera(const PortFrameT<T>& f, const T& x, const T& y, const T& z, T* qx, T* qy,
+// port_from_camera (the transpose) applied to (x, y, z), and camera_from_port. (As in camera.h,
+// the templates fusion's lanes run take the constants' number type C apart from the values' T.)
+template <typename C, typename T>
+void PortFromCamera(const PortFrameT<C>& f, const T& x, const T& y, const T& z, T* qx, T* qy,
                     T* qz) {
   if (!f.tilted) {
     *qx = x;
@@ -74,8 +75,8 @@ void PortFromCamera(const PortFrameT<T>& f, const T& x, const T& y, const T& z, 
   *qy = f.r[0][1] * x + f.r[1][1] * y + f.r[2][1] * z;
   *qz = f.r[0][2] * x + f.r[1][2] * y + f.r[2][2] * z;
 }
-template <typename T>
-void CameraFromPort(const PortFrameT<T>& f, const T& qx, const T& qy, const T& qz, T* x, T* y,
+template <typename C, typename T>
+void CameraFromPort(const PortFrameT<C>& f, const T& qx, const T& qy, const T& qz, T* x, T* y,
                     T* z) {
   if (!f.tilted) {
     *x = qx;
@@ -122,10 +123,10 @@ struct PortWindowT {
 };
 // `mask` and: the inner-face crossing at port-frame lateral position (lateral_x, lateral_y) is in
 // the window (false for NaN).
-template <typename T, typename Mask>
-Mask WithinWindowT(const PortWindowT<T>& w, const T& lateral_x, const T& lateral_y, Mask mask) {
-  const auto outside = [](const T& lateral, const T& half) {
-    return Or(Gt(lateral, half), Lt(lateral, T(0) - half));
+template <typename C, typename T, typename Mask>
+Mask WithinWindowT(const PortWindowT<C>& w, const T& lateral_x, const T& lateral_y, Mask mask) {
+  const auto outside = [](const T& lateral, const C& half) {
+    return Or(Gt(lateral, T(half)), Lt(lateral, T(-half)));
   };
   if (w.limited_x) mask = And(mask, Not(outside(lateral_x, w.half_width_m)));
   if (w.limited_y) mask = And(mask, Not(outside(lateral_y, w.half_height_m)));
@@ -140,14 +141,14 @@ struct AxialPointT {
   T outside_m;   // qz - outer_face_m: axial distance beyond the outer face (> 0 in the medium)
   T rho_m;       // distance from the port axis
 };
-template <typename T>
-AxialPointT<T> PortAxialPoint(const PortFrameT<T>& f, const PortLayersT<T>& l, const T& x,
-                              const T& y, const T& z) {
-  AxialPointT<T> q;
-  PortFromCamera(f, x, y, z, &q.qx, &q.qy, &q.qz);
-  q.outside_m = q.qz - l.outer_face_m;
-  q.rho_m = Sqrt(q.qx * q.qx + q.qy * q.qy);
-  return q;
+// (The pieces of the projection write into the caller's records: no copies of many-register
+// lane values.)
+template <typename C, typename T>
+void PortAxialPoint(const PortFrameT<C>& f, const PortLayersT<C>& l, const T& x, const T& y,
+                    const T& z, AxialPointT<T>* q) {
+  PortFromCamera(f, x, y, z, &q->qx, &q->qy, &q->qz);
+  q->outside_m = q->qz - l.outer_face_m;
+  q->rho_m = Sqrt(q->qx * q->qx + q->qy * q->qy);
 }
 
 // Snell's invariant s = sin(air) = n_port sin(port) = n_out sin(out) gives each layer's
@@ -156,25 +157,25 @@ template <typename T>
 struct InverseRootsT {
   T air, port, out;
 };
-template <typename T>
-InverseRootsT<T> InverseRoots(const PortLayersT<T>& l, const T& s_sq) {
+template <typename C, typename T>
+InverseRootsT<T> InverseRoots(const PortLayersT<C>& l, const T& s_sq) {
   return {Div(T(1), Sqrt(T(1) - s_sq)), Div(T(1), Sqrt(l.n_port_sq - s_sq)),
           Div(T(1), Sqrt(l.n_out_sq - s_sq))};
 }
 // The distance from the axis at which the ray of air sine s is `outside_m` beyond the outer face:
 // g tan(air) + t tan(port) + w tan(out).
-template <typename T>
-T RadialReachT(const PortLayersT<T>& l, const T& outside_m, const T& s, const InverseRootsT<T>& r) {
+template <typename C, typename T>
+T RadialReachT(const PortLayersT<C>& l, const T& outside_m, const T& s, const InverseRootsT<T>& r) {
   return s * (l.air_gap_m * r.air + l.thickness_m * r.port + outside_m * r.out);
 }
-template <typename T>
-T RadialReachT(const PortLayersT<T>& l, const T& outside_m, const T& s) {
+template <typename C, typename T>
+T RadialReachT(const PortLayersT<C>& l, const T& outside_m, const T& s) {
   return RadialReachT(l, outside_m, s, InverseRoots(l, s * s));
 }
 
 // One Newton update of s on F(s) = RadialReach(s) - rho (dtan/ds = n^2 / (n^2 - s^2)^(3/2)).
-template <typename T>
-T AirSineNewtonStep(const PortLayersT<T>& l, const T& outside_m, const T& rho_m, const T& s) {
+template <typename C, typename T>
+T AirSineNewtonStep(const PortLayersT<C>& l, const T& outside_m, const T& rho_m, const T& s) {
   const InverseRootsT<T> r = InverseRoots(l, s * s);
   const T df = l.air_gap_m * r.air * r.air * r.air +
                (l.thickness_m * l.n_port_sq) * r.port * r.port * r.port +
@@ -184,10 +185,10 @@ T AirSineNewtonStep(const PortLayersT<T>& l, const T& outside_m, const T& rho_m,
 }
 // The same, kept in [0, s_max): F is increasing and convex there, so from any start the
 // iterates land right of the root after one step and then decrease to it.
-template <typename T>
-T SafeguardedAirSineStep(const PortLayersT<T>& l, const T& outside_m, const T& rho_m, const T& s) {
+template <typename C, typename T>
+T SafeguardedAirSineStep(const PortLayersT<C>& l, const T& outside_m, const T& rho_m, const T& s) {
   T next = AirSineNewtonStep(l, outside_m, rho_m, s);
-  next = Select(Ge(next, l.s_max), T(0.5) * (s + l.s_max), next);
+  next = Select(Ge(next, T(l.s_max)), T(0.5) * (s + l.s_max), next);
   next = Select(Lt(next, T(0)), T(0.5) * s, next);
   return next;
 }
@@ -234,10 +235,10 @@ struct AirRayT {
   T dx, dy, dz;  // unit direction, camera frame
   T xn, yn;      // dx / dz, dy / dz: the undistorted normalised coordinate of the ray
 };
-template <typename T>
-AirRayT<T> AirRayToPoint(const PortFrameT<T>& f, const PortLayersT<T>& l, const AxialPointT<T>& q,
-                         const T& s) {
-  AirRayT<T> a;
+template <typename C, typename T>
+void AirRayToPoint(const PortFrameT<C>& f, const PortLayersT<C>& l, const AxialPointT<T>& q,
+                   const T& s, AirRayT<T>* out) {
+  AirRayT<T>& a = *out;
   a.sine = s;
   a.sine_sq = s * s;
   a.cos_air = Sqrt(T(1) - a.sine_sq);
@@ -260,31 +261,30 @@ AirRayT<T> AirRayToPoint(const PortFrameT<T>& f, const PortLayersT<T>& l, const 
     a.dz = a.cos_air;
     a.xn = a.tan_per_rho * q.qx;
     a.yn = a.tan_per_rho * q.qy;
-    return a;
+    return;
   }
   CameraFromPort(f, lateral_x, lateral_y, a.cos_air, &a.dx, &a.dy, &a.dz);
   const T inv_dz = Div(T(1), a.dz);
   a.xn = a.dx * inv_dz;
   a.yn = a.dy * inv_dz;
-  return a;
 }
 // The distance from the axis of the ray's exit point on the outer face: g tan(air) + t tan(port).
-template <typename T>
-T ExitRadiusT(const PortLayersT<T>& l, const AirRayT<T>& a) {
+template <typename C, typename T>
+T ExitRadiusT(const PortLayersT<C>& l, const AirRayT<T>& a) {
   return l.air_gap_m * a.sine * a.inv_cos_air +
          Div(l.thickness_m * a.sine, Sqrt(l.n_port_sq - a.sine_sq));
 }
 // The geometric length from the exit point to the point, in the outside medium.
-template <typename T>
-T OutsideLengthT(const PortLayersT<T>& l, const AxialPointT<T>& q, const AirRayT<T>& a) {
+template <typename C, typename T>
+T OutsideLengthT(const PortLayersT<C>& l, const AxialPointT<T>& q, const AirRayT<T>& a) {
   T along = q.rho_m - ExitRadiusT(l, a);
   // On the axis it is 0 and enters squared: no derivative (rho's is undefined there).
   if constexpr (DualNumber<T>) along = Select(Gt(q.rho_m, T(0)), along, T(0));
   return Sqrt(along * along + q.outside_m * q.outside_m);
 }
 // The port-frame position of the ray's inner-face crossing (for WithinWindowT).
-template <typename T>
-void InnerFaceLateral(const PortLayersT<T>& l, const AxialPointT<T>& q, const AirRayT<T>& a,
+template <typename C, typename T>
+void InnerFaceLateral(const PortLayersT<C>& l, const AxialPointT<T>& q, const AirRayT<T>& a,
                       T* lateral_x, T* lateral_y) {
   const T per_q = l.air_gap_m * a.tan_per_rho;
   *lateral_x = q.qx * per_q;
@@ -328,15 +328,13 @@ struct PortProjectionT {
   T u, v;              // pixel (integer = pixel centre)
   T outside_length_m;  // exit point to the point
 };
-template <typename T, typename AirSine>
-PortProjectionT<T> ProjectThroughPortT(const RefractiveOpticsT<T>& o, const T& x, const T& y,
-                                       const T& z, AirSine&& air_sine) {
-  PortProjectionT<T> p;
-  p.point = PortAxialPoint(o.frame, o.layers, x, y, z);
-  p.ray = AirRayToPoint(o.frame, o.layers, p.point, air_sine(p.point));
-  PixelFromUndistortedT(o.camera.lens, p.ray.xn, p.ray.yn, &p.u, &p.v);
-  p.outside_length_m = OutsideLengthT(o.layers, p.point, p.ray);
-  return p;
+template <typename C, typename T, typename AirSine>
+void ProjectThroughPortT(const RefractiveOpticsT<C>& o, const T& x, const T& y, const T& z,
+                         AirSine&& air_sine, PortProjectionT<T>* p) {
+  PortAxialPoint(o.frame, o.layers, x, y, z, &p->point);
+  AirRayToPoint(o.frame, o.layers, p->point, air_sine(p->point), &p->ray);
+  PixelFromUndistortedT(o.camera.lens, p->ray.xn, p->ray.yn, &p->u, &p->v);
+  p->outside_length_m = OutsideLengthT(o.layers, p->point, p->ray);
 }
 
 // ---- The trace: a ray from a point in the air behind the port through the layers ----
