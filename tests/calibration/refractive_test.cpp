@@ -44,6 +44,9 @@ TEST(RefractiveCost, DistortionMatchesCore) {
   kt.p1 = 0.0012;
   kt.p2 = -0.0007;
   const auto b = Block(kt);
+  // Core's conversions use the block order the functors document (Block, above, the oracle).
+  EXPECT_EQ(IntrinsicsBlock(kt), b);
+  EXPECT_EQ(IntrinsicsBlock(IntrinsicsFromBlock(b.data(), Intrinsics{})), b);
   for (double x : {-0.7, -0.2, 0.0, 0.3, 0.65})
     for (double y : {-0.55, 0.0, 0.1, 0.5}) {
       const Eigen::Vector2d ref = Distort(kt, Eigen::Vector2d(x, y));
