@@ -33,9 +33,9 @@ struct PinholeCornerCost {
   template <typename T>
   bool operator()(const T* intrinsics, const T* pose, T* residual) const {
     const Eigen::Matrix<T, 3, 1> p = CameraFromBoardT(pose, corner_in_board_);
-    if (!(ScalarValue()(p.z()) > 0)) return false;
+    if (!(Value(p.z()) > 0)) return false;
     T u, v;
-    PixelFromUndistortedT(intrinsics, p.x() / p.z(), p.y() / p.z(), &u, &v);
+    PixelFromUndistortedT(LensFromBlock(intrinsics), p.x() / p.z(), p.y() / p.z(), &u, &v);
     residual[0] = u - T(observed_px_.x());
     residual[1] = v - T(observed_px_.y());
     return true;
