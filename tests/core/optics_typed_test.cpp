@@ -296,10 +296,10 @@ std::vector<std::vector<double>> Inputs(const std::string& name) {
   auto housing = [&](std::vector<double>* in, bool untilted) {
     lens(in);
     const double n_out = uniform(1.30, 1.345);
-    in->insert(in->end(), {untilted ? 0.0 : uniform(-0.05, 0.05),
-                           untilted ? 0.0 : uniform(-0.05, 0.05), uniform(0.0005, 0.008),
-                           uniform(0.0, 0.01), n_port, n_out, n_port_group,
-                           n_out * water_group_per_phase});
+    in->insert(in->end(),
+               {untilted ? 0.0 : uniform(-0.05, 0.05), untilted ? 0.0 : uniform(-0.05, 0.05),
+                uniform(0.0005, 0.008), uniform(0.0, 0.01), n_port, n_out, n_port_group,
+                n_out * water_group_per_phase});
   };
   std::vector<std::vector<double>> out;
   for (int i = 0; i < 400; ++i) {

@@ -38,8 +38,8 @@ bool SameBits(const Projection& a, const Projection& b) {
 // The housings of the kernel tests: tilted with a clipping window (6 mm gap, 6.2 mm window) and
 // straight with the same window, behind a lens with a tangential term.
 Housing KernelTestPort(bool tilted) {
-  Housing o = testing::WaterHousing(0.006, 0.003,
-                                    tilted ? Eigen::Vector2d(0.04, -0.03) : Eigen::Vector2d::Zero());
+  Housing o = testing::WaterHousing(
+      0.006, 0.003, tilted ? Eigen::Vector2d(0.04, -0.03) : Eigen::Vector2d::Zero());
   o.window_width_m = 0.0062;
   o.window_height_m = 0.0062;
   return o;
