@@ -1,4 +1,4 @@
-// Calibration of the Kinect in its housing (issue 5): `aquatof calibrate` on 30 rendered board
+// Calibration of the Kinect in its housing: `aquatof calibrate` on 30 rendered board
 // images under water (RunCalibration: reading, detection and the Ceres fit), against the issue's
 // limit of 30 s on this machine. Timing never decides pass/fail (conventions.md 12).
 //

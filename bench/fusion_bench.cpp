@@ -1,4 +1,4 @@
-// Fusion and corrections of the reconstruction core (issue 3), with Open3D as the peer, in one run.
+// Fusion and corrections of the reconstruction core, with Open3D as the peer, in one run.
 //
 //   build/bench/fusion_bench [--benchmark_repetitions=3]
 //   AQUATOF_BENCH_SCANS=/tmp/scans build/bench/fusion_bench   # render once, reuse next time

@@ -1,5 +1,5 @@
-// TSDF integration, raycasting and marching cubes (issue 3, stage 6): ms per 512 x 424 frame in
-// the thesis's volume (256^3 voxels at 384 voxels per metre).
+// TSDF integration, raycasting and marching cubes (recon/README.md, fusion): ms per 512 x 424 frame
+// in the thesis's volume (256^3 voxels at 384 voxels per metre).
 //
 //   build/bench/tsdf_bench [--benchmark_filter=Raycast] [--benchmark_repetitions=3]
 //

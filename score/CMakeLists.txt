@@ -1,4 +1,4 @@
-# aquatof_score: reconstructions scored against the known geometry (issue 4).
+# aquatof_score: reconstructions scored against the known geometry.
 file(GLOB AQUATOF_SCORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 if(AQUATOF_SCORE_SOURCES)
   add_library(aquatof_score ${AQUATOF_SCORE_SOURCES})

@@ -122,10 +122,10 @@ void MarkSegmentBlocks(const Eigen::Vector3f& a, const Eigen::Vector3f& b, int n
   }
 }
 
-// Integrate projects and updates every voxel of the touched blocks, ~10^6 per frame, four rows of
-// 8 at a time (the model's ProjectBatch: for the pinhole and the refractive model their
-// projection in float, vectorised, projectors.h; and the voxel update; tsdf_test and
-// refractive_fusion_test compare them with the models' Project()).
+// Integrate projects and updates every voxel of the touched blocks, ~10^6 per frame, kLanes (32)
+// at a time, kRowsPerBatch rows of a block's slice (the model's ProjectBatch: for the pinhole and
+// the refractive model their projection in float, vectorised, projectors.h; and the voxel update;
+// tsdf_test and refractive_fusion_test compare them with the models' Project()).
 constexpr int kRowsPerBatch = fusion_detail::kLanes / TsdfVolume::kBlockSide;
 static_assert(kRowsPerBatch * TsdfVolume::kBlockSide == fusion_detail::kLanes &&
               TsdfVolume::kBlockSide % kRowsPerBatch == 0);

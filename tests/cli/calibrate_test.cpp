@@ -326,7 +326,7 @@ TEST_F(CalibrateCli, AFolderCalibrationUsesAndRecordsTheGivenConditions) {
                  "--port-thickness-m");
 }
 
-// Non-convergence (issue 5: "reported with the solver summary"): one Ceres iteration per solve
+// Non-convergence is reported with the solver summary: one Ceres iteration per solve
 // cannot take the fit from its start (untilted port, 1 mm air gap) to the housing of the boards
 // (tilted 1.5 / -0.8 deg, 2 mm). Oracle: the CLI contract of design.md and calibration/README.md:
 // a runtime failure (exit 1), the error line with Ceres' brief report, then its full report, and

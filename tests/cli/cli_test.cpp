@@ -500,7 +500,7 @@ TEST_F(Cli, AKilledRenderShowsNothingAndTheNextRunRemovesItsStagingDirectory) {
   EXPECT_FALSE(fs::exists(out() / ".aquatof-staging-owner"));
 }
 
-// The demo is experiment E2 at demo size (issue 4): the table of the stages, the results and
+// The demo is experiment E2 at demo size: the table of the stages, the results and
 // figures where it says. Oracle: the demo's contract, and the physics of the stages: the raw
 // pipeline keeps the water's ~1.34x range scale (tens of mm of bias at 0.5 m), exact removes it.
 // Oracle: the wall at 0.3 m under water reads about 0.3 x 1.34 = 0.40 m reported Z, below the

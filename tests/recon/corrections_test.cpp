@@ -51,7 +51,7 @@ DepthMap DepthOf(const RenderedFrame& f) {
 
 TEST(Corrections, ExactInverseRecoversTheGroundTruth) {
   // Oracle: the simulator's true_x/y/z (the point the pixel-centre ray hits). The ideal EXR depth
-  // is float; the inverse must recover the truth to < 0.1 mm at every valid pixel (issue 3), also
+  // is float; the inverse must recover the truth to < 0.1 mm at every valid pixel, also
   // for a tilted port with tangential distortion.
   for (const std::vector<std::string>& o :
        {std::vector<std::string>{},
@@ -77,7 +77,7 @@ TEST(Corrections, ExactInverseRecoversTheGroundTruth) {
 TEST(Corrections, ThesisCorrectionLeavesMillimetresTowardTheCorners) {
   // Oracle: the same ground truth. The thesis corrections (phase index 1.33, separable angles
   // from the FOV, no lateral correction, pinhole back-projection) are not exact: the residual
-  // exceeds 1 mm toward the image corners (issue 3). The residual map's summary is recorded.
+  // exceeds 1 mm toward the image corners. The residual map's summary is recorded.
   const IdealFrame f = RenderIdeal({});
   const DepthMap corrected = ThesisRefractionCorrect(
       ThesisTofCorrect(DepthOf(f.frame), ThesisTofOptions{}, testing::WaterHousing(0.002, 0.003)),

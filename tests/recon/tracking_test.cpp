@@ -77,7 +77,7 @@ TEST(Tracking, ExactPipelineRecoversAHandHeldHouseScan) {
   // Oracle: the ground-truth trajectory of the rendered scan (groundtruth.txt). The first pose
   // anchors the fusion frame, so the estimate is compared without alignment. A 3D-printed house
   // 0.5 m away under water, noise on, 100 frames at hand-held speed (3 cm/s, 3 deg/s):
-  // ATE RMSE < 5 mm (issue 3).
+  // ATE RMSE < 5 mm.
   TempDir tmp;
   const TrackingRun run = RenderAndTrack(
       tmp, UnderWaterHandHeldScene(
@@ -98,7 +98,7 @@ TEST(Tracking, ExactPipelineTracksADarkHouseUnderWaterAtTheDefaultNormalAngle) {
   // max_angle_deg: a dark house (NIR albedo 0.2) 0.55 m away under water in front of the pool
   // wall, where the depth noise scatters the per-pixel normals widely. With KinectFusion's 20
   // degree normal test (and with 30) tracking was lost on every frame; with the default every
-  // frame tracks: no resets, ATE RMSE < 5 mm (issue 3; 3.6 mm measured).
+  // frame tracks: no resets, ATE RMSE < 5 mm (3.6 mm measured).
   TempDir tmp;
   const TrackingRun run = RenderAndTrack(
       tmp, UnderWaterHandHeldScene(

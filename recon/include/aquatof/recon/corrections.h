@@ -1,6 +1,6 @@
 #pragma once
-// The correction stages of the reconstruction pipeline (issue 3, stages 3-5): the thesis's ToF
-// correction (Anwer 2017, eqs. 3.12-3.17) and refraction correction (its Algorithm 1), both
+// The correction stages of the reconstruction pipeline (recon/README.md stages 3-5): the thesis's
+// ToF correction (Anwer 2017, eqs. 3.12-3.17) and refraction correction (its Algorithm 1), both
 // faithfully with their simplifications (physics.md section 6), and our exact refractive inverse
 // precomputed per pixel. Depth maps here are reported Z in metres, 0 = invalid.
 #include <Eigen/Core>

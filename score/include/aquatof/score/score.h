@@ -1,5 +1,5 @@
 #pragma once
-// Scoring a reconstruction against the known geometry (issue 4, design.md "Score").
+// Scoring a reconstruction against the known geometry (design.md "Score").
 //
 // Accuracy is measured from the reconstruction POINTS (the vertices of a mesh, or the points of
 // a point-cloud PLY: a PLY without faces) to the truth SURFACE: the closest point on the truth's
