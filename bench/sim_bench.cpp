@@ -141,6 +141,16 @@ int main(int argc, char** argv) {
       ->Unit(benchmark::kMillisecond)
       ->MinTime(3.0)
       ->UseRealTime();
+  // The device's filters' share of a default frame.
+  benchmark::RegisterBenchmark("RenderDefaults_4spp_without_device_filters",
+                               [](benchmark::State& s) {
+                                 RenderBenchmark(s, false,
+                                                 {"sensor.decoder.bilateral_filter=false",
+                                                  "sensor.decoder.edge_filter=false"});
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->MinTime(3.0)
+      ->UseRealTime();
   benchmark::RegisterBenchmark(
       "RenderDefaults_4spp_turbidity_particles",
       [](benchmark::State& s) {

@@ -16,11 +16,13 @@ import numpy as np
 import OpenImageIO as oiio
 
 # The channels of exr/NNNNNN.exr and raw/NNNNNN.exr, in the order aquatof writes them.
-EXR_CHANNELS = ("depth", "amplitude", "true_x", "true_y", "true_z", "invalid_reason")
+# depth_unfiltered (the decode before the device's filters) is written only when they are on.
+EXR_CHANNELS = ("depth", "amplitude", "true_x", "true_y", "true_z", "invalid_reason",
+                "depth_unfiltered")
 RAW_CHANNELS = tuple(f"c{f}_{k}" for f in ("80", "16", "120") for k in range(3))
 # invalid_reason codes (also in dataset.json, "invalid_reason_codes").
 INVALID_REASONS = ("valid", "no_return", "low_amplitude", "inconsistent", "too_near",
-                   "too_far", "saturated", "housing", "total_internal_reflection")
+                   "too_far", "saturated", "housing", "total_internal_reflection", "edge_filter")
 
 
 def read_exr(path):

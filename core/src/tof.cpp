@@ -29,6 +29,8 @@ const char* ToString(InvalidReason reason) {
       return "housing";
     case InvalidReason::kTotalInternalReflection:
       return "total_internal_reflection";
+    case InvalidReason::kEdgeFilter:
+      return "edge_filter";
   }
   return "unknown";
 }
@@ -144,6 +146,28 @@ void DecoderOptions::Check() const {
     throw InputError("", 0, "decoder.consistency_deg", "need 0 < min <= max");
   if (!(min_z_m >= 0 && max_z_m > min_z_m))
     throw InputError("", 0, "decoder.range_m", "need 0 <= min < max");
+  filters.Check();
+}
+
+void DeviceFilterOptions::Check() const {
+  auto positive = [](double v, const char* key) {
+    if (!(v > 0 && std::isfinite(v)))
+      throw InputError("", 0, std::string("decoder.") + key, "must be positive");
+  };
+  auto non_negative = [](double v, const char* key) {
+    if (!(v >= 0 && std::isfinite(v)))
+      throw InputError("", 0, std::string("decoder.") + key, "must be >= 0");
+  };
+  positive(bilateral_sigma_px, "bilateral_sigma_px");
+  non_negative(bilateral_amplitude_threshold_dn, "bilateral_amplitude_threshold_dn");
+  non_negative(bilateral_exponent, "bilateral_exponent");
+  positive(bilateral_max_edge, "bilateral_max_edge");
+  positive(edge_amplitude_mean_min_dn, "edge_amplitude_mean_min_dn");
+  non_negative(edge_amplitude_relative_std, "edge_amplitude_relative_std");
+  non_negative(edge_near_delta_m, "edge_near_delta_m");
+  non_negative(edge_far_delta_m, "edge_far_delta_m");
+  non_negative(edge_max_delta_m, "edge_max_delta_m");
+  non_negative(edge_mean_delta_m, "edge_mean_delta_m");
 }
 
 namespace {
@@ -171,13 +195,21 @@ DecodedPixel Decode(const Correlations& c, const ModulationOptions& mod,
   return Decoder(mod, noise, options)(c, z_per_path);
 }
 
-DecodedPixel Decoder::operator()(const Correlations& c, double z_per_path) const {
+Demodulated Demodulate(const Correlations& c) {
+  Demodulated d;
+  for (int f = 0; f < kNumFrequencies; ++f)
+    d.iq[f] = Phasor(c.m[f][0] - 0.5 * (c.m[f][1] + c.m[f][2]), -kSin[1] * (c.m[f][1] - c.m[f][2]));
+  d.saturated = c.saturated;
+  return d;
+}
+
+DecodedPixel Decoder::operator()(const Demodulated& d, double z_per_path) const {
   const DecoderOptions& options = options_;
   DecodedPixel out;
   std::array<double, kNumFrequencies> frac{}, amp_e{};
   for (int f = 0; f < kNumFrequencies; ++f) {
-    const double i_sum = c.m[f][0] - 0.5 * (c.m[f][1] + c.m[f][2]);
-    const double q_sum = -kSin[1] * (c.m[f][1] - c.m[f][2]);
+    const double i_sum = d.iq[f].real();
+    const double q_sum = d.iq[f].imag();
     amp_e[f] = (2.0 / 3.0) * std::sqrt(i_sum * i_sum + q_sum * q_sum);
     double phase = std::atan2(q_sum, i_sum);
     if (phase < 0) phase += kTwoPi;
@@ -187,7 +219,7 @@ DecodedPixel Decoder::operator()(const Correlations& c, double z_per_path) const
   const double amp_sum = out.amplitude_dn[0] + out.amplitude_dn[1] + out.amplitude_dn[2];
   const double amp_min = std::min({out.amplitude_dn[0], out.amplitude_dn[1], out.amplitude_dn[2]});
   out.mean_amplitude_dn = amp_sum / 3.0;
-  if (c.saturated) {
+  if (d.saturated) {
     out.reason = InvalidReason::kSaturated;
     return out;
   }

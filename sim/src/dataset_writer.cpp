@@ -20,6 +20,22 @@ namespace {
 
 using nlohmann::json;
 
+// The device's filters as applied (none under --ideal) with their parameters.
+json DeviceFiltersJson(const DeviceFilterOptions& o, bool applied) {
+  return {{"bilateral", applied && o.bilateral},
+          {"bilateral_sigma_px", o.bilateral_sigma_px},
+          {"bilateral_amplitude_threshold_dn", o.bilateral_amplitude_threshold_dn},
+          {"bilateral_exponent", o.bilateral_exponent},
+          {"bilateral_max_edge", o.bilateral_max_edge},
+          {"edge", applied && o.edge},
+          {"edge_amplitude_mean_min_dn", o.edge_amplitude_mean_min_dn},
+          {"edge_amplitude_relative_std", o.edge_amplitude_relative_std},
+          {"edge_near_delta_m", o.edge_near_delta_m},
+          {"edge_far_delta_m", o.edge_far_delta_m},
+          {"edge_max_delta_m", o.edge_max_delta_m},
+          {"edge_mean_delta_m", o.edge_mean_delta_m}};
+}
+
 std::string FrameName(int i) {
   char buf[16];
   std::snprintf(buf, sizeof(buf), "%06d", i);
@@ -84,7 +100,8 @@ json DatasetJson(const Scene& scene, const Renderer& renderer, const RenderJob& 
         {"consistency_scale", scene.sensor.decoder.consistency_scale},
         {"consistency_exponent", scene.sensor.decoder.consistency_exponent},
         {"range_m", json::array({scene.sensor.decoder.min_z_m, scene.sensor.decoder.max_z_m})},
-        {"amplitude_thresholds_applied", !job.ideal}}}};
+        {"amplitude_thresholds_applied", !job.ideal},
+        {"filters", DeviceFiltersJson(scene.sensor.decoder.filters, !job.ideal)}}}};
   j["modulation_hz"] =
       json::array({renderer.modulation().frequency_hz[0], renderer.modulation().frequency_hz[1],
                    renderer.modulation().frequency_hz[2]});
@@ -219,6 +236,8 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
     exr.channels = {{"depth", f.depth_m}, {"amplitude", f.amplitude_dn},
                     {"true_x", f.true_x}, {"true_y", f.true_y},
                     {"true_z", f.true_z}, {"invalid_reason", f.invalid_reason}};
+    if (!f.depth_unfiltered_m.empty())
+      exr.channels.push_back({"depth_unfiltered", f.depth_unfiltered_m});
     WriteExr(root / "exr" / (name + ".exr"), exr);
     if (job.raw) {
       ExrImage raw;
@@ -257,8 +276,7 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
                   DatasetJson(scene, renderer, job, scene.render.seed, poses).dump(2) + "\n",
                   false);
   dir.Commit();
-  const std::vector<std::string> validity =
-      ValidityWarnings(summary.pixels_by_reason, scene);
+  const std::vector<std::string> validity = ValidityWarnings(summary.pixels_by_reason, scene);
   warnings.insert(warnings.end(), validity.begin(), validity.end());
   summary.warnings = std::move(warnings);
   return summary;

@@ -30,7 +30,8 @@ std::string Cause(InvalidReason reason, const Scene& scene) {
   // n_group times longer.
   const auto limit = [&](double z_m) {
     std::string text = Format("%.2f m reported Z", z_m);
-    if (water) text += Format(" (~%.3f m true distance under water)", z_m / scene.housing.outside.n_group);
+    if (water)
+      text += Format(" (~%.3f m true distance under water)", z_m / scene.housing.outside.n_group);
     return text;
   };
   switch (reason) {
@@ -58,6 +59,9 @@ std::string Cause(InvalidReason reason, const Scene& scene) {
       return "the housing frame blocks the view: housing.window_m is small for housing.air_gap_m";
     case InvalidReason::kTotalInternalReflection:
       return "total internal reflection in the port: check housing.tilt_deg and the indices";
+    case InvalidReason::kEdgeFilter:
+      return "the device's edge-aware filter removed mixed pixels at depth edges "
+             "(sensor.decoder.edge_filter)";
   }
   return "";
 }
@@ -113,7 +117,8 @@ std::vector<std::string> SceneWarnings(const Scene& scene,
   return warnings;
 }
 
-std::vector<std::string> ValidityWarnings(const ReasonCounts& pixels_by_reason, const Scene& scene) {
+std::vector<std::string> ValidityWarnings(const ReasonCounts& pixels_by_reason,
+                                          const Scene& scene) {
   std::uint64_t total = 0;
   for (const std::uint64_t n : pixels_by_reason) total += n;
   if (total == 0) return {};
@@ -130,8 +135,7 @@ std::vector<std::string> ValidityWarnings(const ReasonCounts& pixels_by_reason, 
   const double share = static_cast<double>(pixels_by_reason[static_cast<std::size_t>(dominant)]) /
                        static_cast<double>(total);
   return {Format("only %.2f %% of the pixels are valid", 100.0 * valid) + "; most are " +
-          ReasonName(reason) + Format(" (%.1f %%): ", 100.0 * share) +
-          Cause(reason, scene)};
+          ReasonName(reason) + Format(" (%.1f %%): ", 100.0 * share) + Cause(reason, scene)};
 }
 
 }  // namespace aquatof

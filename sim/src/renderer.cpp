@@ -12,6 +12,7 @@
 #include <string>
 
 #include "aquatof/core/constants.h"
+#include "aquatof/core/device_filters.h"
 #include "aquatof/core/error.h"
 #include "aquatof/core/rng.h"
 #include "embree_errors.h"
@@ -109,6 +110,10 @@ struct Renderer::Impl {
   std::uint64_t seed = 1;
   int spp = 1;
   bool noise = false, turbid = false, with_particles = false, with_multipath = false;
+  bool device_filters = false;
+  // Per frame, with the device's filters: every measured pixel's demodulated samples.
+  mutable DemodulatedImage demodulated;
+  mutable std::vector<std::uint8_t> measured;
   ParticleDescription particles;
   double particle_max_m = 0;
   Eigen::AlignedBox3d particle_box;  // camera frame
@@ -192,6 +197,9 @@ struct Renderer::Impl {
   // the correlation samples with --raw.
   DecodedPixel AddNoiseAndDecode(const PixelContext& px, int frame_index, PhasorAccumulator acc,
                                  RenderedFrame* out) const;
+  // The device's bilateral filter, the decoder again and its edge-aware filter over the frame's
+  // measured pixels; the decode without them is kept in depth_unfiltered_m.
+  void ApplyDeviceFilters(int u0, int v0, int u1, int v1, RenderedFrame* out) const;
 };
 
 Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
@@ -218,6 +226,7 @@ Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
   m.turbid = !settings.ideal && scene.housing.outside.scattering_per_m > 0;
   m.with_particles = !settings.ideal && scene.medium.particles.density_per_m3 > 0;
   m.with_multipath = !settings.ideal && scene.render.multipath;
+  m.device_filters = !settings.ideal && m.decoder.filters.any();
   m.particles = scene.medium.particles;
 
   const int w = m.camera->width(), h = m.camera->height();
@@ -551,7 +560,51 @@ DecodedPixel Renderer::Impl::AddNoiseAndDecode(const PixelContext& px, int frame
         out->raw[static_cast<std::size_t>(f * kNumPhaseSteps + k)][px.idx] =
             static_cast<float>(corr.m[f][k] / noise_options.gain_e_per_dn);
   }
-  return (*decode)(corr, px.centre.z_per_path);
+  const Demodulated demodulated_px = Demodulate(corr);
+  if (device_filters) {
+    demodulated.px[px.idx] = demodulated_px;
+    measured[px.idx] = 1;
+  }
+  return (*decode)(demodulated_px, px.centre.z_per_path);
+}
+
+void Renderer::Impl::ApplyDeviceFilters(int u0, int v0, int u1, int v1, RenderedFrame* out) const {
+  const DeviceFilterOptions& options = decoder.filters;
+  DemodulatedImage filtered;
+  std::vector<std::uint8_t> edge_ok;
+  const DemodulatedImage* source = &demodulated;
+  if (options.bilateral) {
+    BilateralFilter(demodulated, options, noise_options.gain_e_per_dn, &filtered, &edge_ok);
+    source = &filtered;
+  }
+  out->depth_unfiltered_m = out->depth_m;
+  const std::size_t n = out->depth_m.size();
+  std::vector<double> z(n, 0.0), amplitude_sum(n, 0.0);
+  std::vector<InvalidReason> reason(n, InvalidReason::kNoReturn);
+  tbb::parallel_for(tbb::blocked_range<int>(v0, v1, 8), [&](const tbb::blocked_range<int>& rows) {
+    for (int v = rows.begin(); v < rows.end(); ++v)
+      for (int u = u0; u < u1; ++u) {
+        const std::size_t i = out->index(u, v);
+        if (!measured[i]) continue;
+        const DecodedPixel d = (*decode)(source->px[i], camera->Pixel(u, v).z_per_path);
+        reason[i] = d.reason;
+        if (d.reason == InvalidReason::kValid) z[i] = d.z_m;
+        amplitude_sum[i] = d.amplitude_dn[0] + d.amplitude_dn[1] + d.amplitude_dn[2];
+      }
+  });
+  const std::vector<std::uint8_t> removed =
+      options.edge ? EdgeAwareFilter(out->width, out->height, z, amplitude_sum,
+                                     options.bilateral ? &edge_ok : nullptr, options)
+                   : std::vector<std::uint8_t>(n, 0);
+  for (int v = v0; v < v1; ++v)
+    for (int u = u0; u < u1; ++u) {
+      const std::size_t i = out->index(u, v);
+      if (!measured[i]) continue;
+      const InvalidReason r = removed[i] ? InvalidReason::kEdgeFilter : reason[i];
+      const double zi = r == InvalidReason::kValid ? std::round(z[i] * 1000.0) / 1000.0 : 0.0;
+      out->depth_m[i] = static_cast<float>(zi);
+      out->invalid_reason[i] = static_cast<float>(static_cast<int>(r));
+    }
 }
 
 void Renderer::Impl::RenderPixel(int u, int v, int frame_index, const FramePose& pose,
@@ -665,6 +718,14 @@ void Renderer::Render(int frame_index, const Rigid3& world_from_camera, Rendered
   pose.t_wc = world_from_camera.translation;
   pose.r_cw = pose.r_wc.transpose();
   pose.t_cw = -(pose.r_cw * pose.t_wc);
+  if (m.device_filters) {
+    m.demodulated.width = out->width;
+    m.demodulated.height = out->height;
+    m.demodulated.px.assign(n, Demodulated{});
+    m.measured.assign(n, 0);
+  } else {
+    out->depth_unfiltered_m.clear();
+  }
   tbb::parallel_for(tbb::blocked_range<int>(v0, v1, 4), [&](const tbb::blocked_range<int>& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v)
       for (int u = u0; u < u1; ++u)
@@ -672,6 +733,7 @@ void Renderer::Render(int frame_index, const Rigid3& world_from_camera, Rendered
   });
   if (particle_scene) rtcReleaseScene(particle_scene);
   m.ThrowIfDeviceError();
+  if (m.device_filters) m.ApplyDeviceFilters(u0, v0, u1, v1, out);
 }
 
 }  // namespace aquatof

@@ -110,6 +110,22 @@ void ParseSensor(const ConfigNode& n, SensorDescription* s) {
       o.min_z_m = v[0];
       o.max_z_m = v[1];
     }
+    DeviceFilterOptions& fo = o.filters;
+    fo.bilateral = d->GetBool("bilateral_filter", fo.bilateral);
+    fo.bilateral_sigma_px = d->GetDoubleIn("bilateral_sigma_px", fo.bilateral_sigma_px, 0.1, 100);
+    fo.bilateral_amplitude_threshold_dn = d->GetDoubleIn(
+        "bilateral_amplitude_threshold_dn", fo.bilateral_amplitude_threshold_dn, 0, 1e6);
+    fo.bilateral_exponent = d->GetDoubleIn("bilateral_exponent", fo.bilateral_exponent, 0, 1e3);
+    fo.bilateral_max_edge = d->GetDoubleIn("bilateral_max_edge", fo.bilateral_max_edge, 1e-6, 8);
+    fo.edge = d->GetBool("edge_filter", fo.edge);
+    fo.edge_amplitude_mean_min_dn =
+        d->GetDoubleIn("edge_amplitude_mean_min_dn", fo.edge_amplitude_mean_min_dn, 1e-6, 1e6);
+    fo.edge_amplitude_relative_std =
+        d->GetDoubleIn("edge_amplitude_relative_std", fo.edge_amplitude_relative_std, 0, 10);
+    fo.edge_near_delta_m = d->GetDoubleIn("edge_near_delta_m", fo.edge_near_delta_m, 0, 10);
+    fo.edge_far_delta_m = d->GetDoubleIn("edge_far_delta_m", fo.edge_far_delta_m, 0, 10);
+    fo.edge_max_delta_m = d->GetDoubleIn("edge_max_delta_m", fo.edge_max_delta_m, 0, 10);
+    fo.edge_mean_delta_m = d->GetDoubleIn("edge_mean_delta_m", fo.edge_mean_delta_m, 0, 10);
   }
 }
 

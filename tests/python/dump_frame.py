@@ -25,7 +25,9 @@ def main():
                                        ("raw", raw, aquatof_io.RAW_CHANNELS)):
         if channels is None:
             sys.exit(f"{dataset}: frame {frame} has no {kind} file")
-        if tuple(channels) != documented:
+        # exr/'s last channel, depth_unfiltered, is written only with the device's filters on.
+        allowed = (documented, documented[:-1]) if kind == "exr" else (documented,)
+        if tuple(channels) not in allowed:
             sys.exit(f"{kind}: channels {tuple(channels)}, documented {documented}")
         os.makedirs(os.path.join(out, kind), exist_ok=True)
         with open(os.path.join(out, kind, "order.txt"), "w") as f:

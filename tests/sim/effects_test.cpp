@@ -107,7 +107,8 @@ TEST(Effects, ParticleCullingChangesNothing) {
     auto a = MakeRenderer(WallScene(0.6, 0.5), overrides, culled);
     auto b = MakeRenderer(WallScene(0.6, 0.5), overrides, exhaustive);
     for (int f = 0; f < 2; ++f) {
-      const RenderedFrame fa = a.renderer->Render(f, Rigid3{}), fb = b.renderer->Render(f, Rigid3{});
+      const RenderedFrame fa = a.renderer->Render(f, Rigid3{}),
+                          fb = b.renderer->Render(f, Rigid3{});
       EXPECT_EQ(fa.depth_m, fb.depth_m) << radius;
       EXPECT_EQ(fa.amplitude_dn, fb.amplitude_dn) << radius;
     }
@@ -126,7 +127,9 @@ TEST(Effects, FlyingPixelsAtDepthEdgesWithSubPixelSamplingOnly) {
       "  - asset: builtin:pool_wall\n    pose: {translation_m: [0, 0, 2.0]}\n"
       "render: {samples_per_pixel: 16, noise: false}\n";
   auto count_flying = [&](bool ideal) {
-    auto sr = MakeRenderer(scene, {}, Roi(180, 112, 160, 200, ideal));
+    // The device's edge-aware filter would remove most of them (the next test).
+    auto sr =
+        MakeRenderer(scene, {"sensor.decoder.edge_filter=false"}, Roi(180, 112, 160, 200, ideal));
     const RenderedFrame fr = sr.renderer->Render(0, Rigid3{});
     int flying = 0;
     for (int v = 112; v < 312; ++v)
@@ -140,6 +143,88 @@ TEST(Effects, FlyingPixelsAtDepthEdgesWithSubPixelSamplingOnly) {
   };
   EXPECT_GT(count_flying(false), 20);
   EXPECT_EQ(count_flying(true), 0);
+}
+
+// The step edge of the previous test: a wall at 1 m, rotated, in front of one at 2 m, in air.
+const char* const kStepEdgeScene =
+    "format: aquatof-scene/1\nmedium: {kind: air}\nobjects:\n"
+    "  - asset: builtin:pool_wall\n    pose: {translation_m: [-1.5, 0, 1.0], rotation_deg: [0, "
+    "0, 8]}\n"
+    "  - asset: builtin:pool_wall\n    pose: {translation_m: [0, 0, 2.0]}\n"
+    "render: {samples_per_pixel: 16, noise: false}\n";
+
+TEST(Effects, TheEdgeFilterRemovesThePixelsItsThresholdsDescribe) {
+  // Oracle: the edge-aware filter's documented thresholds (DeviceFilterOptions defaults),
+  // evaluated here on the decode without it: depth_unfiltered and the IR image, with the
+  // bilateral filter off so that this is the decode the edge filter sees. A valid pixel is
+  // removed iff it is > 0.05 m behind its nearest valid neighbour, > 0.03 m before its farthest,
+  // > 0.1 m from one of them, and its window's summed amplitude (3 x the IR) has std >= 0.05 x
+  // max(mean, 50 DN). The channels are rounded (depth to 1 mm, IR to float), the filter sees the
+  // unrounded values: pixels within 1 mm or 0.1 % of a threshold are not judged.
+  auto sr = MakeRenderer(kStepEdgeScene, {"sensor.decoder.bilateral_filter=false"},
+                         Roi(180, 112, 160, 200));
+  const RenderedFrame fr = sr.renderer->Render(0, Rigid3{});
+  ASSERT_EQ(fr.depth_unfiltered_m.size(), fr.depth_m.size());
+  constexpr double kMm = 0.001, kRel = 1e-3;
+  int predicted_removed = 0, predicted_kept = 0, undecided = 0, wrong = 0;
+  for (int v = 113; v < 311; ++v)
+    for (int u = 181; u < 339; ++u) {
+      const std::size_t i = fr.index(u, v);
+      const double z = static_cast<double>(fr.depth_unfiltered_m[i]);
+      if (!(z > 0)) continue;
+      double z_min = z, z_max = z, a = 0, a2 = 0;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const std::size_t k = fr.index(u + dx, v + dy);
+          const double zk = static_cast<double>(fr.depth_unfiltered_m[k]);
+          if (zk > 0) {
+            z_min = std::min(z_min, zk);
+            z_max = std::max(z_max, zk);
+          }
+          const double ak = 3.0 * static_cast<double>(fr.amplitude_dn[k]);
+          a += ak;
+          a2 += ak * ak;
+        }
+      const double rel = std::sqrt(std::max(0.0, 9 * a2 - a * a)) / 9 / std::max(a / 9, 50.0);
+      const double behind = z - z_min, before = z_max - z, most = std::max(behind, before);
+      const bool remove = behind > 0.05 + kMm && before > 0.03 + kMm && most > 0.1 + kMm &&
+                          rel >= 0.05 * (1 + kRel);
+      const bool keep =
+          behind < 0.05 - kMm || before < 0.03 - kMm || most < 0.1 - kMm || rel < 0.05 * (1 - kRel);
+      const bool removed = fr.invalid_reason[i] == static_cast<float>(InvalidReason::kEdgeFilter);
+      if (remove) {
+        ++predicted_removed;
+        wrong += !removed;
+      } else if (keep) {
+        ++predicted_kept;
+        wrong += removed || fr.depth_m[i] != fr.depth_unfiltered_m[i];
+      } else {
+        ++undecided;
+      }
+    }
+  EXPECT_GT(predicted_removed, 20);
+  EXPECT_GT(predicted_kept, 20000);
+  EXPECT_LT(undecided, predicted_removed);
+  EXPECT_EQ(wrong, 0);
+}
+
+TEST(Effects, DeviceFiltersOnlyPostProcessTheDecode) {
+  // Oracle: the filters act after the correlations are drawn, so depth_unfiltered with them on
+  // is, bit for bit, the depth with them off (same seed, noise on), the IR image is the
+  // unfiltered one in both, and --ideal applies neither (no depth_unfiltered channel).
+  const std::string scene = testing::WallScene(0.6, 0.5);
+  auto on = MakeRenderer(scene, {}, Roi(200, 150, 64, 64));
+  auto off = MakeRenderer(
+      scene, {"sensor.decoder.bilateral_filter=false", "sensor.decoder.edge_filter=false"},
+      Roi(200, 150, 64, 64));
+  const RenderedFrame a = on.renderer->Render(3, Rigid3{});
+  const RenderedFrame b = off.renderer->Render(3, Rigid3{});
+  EXPECT_EQ(a.depth_unfiltered_m, b.depth_m);
+  EXPECT_EQ(a.amplitude_dn, b.amplitude_dn);
+  EXPECT_NE(a.depth_m, b.depth_m);
+  EXPECT_TRUE(b.depth_unfiltered_m.empty());
+  auto ideal = MakeRenderer(scene, {}, Roi(200, 150, 64, 64, true));
+  EXPECT_TRUE(ideal.renderer->Render(0, Rigid3{}).depth_unfiltered_m.empty());
 }
 
 TEST(Effects, MultipathInACornerMakesDepthLonger) {

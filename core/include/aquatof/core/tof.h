@@ -34,8 +34,9 @@ enum class InvalidReason : std::uint8_t {
   kSaturated = 6,     // a correlation sample reached full well
   kHousing = 7,       // the pixel's ray hits the housing frame instead of the window
   kTotalInternalReflection = 8,
+  kEdgeFilter = 9,  // the device's edge-aware filter removed it (a mixed, "flying" pixel)
 };
-inline constexpr int kNumInvalidReasons = 9;  // codes 0 .. 8
+inline constexpr int kNumInvalidReasons = 10;  // codes 0 .. 9
 const char* ToString(InvalidReason reason);
 
 struct ModulationOptions {
@@ -88,6 +89,44 @@ struct Correlations {
 Correlations MakeCorrelations(const PhasorTriple& phasors, double dc_signal_e,
                               const SensorNoiseOptions& noise, bool noisy, const RandomStream& rng);
 
+// A pixel's correlation samples demodulated per frequency: I + iQ with I = m0 - (m1 + m2) / 2 and
+// Q = -sin(2 pi / 3) (m1 - m2), electrons. The amplitude is (2/3) |I + iQ|, the phase its
+// argument. The device's bilateral filter works on these (device_filters.h).
+struct Demodulated {
+  PhasorTriple iq{};
+  bool saturated = false;
+};
+Demodulated Demodulate(const Correlations& c);
+
+// The device's processing after the decoder (libfreenect2 documents it; device_filters.h).
+struct DeviceFilterOptions {
+  // Joint bilateral filter of each frequency's I + iQ over 3 x 3 pixels: weight
+  // g(dx, dy) exp(-exponent log2(e) d), g a Gaussian of sigma_px, d = (1 - cos(phase difference))
+  // / 2; neighbours below amplitude_threshold_dn are left out (all are used, unweighted by phase,
+  // when the pixel itself is below it). A pixel whose accepted neighbours' d sum reaches max_edge
+  // at any frequency fails the edge test: the edge-aware filter removes it.
+  bool bilateral = true;
+  double bilateral_sigma_px = 3.0;
+  double bilateral_amplitude_threshold_dn = 3.0;
+  double bilateral_exponent = 5.0;
+  double bilateral_max_edge = 2.5;
+  // Edge-aware (flying-pixel) filter over 3 x 3 pixels of the decoded depth: a valid pixel is
+  // removed when the summed amplitude varies (its standard deviation over the window divided by
+  // max(mean, amplitude_mean_min_dn) reaches amplitude_relative_std) and its depth lies between
+  // its neighbours': more than near_delta_m behind the nearest, more than far_delta_m in front
+  // of the farthest, more than max_delta_m from one of them, their mean distance above
+  // mean_delta_m. Neighbours that failed the bilateral edge test do not count.
+  bool edge = true;
+  double edge_amplitude_mean_min_dn = 50.0;
+  double edge_amplitude_relative_std = 0.05;
+  double edge_near_delta_m = 0.05;
+  double edge_far_delta_m = 0.03;
+  double edge_max_delta_m = 0.10;
+  double edge_mean_delta_m = 0.0;
+  bool any() const { return bilateral || edge; }
+  void Check() const;
+};
+
 struct DecoderOptions {
   double individual_amplitude_threshold_dn = 3.0;  // every frequency's amplitude must reach this
   double summed_amplitude_threshold_dn = 10.0;     // and their sum this
@@ -101,6 +140,7 @@ struct DecoderOptions {
   double min_z_m = 0.5;  // reported-range limits of the device
   double max_z_m = 4.5;
   bool apply_amplitude_thresholds = true;  // false under --ideal
+  DeviceFilterOptions filters;             // not applied under --ideal
   void Check() const;
 };
 
@@ -119,7 +159,11 @@ class Decoder {
   Decoder(const ModulationOptions& mod, const SensorNoiseOptions& noise,
           const DecoderOptions& options);
   // Decodes one pixel. z_per_path = 1 / sqrt(xu^2 + yu^2 + 1) of the pixel (see camera.h).
-  DecodedPixel operator()(const Correlations& c, double z_per_path) const;
+  DecodedPixel operator()(const Correlations& c, double z_per_path) const {
+    return (*this)(Demodulate(c), z_per_path);
+  }
+  // The same from demodulated (possibly filtered) measurements.
+  DecodedPixel operator()(const Demodulated& d, double z_per_path) const;
 
  private:
   DecoderOptions options_;

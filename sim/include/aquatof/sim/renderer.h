@@ -34,6 +34,8 @@ struct RenderedFrame {
   std::vector<float> amplitude_dn;            // mean amplitude of the three frequencies
   std::vector<float> true_x, true_y, true_z;  // camera-frame hit of the pixel-centre ray, 0 = none
   std::vector<float> invalid_reason;          // InvalidReason codes
+  // The reported Z before the device's filters (device_filters.h); empty when they are off.
+  std::vector<float> depth_unfiltered_m;
   std::array<std::vector<float>, kNumFrequencies * kNumPhaseSteps> raw;  // c80_0 .. c120_2, DN
   std::size_t index(int u, int v) const { return static_cast<std::size_t>(v) * width + u; }
 };

@@ -1,0 +1,126 @@
+#include "aquatof/core/device_filters.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "aquatof/core/error.h"
+
+namespace aquatof {
+
+namespace {
+
+constexpr double kLog2E = 1.4426950408889634;
+
+}  // namespace
+
+void BilateralFilter(const DemodulatedImage& in, const DeviceFilterOptions& options,
+                     double gain_e_per_dn, DemodulatedImage* out,
+                     std::vector<std::uint8_t>* edge_ok) {
+  if (in.px.size() != static_cast<std::size_t>(in.width) * in.height)
+    throw RuntimeError("BilateralFilter: image size does not match its dimensions");
+  *out = in;
+  edge_ok->assign(in.px.size(), 1);
+  // The 3 x 3 spatial kernel, row-major from (-1, -1); only ratios matter.
+  std::array<double, 9> g{};
+  for (int j = 0; j < 9; ++j) {
+    const int dx = j % 3 - 1, dy = j / 3 - 1;
+    g[j] = std::exp(-(dx * dx + dy * dy) /
+                    (2.0 * options.bilateral_sigma_px * options.bilateral_sigma_px));
+  }
+  // |I + iQ| = 1.5 amplitude in electrons.
+  const double threshold_iq = 1.5 * options.bilateral_amplitude_threshold_dn * gain_e_per_dn;
+  const double threshold2 = threshold_iq * threshold_iq;
+  auto measured = [&](std::size_t i, int f) {
+    return in.px[i].saturated ? Phasor() : in.px[i].iq[f];
+  };
+  // Rows are independent (each reads `in`, writes its own pixels): the same bytes on any number
+  // of threads.
+  tbb::parallel_for(tbb::blocked_range<int>(1, std::max(1, in.height - 1), 8),
+                    [&](const tbb::blocked_range<int>& rows) {
+                      for (int v = rows.begin(); v < rows.end(); ++v)
+                        for (int u = 1; u + 1 < in.width; ++u) {
+                          const std::size_t i = in.index(u, v);
+                          bool passed = true;
+                          for (int f = 0; f < kNumFrequencies; ++f) {
+                            const Phasor c = measured(i, f);
+                            const double c_norm = std::abs(c);
+                            // A pixel below the threshold takes all its neighbours, unweighted by
+                            // phase.
+                            const bool bright = std::norm(c) >= threshold2;
+                            const double min_norm2 = bright ? threshold2 : 0.0;
+                            const double decay = bright ? options.bilateral_exponent * kLog2E : 0.0;
+                            Phasor sum = g[4] * c;
+                            double weight_sum = g[4], distance_sum = 0;
+                            for (int j = 0; j < 9; ++j) {
+                              if (j == 4) continue;
+                              const Phasor o = measured(in.index(u + j % 3 - 1, v + j / 3 - 1), f);
+                              if (std::norm(o) < min_norm2) continue;
+                              const double o_norm = std::abs(o);
+                              // d = (1 - cos(phase difference)) / 2; undefined phases count as
+                              // uncorrelated.
+                              const double d =
+                                  c_norm > 0 && o_norm > 0
+                                      ? 0.5 * (1.0 - (c.real() * o.real() + c.imag() * o.imag()) /
+                                                         (c_norm * o_norm))
+                                      : 0.5;
+                              const double w = g[j] * std::exp(-decay * d);
+                              sum += w * o;
+                              weight_sum += w;
+                              distance_sum += d;
+                            }
+                            out->px[i].iq[f] = sum / weight_sum;
+                            passed = passed && distance_sum < options.bilateral_max_edge;
+                          }
+                          (*edge_ok)[i] = passed ? 1 : 0;
+                        }
+                    });
+}
+
+std::vector<std::uint8_t> EdgeAwareFilter(int width, int height, const std::vector<double>& z_m,
+                                          const std::vector<double>& amplitude_sum_dn,
+                                          const std::vector<std::uint8_t>* edge_ok,
+                                          const DeviceFilterOptions& options) {
+  const std::size_t n = static_cast<std::size_t>(width) * height;
+  if (z_m.size() != n || amplitude_sum_dn.size() != n || (edge_ok && edge_ok->size() != n))
+    throw RuntimeError("EdgeAwareFilter: channel sizes do not match the frame");
+  std::vector<std::uint8_t> removed(n, 0);
+  auto passed = [&](std::size_t i) { return edge_ok == nullptr || (*edge_ok)[i] != 0; };
+  tbb::parallel_for(
+      tbb::blocked_range<int>(1, std::max(1, height - 1), 8),
+      [&](const tbb::blocked_range<int>& rows) {
+        for (int v = rows.begin(); v < rows.end(); ++v)
+          for (int u = 1; u + 1 < width; ++u) {
+            const std::size_t i = static_cast<std::size_t>(v) * width + u;
+            const double z = z_m[i];
+            if (!(z > 0)) continue;
+            double a_sum = 0, a_sum2 = 0, z_min = z, z_max = z;
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                const std::size_t k = static_cast<std::size_t>(v + dy) * width + (u + dx);
+                a_sum += amplitude_sum_dn[k];
+                a_sum2 += amplitude_sum_dn[k] * amplitude_sum_dn[k];
+                if (k == i || !(z_m[k] > 0) || !passed(k)) continue;
+                z_min = std::min(z_min, z_m[k]);
+                z_max = std::max(z_max, z_m[k]);
+              }
+            const double a_std = std::sqrt(std::max(0.0, 9.0 * a_sum2 - a_sum * a_sum)) / 9.0;
+            const double relative_std =
+                a_std / std::max(a_sum / 9.0, options.edge_amplitude_mean_min_dn);
+            const double behind_nearest = z - z_min, before_farthest = z_max - z;
+            const bool mixed =
+                relative_std >= options.edge_amplitude_relative_std &&
+                behind_nearest > options.edge_near_delta_m &&
+                before_farthest > options.edge_far_delta_m &&
+                std::max(behind_nearest, before_farthest) > options.edge_max_delta_m &&
+                0.5 * (behind_nearest + before_farthest) > options.edge_mean_delta_m;
+            removed[i] = mixed || !passed(i) ? 1 : 0;
+          }
+      });
+  return removed;
+}
+
+}  // namespace aquatof
