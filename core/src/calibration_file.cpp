@@ -150,9 +150,20 @@ Calibration ReadCalibration(const std::filesystem::path& path, int expected_widt
         v1 ? ReadHousingV1(root.At("housing"), top_std) : HousingFromJson(root.At("housing"));
   c.rms_px = root.Number("rms_px", 0.0);
   if (const std::optional<JsonNode> images = root.Optional("images"))
-    for (const JsonNode& im : images->Elements())
-      c.images.push_back({im.String("name"), im.Number("rms_px"),
-                          static_cast<int>(im.At("corners").IntegerIn(0, 1 << 30))});
+    for (const JsonNode& im : images->Elements()) {
+      CalibrationImageReport r;
+      r.name = im.String("name");
+      r.rms_px = im.Number("rms_px");
+      r.corners = static_cast<int>(im.At("corners").IntegerIn(0, 1 << 30));
+      auto count = [&](const char* key) {
+        return im.Has(key) ? static_cast<int>(im.At(key).IntegerIn(0, r.corners)) : 0;
+      };
+      r.outliers = count("outliers");
+      r.unprojected = count("unprojected");
+      if (r.outliers + r.unprojected > r.corners)
+        im.Fail("outliers + unprojected exceed the corners");
+      c.images.push_back(r);
+    }
   if (const std::optional<JsonNode> failed = root.Optional("failed_images"))
     c.failed_images = failed->Strings();
   return c;
@@ -173,7 +184,11 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c, b
   j["rms_px"] = c.rms_px;
   json images = json::array();
   for (const CalibrationImageReport& im : c.images)
-    images.push_back({{"name", im.name}, {"rms_px", im.rms_px}, {"corners", im.corners}});
+    images.push_back({{"name", im.name},
+                      {"rms_px", im.rms_px},
+                      {"corners", im.corners},
+                      {"outliers", im.outliers},
+                      {"unprojected", im.unprojected}});
   j["images"] = images;
   j["failed_images"] = c.failed_images;
   WriteFileAtomic(path, j.dump(2) + "\n", force);

@@ -1,6 +1,7 @@
 // dataset.json, sequence.json and calib.json: the /1 files written before the Housing record still
 // read (golden files in tests/core/data, made by aquatof at fecd2b2; README.md there says how to
-// regenerate them), the /2 files hold the same Housing object, and malformed or mistyped files
+// regenerate them), the /2 files hold the same Housing object (a /2 calib.json made at caccb59,
+// before images[] counted the corners left out, still reads), and malformed or mistyped files
 // are bad input naming the file and the key path. Oracles: the values the golden files hold
 // (their housing's numbers, and the scene they were rendered from: tilt (2, -1) deg, gap 2 mm),
 // the write-read round trip (bit-identical), and the documented messages.
@@ -252,6 +253,53 @@ TEST(Formats, CalibrationV2RoundTripWithPerFieldStd) {
   EXPECT_EQ(back.housing->sigma.normal_rad, c.housing->sigma.normal_rad);
   EXPECT_EQ(back.std, c.std);
   EXPECT_EQ(CalibrationStd(back), CalibrationStd(c));
+}
+
+TEST(Formats, CalibrationImagesCountTheCornersLeftOut) {
+  // A /2 file written before images[] had "outliers" and "unprojected" (golden, made at caccb59)
+  // reads them as 0 with its other values; a new file round-trips them; a count above the
+  // corners is bad input naming the image.
+  const fs::path golden = Golden("calib_v2_refractive.json");
+  const json old = ReadJson(golden);
+  const Calibration c = ReadCalibration(golden, 512, 424);
+  ASSERT_EQ(c.images.size(), old.at("images").size());
+  for (std::size_t i = 0; i < c.images.size(); ++i) {
+    const json& im = old.at("images")[i];
+    EXPECT_FALSE(im.contains("outliers"));
+    EXPECT_EQ(c.images[i].name, im.at("name").get<std::string>());
+    EXPECT_EQ(c.images[i].rms_px, im.at("rms_px").get<double>());
+    EXPECT_EQ(c.images[i].corners, im.at("corners").get<int>());
+    EXPECT_EQ(c.images[i].outliers, 0);
+    EXPECT_EQ(c.images[i].unprojected, 0);
+  }
+  EXPECT_EQ(c.rms_px, old.at("rms_px").get<double>());
+
+  const testing::TempDir tmp;
+  Calibration counted = c;
+  counted.images[1].outliers = 3;
+  counted.images[2].unprojected = 2;
+  WriteCalibration(tmp.path() / "c.json", counted, false);
+  const json j = ReadJson(tmp.path() / "c.json");
+  EXPECT_EQ(j.at("images")[1].at("outliers"), 3);
+  EXPECT_EQ(j.at("images")[0].at("unprojected"), 0);
+  const Calibration back = ReadCalibration(tmp.path() / "c.json");
+  for (std::size_t i = 0; i < back.images.size(); ++i) {
+    EXPECT_EQ(back.images[i].outliers, counted.images[i].outliers);
+    EXPECT_EQ(back.images[i].unprojected, counted.images[i].unprojected);
+    EXPECT_EQ(back.images[i].rms_px, counted.images[i].rms_px);
+  }
+
+  json bad = j;
+  bad["images"][1]["unprojected"] = 40;  // 3 + 40 of 42 corners
+  testing::WriteText(tmp.path() / "bad.json", bad.dump());
+  EXPECT_EQ(
+      ErrorOf([&] { ReadCalibration(tmp.path() / "bad.json"); }),
+      (tmp.path() / "bad.json").string() + ": images.1: outliers + unprojected exceed the corners");
+  bad["images"][1]["unprojected"] = "2";
+  testing::WriteText(tmp.path() / "bad.json", bad.dump());
+  EXPECT_EQ(ErrorOf([&] { ReadCalibration(tmp.path() / "bad.json"); }),
+            (tmp.path() / "bad.json").string() +
+                ": images.1.unprojected: expected an integer, got string");
 }
 
 TEST(Formats, MistypedCalibrationValuesNameTheFileAndTheKeyPath) {

@@ -10,7 +10,11 @@
 //                        "std" of each estimated field
 //    "std": {the intrinsics' keys where estimated; and of the housing's estimates "air_gap_m",
 //            "tilt_x_deg", "tilt_y_deg", "normal_deg", "thickness_m", "n_water"},
-//    "rms_px": .., "images": [{"name", "rms_px", "corners"}], "failed_images": [names]}
+//    "rms_px": .., "images": [{"name", "rms_px", "corners", "outliers", "unprojected"}],
+//    "failed_images": [names]}
+// rms_px (overall and per image) is over the corners the fit used: not the outliers (corners
+// rejected as misdetections) nor the unprojected ones (not projecting at the estimate). A /2
+// file without "outliers" or "unprojected" in an image reads them as 0.
 // aquatof-calibration/1 (still read) had "housing": {"air_gap_m", "thickness_m",
 // "normal_in_camera", "n_water", "n_water_group", "n_port", "n_port_group"} and the housing's
 // std only at the top level. Indices are relative to air.
@@ -30,8 +34,10 @@ inline constexpr const char* kCalibrationFormat = "aquatof-calibration/2";
 
 struct CalibrationImageReport {
   std::string name;
-  double rms_px = 0;
-  int corners = 0;
+  double rms_px = 0;    // over the corners used
+  int corners = 0;      // detected
+  int outliers = 0;     // of those, rejected as misdetections (left out of the fit)
+  int unprojected = 0;  // of the others, not projecting at the estimate
 };
 
 struct Calibration {
