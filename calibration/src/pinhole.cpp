@@ -17,6 +17,7 @@
 #pragma GCC diagnostic pop
 
 #include "aquatof/calibration/refractive_cost.h"
+#include "aquatof/calibration/reprojection_report.h"
 #include "aquatof/core/constants.h"
 #include "aquatof/core/error.h"
 
@@ -265,7 +266,9 @@ Calibration CalibratePinhole(const std::vector<BoardView>& input_views, int widt
   if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable())
     throw RuntimeError("the pinhole calibration failed: " + summary.message);
 
-  // Report: the intrinsics, their standard deviations, the RMS over all corners and per view.
+  // Report: the intrinsics, their standard deviations, the RMS over the corners and per view.
+  // Every corner is a residual of the fit, so at a usable solution every one projects; one that
+  // does not is counted, never averaged in.
   Calibration c;
   c.model = "pinhole";
   const auto& q = s.intrinsics;
@@ -280,23 +283,20 @@ Calibration CalibratePinhole(const std::vector<BoardView>& input_views, int widt
   c.intrinsics.p1 = q[6];
   c.intrinsics.p2 = q[7];
   c.intrinsics.k3 = q[8];
-  double sum_squares = 0;
-  std::size_t corners = 0;
+  ReprojectionReport report;
   for (std::size_t v = 0; v < views.size(); ++v) {
-    double view_squares = 0;
+    report.BeginImage(views[v].name, static_cast<int>(views[v].image_points.size()));
     for (std::size_t i = 0; i < views[v].image_points.size(); ++i) {
       double r[2] = {0, 0};
-      PinholeCornerCost(views[v].object_points[i], views[v].image_points[i])(s.intrinsics.data(),
-                                                                             s.poses[v].data(), r);
-      view_squares += r[0] * r[0] + r[1] * r[1];
+      if (PinholeCornerCost(views[v].object_points[i], views[v].image_points[i])(
+              s.intrinsics.data(), s.poses[v].data(), r))
+        report.AddResidual(r[0], r[1]);
+      else
+        report.AddUnprojected();
     }
-    const auto n = static_cast<int>(views[v].image_points.size());
-    c.images.push_back({views[v].name, std::sqrt(view_squares / n), n});
-    sum_squares += view_squares;
-    corners += views[v].image_points.size();
   }
-  c.rms_px = std::sqrt(sum_squares / static_cast<double>(corners));
-  c.std = IntrinsicsStd(&problem, s, sum_squares, corners, options);
+  report.WriteTo(&c);
+  c.std = IntrinsicsStd(&problem, s, report.sum_squares_px2(), report.used_corners(), options);
   return c;
 }
 

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "aquatof/calibration/refractive_cost.h"
+#include "aquatof/calibration/reprojection_report.h"
 #include "aquatof/core/constants.h"
 #include "aquatof/core/error.h"
 
@@ -255,302 +256,410 @@ std::string DegeneratePoses(const std::vector<Rigid3>& poses, double min_normal_
   return msg.str();
 }
 
-RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput& input,
-                                                const RefractiveCalibrationOptions& options) {
-  options.Check();
-  input.air_intrinsics.Check();
-  const std::vector<BoardView>& views = input.views;
-  for (const BoardView& v : views)
+namespace {
+
+// The fit's stages: the poses alone (the housing at its start), every estimated quantity from
+// the corners, then (with depth samples) from the corners and the ranges together.
+enum class Stage { kPoses, kImage, kJoint };
+
+// A corner that does not project counts as this residual (px, each component) where the noise
+// level and the outliers are judged: a gross error, rejected as a misdetection.
+constexpr double kUnprojectedResidualPx = 1e3;
+
+// The refractive calibration as a solver: set up (the checks and the start), add the residuals,
+// parameterise (constant blocks, bounds, priors), solve each stage, and between the stages
+// re-weight the residuals (variance components) and reject the outliers; then the covariance
+// and the report. Holds the Ceres parameter blocks, which the problem of every stage points to:
+// not copyable.
+class RefractiveAdjuster {
+ public:
+  RefractiveAdjuster(const RefractiveCalibrationInput& input,
+                     const RefractiveCalibrationOptions& options);
+  RefractiveAdjuster(const RefractiveAdjuster&) = delete;
+  RefractiveAdjuster& operator=(const RefractiveAdjuster&) = delete;
+
+  RefractiveCalibrationResult Run();
+
+ private:
+  // Set up.
+  void CheckInput() const;
+  void Start();
+  // The problem of a stage.
+  void AddResiduals(Stage stage, ceres::Problem* problem);
+  void Parameterise(Stage stage, ceres::Problem* problem);
+  void AddPriors(Stage stage, ceres::Problem* problem);
+  void BuildProblem(Stage stage, ceres::Problem* problem);
+  void Solve(Stage stage);
+  // Between the stages.
+  bool CornerResidualPx(std::size_t v, std::size_t i, double r[2]) const;
+  void GrossCornerResidualPx(std::size_t v, std::size_t i, double r[2]) const;
+  std::vector<double> DepthResidualsM(std::size_t v) const;
+  void EstimateNoiseLevels();
+  int RejectOutliers();
+  // The end.
+  void ComputeCovariance(Stage stage);
+  void Report();
+
+  const RefractiveCalibrationInput& input_;
+  const RefractiveCalibrationOptions& options_;
+  const std::vector<BoardView>& views_;
+  const Housing& nominal_;
+  const bool with_depth_;
+  RefractiveInverseConstants inverse_;
+  State s_;
+  // The shared blocks, in increasing address order (State and Housing declare them so): Ceres
+  // orders the blocks of an elimination group by address, which fixes the arithmetic of the
+  // Schur complement.
+  double* shared_[5];
+  // The whitening: one corner sigma, one depth sigma per view (the range noise grows steeply
+  // with distance and obliquity under water: 2-7 mm between views of one set).
+  double corner_sigma_ = 0;
+  std::vector<double> depth_sigma_;
+  // Corners rejected as misdetections, per view: left out of the later fits.
+  std::vector<std::vector<char>> outlier_;
+  ceres::Solver::Summary summary_;  // of the last solve
+  RefractiveCalibrationResult result_;
+};
+
+RefractiveAdjuster::RefractiveAdjuster(const RefractiveCalibrationInput& input,
+                                       const RefractiveCalibrationOptions& options)
+    : input_(input),
+      options_(options),
+      views_(input.views),
+      nominal_(input.nominal),
+      with_depth_(!input.depth.empty()),
+      shared_{s_.intrinsics.data(), s_.housing.tilt_rad.data(), &s_.housing.air_gap_m,
+              &s_.housing.thickness_m, &s_.housing.outside.n_phase} {
+  assert(std::is_sorted(std::begin(shared_), std::end(shared_), std::less<double*>()));
+  CheckInput();
+  inverse_.n_port_phase = nominal_.port.n_phase;
+  inverse_.n_port_group = nominal_.port.n_group;
+  inverse_.water_group_per_phase = nominal_.outside.n_group / nominal_.outside.n_phase;
+  Start();
+}
+
+void RefractiveAdjuster::CheckInput() const {
+  options_.Check();
+  input_.air_intrinsics.Check();
+  for (const BoardView& v : views_)
     if (v.image_points.size() != v.object_points.size() || v.image_points.size() < 6)
       throw InputError(
           "", 0, "",
           "board view '" + v.name + "' has fewer than 6 corners or mismatched object points");
-  if (static_cast<int>(views.size()) < options.min_views)
+  if (static_cast<int>(views_.size()) < options_.min_views)
     throw InputError(
         "", 0, "",
-        "too few boards for a refractive calibration: " + std::to_string(views.size()) +
-            " usable views, need at least " + std::to_string(options.min_views));
-  const bool with_depth = !input.depth.empty();
-  if (with_depth && input.depth.size() != views.size())
+        "too few boards for a refractive calibration: " + std::to_string(views_.size()) +
+            " usable views, need at least " + std::to_string(options_.min_views));
+  if (with_depth_ && input_.depth.size() != views_.size())
     throw InputError("", 0, "", "depth samples must be given for every view or none");
-  const Housing& nominal = input.nominal;
-  nominal.Check();
-  if (!nominal.present)
+  nominal_.Check();
+  if (!nominal_.present)
     throw InputError("", 0, "housing", "a refractive calibration needs a housing");
-  RefractiveInverseConstants inverse;
-  inverse.n_port_phase = nominal.port.n_phase;
-  inverse.n_port_group = nominal.port.n_group;
-  inverse.water_group_per_phase = nominal.outside.n_group / nominal.outside.n_phase;
+}
 
-  // Start: the nominal housing with the options' air gap and tilt (a simulated housing's true
-  // ones never leak into the start), nothing estimated yet.
-  State s;
-  s.intrinsics = ToBlock(input.air_intrinsics);
-  s.housing = nominal;
-  s.housing.tilt_rad = options.initial_tilt_rad;
-  s.housing.air_gap_m = options.initial_air_gap_m;
-  s.housing.sigma = HousingSigma{};
-  Housing& h = s.housing;
+// The nominal housing with the options' air gap and tilt (a simulated housing's true ones never
+// leak into the start), nothing estimated yet; the board poses of the virtual central camera;
+// the default whitening until the residuals tell the noise levels.
+void RefractiveAdjuster::Start() {
+  s_.intrinsics = ToBlock(input_.air_intrinsics);
+  s_.housing = nominal_;
+  s_.housing.tilt_rad = options_.initial_tilt_rad;
+  s_.housing.air_gap_m = options_.initial_air_gap_m;
+  s_.housing.sigma = HousingSigma{};
   const std::vector<Rigid3> initial =
-      InitialBoardPoses(views, input.air_intrinsics, nominal.outside.n_phase);
+      InitialBoardPoses(views_, input_.air_intrinsics, nominal_.outside.n_phase);
   const std::string degenerate =
-      DegeneratePoses(initial, options.min_normal_spread_deg, options.min_distance_spread,
-                      options.refine_intrinsics);
+      DegeneratePoses(initial, options_.min_normal_spread_deg, options_.min_distance_spread,
+                      options_.refine_intrinsics);
   if (!degenerate.empty()) throw InputError("", 0, "", degenerate);
-  for (const Rigid3& p : initial) s.poses.push_back(PoseBlock(p));
+  for (const Rigid3& p : initial) s_.poses.push_back(PoseBlock(p));
+  corner_sigma_ = options_.corner_sigma_px > 0 ? options_.corner_sigma_px : 0.5;
+  depth_sigma_.assign(views_.size(), options_.depth_sigma_m > 0 ? options_.depth_sigma_m : 0.003);
+  outlier_.resize(views_.size());
+  for (std::size_t v = 0; v < views_.size(); ++v)
+    outlier_[v].assign(views_[v].image_points.size(), 0);
+}
 
-  RefractiveCalibrationResult result;
-  // The whitening: one corner sigma, one depth sigma per view (the range noise grows steeply
-  // with distance and obliquity under water: 2-7 mm between views of one set).
-  double corner_sigma = options.corner_sigma_px > 0 ? options.corner_sigma_px : 0.5;
-  std::vector<double> depth_sigma(views.size(),
-                                  options.depth_sigma_m > 0 ? options.depth_sigma_m : 0.003);
-
-  // Stages of the fit: the poses alone (housing at its start), every estimated quantity from the
-  // corners, then (with depth samples) from corners and ranges together.
-  enum class Stage { kPoses, kImage, kJoint };
-  // Corners rejected as misdetections (residual beyond options.outlier_sigmas after the robust
-  // image fit): left out of the later fits, counted in the result.
-  std::vector<std::vector<char>> outlier(views.size());
-  for (std::size_t v = 0; v < views.size(); ++v) outlier[v].assign(views[v].image_points.size(), 0);
-  // In increasing address order (State and Housing declare them so): Ceres orders the blocks of
-  // an elimination group by address, which fixes the arithmetic of the Schur complement.
-  double* shared[5] = {s.intrinsics.data(), h.tilt_rad.data(), &h.air_gap_m, &h.thickness_m,
-                       &h.outside.n_phase};
-  assert(std::is_sorted(std::begin(shared), std::end(shared), std::less<double*>()));
-  auto build = [&](Stage stage, ceres::Problem* problem) {
-    ceres::LossFunction* corner_loss = MakeLoss(options.loss, options.loss_scale);
-    ceres::LossFunction* depth_loss =
-        stage == Stage::kJoint ? MakeLoss(options.loss, options.loss_scale) : nullptr;
-    for (std::size_t v = 0; v < views.size(); ++v) {
-      for (std::size_t i = 0; i < views[v].image_points.size(); ++i)
-        if (!outlier[v][i])
-          problem->AddResidualBlock(
-              RefractiveCornerCost::Create(views[v].object_points[i], views[v].image_points[i],
-                                           corner_sigma, nominal.port.n_phase),
-              corner_loss, shared[0], shared[1], shared[2], shared[3], shared[4],
-              s.poses[v].data());
-      if (stage == Stage::kJoint)
-        for (const DepthSample& d : input.depth[v])
-          problem->AddResidualBlock(
-              RefractiveDepthCost::Create(d.u_px, d.v_px, d.reported_z_m, depth_sigma[v], inverse),
-              depth_loss, shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data());
-    }
-    const bool all = stage != Stage::kPoses;
-    if (!all || !options.refine_intrinsics) problem->SetParameterBlockConstant(shared[0]);
-    if (!all) {
-      problem->SetParameterBlockConstant(shared[1]);
-      problem->SetParameterBlockConstant(shared[2]);
-    }
-    if (!all || !options.refine_thickness) problem->SetParameterBlockConstant(shared[3]);
-    if (!all || !options.refine_water_index) problem->SetParameterBlockConstant(shared[4]);
-    problem->SetParameterLowerBound(&h.air_gap_m, 0, 0.0);
-    problem->SetParameterUpperBound(&h.air_gap_m, 0, 0.5);
-    problem->SetParameterLowerBound(&h.thickness_m, 0, 0.0);
-    problem->SetParameterUpperBound(&h.thickness_m, 0, 0.2);
-    problem->SetParameterLowerBound(&h.outside.n_phase, 0, 1.0);
-    problem->SetParameterUpperBound(&h.outside.n_phase, 0, 5.0);
-    for (int i = 0; i < 2; ++i) {
-      problem->SetParameterLowerBound(h.tilt_rad.data(), i, -0.9);
-      problem->SetParameterUpperBound(h.tilt_rad.data(), i, 0.9);
-    }
-    if (all && options.refine_intrinsics) {
-      std::array<double, kIntrinsicsBlockSize> mean = ToBlock(input.air_intrinsics), sigma{};
-      bool any = false;
-      for (int i = 0; i < kIntrinsicsBlockSize; ++i) {
-        const auto it = options.intrinsics_prior_sigma.find(kIntrinsicKeys[i]);
-        sigma[static_cast<std::size_t>(i)] =
-            it != options.intrinsics_prior_sigma.end() ? it->second : 0.0;
-        any |= sigma[static_cast<std::size_t>(i)] > 0;
-      }
-      if (any)
+// Per view its corners (but the outliers), then in the joint stage its depth samples: one robust
+// loss object for the corners and one for the ranges (the problem owns them).
+void RefractiveAdjuster::AddResiduals(Stage stage, ceres::Problem* problem) {
+  double* const* b = shared_;
+  ceres::LossFunction* corner_loss = MakeLoss(options_.loss, options_.loss_scale);
+  ceres::LossFunction* depth_loss =
+      stage == Stage::kJoint ? MakeLoss(options_.loss, options_.loss_scale) : nullptr;
+  for (std::size_t v = 0; v < views_.size(); ++v) {
+    for (std::size_t i = 0; i < views_[v].image_points.size(); ++i)
+      if (!outlier_[v][i])
         problem->AddResidualBlock(
-            GaussianPriorCost<kIntrinsicsBlockSize>::Create(mean.data(), sigma.data()), nullptr,
-            shared[0]);
-    }
-    if (all && options.refine_thickness && options.thickness_prior_sigma_m > 0)
-      problem->AddResidualBlock(
-          GaussianPriorCost<1>::Create(&nominal.thickness_m, &options.thickness_prior_sigma_m),
-          nullptr, shared[3]);
-    if (all && options.refine_water_index && options.water_index_prior_sigma > 0)
-      problem->AddResidualBlock(
-          GaussianPriorCost<1>::Create(&nominal.outside.n_phase, &options.water_index_prior_sigma),
-          nullptr, shared[4]);
-  };
-  auto solve = [&](Stage stage, ceres::Solver::Summary* summary) {
-    ceres::Problem problem;
-    build(stage, &problem);
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_SCHUR;
-    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    for (auto& p : s.poses) ordering->AddElementToGroup(p.data(), 0);
-    for (double* b : shared) ordering->AddElementToGroup(b, 1);
-    so.linear_solver_ordering = ordering;
-    so.max_num_iterations = options.max_iterations;
-    so.function_tolerance = options.function_tolerance;
-    so.parameter_tolerance = options.parameter_tolerance;
-    so.gradient_tolerance = options.gradient_tolerance;
-    so.num_threads = options.num_threads;
-    so.logging_type = ceres::SILENT;
-    ceres::Solve(so, &problem, summary);
-    result.iterations += static_cast<int>(summary->iterations.size());
-  };
-  // Standard deviations of the estimated shared quantities at the final state (the poses are
-  // marginalised: their columns stay in the Jacobian).
-  auto covariance_of = [&](Stage stage) {
-    result.covariance_ok = false;
-    if (!options.compute_covariance) return;
-    ceres::Problem problem;
-    build(stage, &problem);
-    std::vector<std::pair<const double*, const double*>> pairs;
-    for (double* b : shared)
-      if (!problem.IsParameterBlockConstant(b)) pairs.emplace_back(b, b);
-    // Sparse QR: it fails (covariance_ok = false, no std written) on a rank-deficient Jacobian
-    // instead of returning huge numbers, which is the honest answer for an unobservable set.
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::SPARSE_QR;
-    co.num_threads = options.num_threads;
-    ceres::Covariance covariance(co);
-    if (pairs.empty() || !covariance.Compute(pairs, &problem)) return;
-    result.covariance_ok = true;
-    std::map<std::string, double>& sd = result.calibration.std;
-    HousingSigma& hs = h.sigma;
-    auto variance = [&](const double* block, int size, int index) {
-      std::vector<double> c(static_cast<std::size_t>(size * size));
-      covariance.GetCovarianceBlock(block, block, c.data());
-      return c[static_cast<std::size_t>(index * size + index)];
-    };
-    sd.clear();
-    hs = HousingSigma{};
-    if (!problem.IsParameterBlockConstant(shared[0]))
-      for (int i = 0; i < kIntrinsicsBlockSize; ++i)
-        sd[kIntrinsicKeys[i]] = std::sqrt(variance(shared[0], kIntrinsicsBlockSize, i));
-    const double var_tx = variance(shared[1], 2, 0), var_ty = variance(shared[1], 2, 1);
-    hs.tilt_rad = Eigen::Vector2d(std::sqrt(var_tx), std::sqrt(var_ty));
-    hs.normal_rad = std::sqrt(var_tx + var_ty);
-    hs.air_gap_m = std::sqrt(variance(shared[2], 1, 0));
-    if (!problem.IsParameterBlockConstant(shared[3]))
-      hs.thickness_m = std::sqrt(variance(shared[3], 1, 0));
-    if (!problem.IsParameterBlockConstant(shared[4]))
-      hs.outside_n_phase = std::sqrt(variance(shared[4], 1, 0));
-  };
+            RefractiveCornerCost::Create(views_[v].object_points[i], views_[v].image_points[i],
+                                         corner_sigma_, nominal_.port.n_phase),
+            corner_loss, b[0], b[1], b[2], b[3], b[4], s_.poses[v].data());
+    if (stage == Stage::kJoint)
+      for (const DepthSample& d : input_.depth[v])
+        problem->AddResidualBlock(
+            RefractiveDepthCost::Create(d.u_px, d.v_px, d.reported_z_m, depth_sigma_[v], inverse_),
+            depth_loss, b[0], b[1], b[2], b[3], b[4], s_.poses[v].data());
+  }
+}
 
-  // Plain (unwhitened) residuals at the current state.
-  auto corner_errors = [&](std::vector<double>* components, std::vector<double>* per_view_ss) {
-    components->clear();
-    per_view_ss->assign(views.size(), 0.0);
-    for (std::size_t v = 0; v < views.size(); ++v)
-      for (std::size_t i = 0; i < views[v].image_points.size(); ++i) {
-        const RefractiveCornerCost cost(views[v].object_points[i], views[v].image_points[i], 1.0,
-                                        nominal.port.n_phase);
+// The poses stage holds every shared block; the others hold what the options fix. Bounds keep
+// the housing physical (and the tilt within the range its parameterisation is meant for).
+void RefractiveAdjuster::Parameterise(Stage stage, ceres::Problem* problem) {
+  Housing& h = s_.housing;
+  const bool all = stage != Stage::kPoses;
+  if (!all || !options_.refine_intrinsics) problem->SetParameterBlockConstant(shared_[0]);
+  if (!all) {
+    problem->SetParameterBlockConstant(shared_[1]);
+    problem->SetParameterBlockConstant(shared_[2]);
+  }
+  if (!all || !options_.refine_thickness) problem->SetParameterBlockConstant(shared_[3]);
+  if (!all || !options_.refine_water_index) problem->SetParameterBlockConstant(shared_[4]);
+  problem->SetParameterLowerBound(&h.air_gap_m, 0, 0.0);
+  problem->SetParameterUpperBound(&h.air_gap_m, 0, 0.5);
+  problem->SetParameterLowerBound(&h.thickness_m, 0, 0.0);
+  problem->SetParameterUpperBound(&h.thickness_m, 0, 0.2);
+  problem->SetParameterLowerBound(&h.outside.n_phase, 0, 1.0);
+  problem->SetParameterUpperBound(&h.outside.n_phase, 0, 5.0);
+  for (int i = 0; i < 2; ++i) {
+    problem->SetParameterLowerBound(h.tilt_rad.data(), i, -0.9);
+    problem->SetParameterUpperBound(h.tilt_rad.data(), i, 0.9);
+  }
+}
+
+// Gaussian priors on the refined intrinsics (about the in-air ones), thickness and water index
+// (about the nominal ones), where the options give a sigma.
+void RefractiveAdjuster::AddPriors(Stage stage, ceres::Problem* problem) {
+  if (stage == Stage::kPoses) return;
+  if (options_.refine_intrinsics) {
+    std::array<double, kIntrinsicsBlockSize> mean = ToBlock(input_.air_intrinsics), sigma{};
+    bool any = false;
+    for (int i = 0; i < kIntrinsicsBlockSize; ++i) {
+      const auto it = options_.intrinsics_prior_sigma.find(kIntrinsicKeys[i]);
+      sigma[static_cast<std::size_t>(i)] =
+          it != options_.intrinsics_prior_sigma.end() ? it->second : 0.0;
+      any |= sigma[static_cast<std::size_t>(i)] > 0;
+    }
+    if (any)
+      problem->AddResidualBlock(
+          GaussianPriorCost<kIntrinsicsBlockSize>::Create(mean.data(), sigma.data()), nullptr,
+          shared_[0]);
+  }
+  if (options_.refine_thickness && options_.thickness_prior_sigma_m > 0)
+    problem->AddResidualBlock(
+        GaussianPriorCost<1>::Create(&nominal_.thickness_m, &options_.thickness_prior_sigma_m),
+        nullptr, shared_[3]);
+  if (options_.refine_water_index && options_.water_index_prior_sigma > 0)
+    problem->AddResidualBlock(
+        GaussianPriorCost<1>::Create(&nominal_.outside.n_phase, &options_.water_index_prior_sigma),
+        nullptr, shared_[4]);
+}
+
+void RefractiveAdjuster::BuildProblem(Stage stage, ceres::Problem* problem) {
+  AddResiduals(stage, problem);
+  Parameterise(stage, problem);
+  AddPriors(stage, problem);
+}
+
+// Dense Schur with the poses eliminated first, on the options' threads.
+void RefractiveAdjuster::Solve(Stage stage) {
+  ceres::Problem problem;
+  BuildProblem(stage, &problem);
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (auto& p : s_.poses) ordering->AddElementToGroup(p.data(), 0);
+  for (double* b : shared_) ordering->AddElementToGroup(b, 1);
+  so.linear_solver_ordering = ordering;
+  so.max_num_iterations = options_.max_iterations;
+  so.function_tolerance = options_.function_tolerance;
+  so.parameter_tolerance = options_.parameter_tolerance;
+  so.gradient_tolerance = options_.gradient_tolerance;
+  so.num_threads = options_.num_threads;
+  so.logging_type = ceres::SILENT;
+  ceres::Solve(so, &problem, &summary_);
+  result_.iterations += static_cast<int>(summary_.iterations.size());
+}
+
+// The plain (unwhitened) residual of corner i of view v at the current state, px; false if its
+// point does not project.
+bool RefractiveAdjuster::CornerResidualPx(std::size_t v, std::size_t i, double r[2]) const {
+  const RefractiveCornerCost cost(views_[v].object_points[i], views_[v].image_points[i], 1.0,
+                                  nominal_.port.n_phase);
+  double* const* b = shared_;
+  return cost(b[0], b[1], b[2], b[3], b[4], s_.poses[v].data(), r);
+}
+
+void RefractiveAdjuster::GrossCornerResidualPx(std::size_t v, std::size_t i, double r[2]) const {
+  if (!CornerResidualPx(v, i, r)) r[0] = r[1] = kUnprojectedResidualPx;
+}
+
+// The plain residuals (m) of the depth samples of view v that project.
+std::vector<double> RefractiveAdjuster::DepthResidualsM(std::size_t v) const {
+  std::vector<double> out;
+  double* const* b = shared_;
+  for (const DepthSample& d : input_.depth[v]) {
+    const RefractiveDepthCost cost(d.u_px, d.v_px, d.reported_z_m, 1.0, inverse_);
+    double r = 0;
+    if (cost(b[0], b[1], b[2], b[3], b[4], s_.poses[v].data(), &r)) out.push_back(r);
+  }
+  return out;
+}
+
+// Two-step variance components: the noise levels the options leave open, from the residuals of
+// a fit (the median absolute deviation about the median of every corner's components, outliers
+// included, and of each view's ranges: robust to outliers and to a view's offset before the
+// joint fit), floored so that exact synthetic data keep a finite whitening.
+void RefractiveAdjuster::EstimateNoiseLevels() {
+  if (options_.corner_sigma_px <= 0) {
+    std::vector<double> components;
+    for (std::size_t v = 0; v < views_.size(); ++v)
+      for (std::size_t i = 0; i < views_[v].image_points.size(); ++i) {
         double r[2] = {0, 0};
-        if (!cost(shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data(), r))
-          r[0] = r[1] = 1e3;  // the corner's point fell inside the housing: a gross error
-        components->push_back(r[0]);
-        components->push_back(r[1]);
-        (*per_view_ss)[v] += r[0] * r[0] + r[1] * r[1];
+        GrossCornerResidualPx(v, i, r);
+        components.push_back(r[0]);
+        components.push_back(r[1]);
       }
-  };
-  auto depth_errors = [&](std::size_t v, std::vector<double>* out) {
-    out->clear();
-    for (const DepthSample& d : input.depth[v]) {
-      const RefractiveDepthCost cost(d.u_px, d.v_px, d.reported_z_m, 1.0, inverse);
-      double r = 0;
-      if (cost(shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data(), &r))
-        out->push_back(r);
-    }
-  };
-  // Two-step variance components: the noise levels from the residuals of a fit (median absolute
-  // deviation about the median: robust to outliers and to a view's offset before the joint
-  // fit), floored so that exact synthetic data keep a finite whitening.
-  auto estimate_sigmas = [&] {
-    if (options.corner_sigma_px <= 0) {
-      std::vector<double> components, per_view;
-      corner_errors(&components, &per_view);
-      corner_sigma = std::max(RobustSigma(components), 1e-9);
-    }
-    if (with_depth && options.depth_sigma_m <= 0)
-      for (std::size_t v = 0; v < views.size(); ++v) {
-        std::vector<double> r;
-        depth_errors(v, &r);
-        if (r.size() >= 10) depth_sigma[v] = std::max(RobustSigma(r), 1e-12);
-      }
-  };
-
-  auto reject_outliers = [&] {
-    if (!(options.outlier_sigmas > 0)) return;
-    int count = 0;
-    for (std::size_t v = 0; v < views.size(); ++v)
-      for (std::size_t i = 0; i < views[v].image_points.size(); ++i) {
-        const RefractiveCornerCost cost(views[v].object_points[i], views[v].image_points[i], 1.0,
-                                        nominal.port.n_phase);
-        double r[2] = {1e3, 1e3};
-        cost(shared[0], shared[1], shared[2], shared[3], shared[4], s.poses[v].data(), r);
-        outlier[v][i] = std::hypot(r[0], r[1]) > options.outlier_sigmas * corner_sigma;
-        count += outlier[v][i];
-      }
-    result.outlier_corners = count;
-  };
-
-  ceres::Solver::Summary summary;
-  solve(Stage::kPoses, &summary);
-  solve(Stage::kImage, &summary);
-  estimate_sigmas();
-  reject_outliers();
-  if (result.outlier_corners > 0) {
-    solve(Stage::kImage, &summary);
-    estimate_sigmas();
+    corner_sigma_ = std::max(RobustSigma(components), 1e-9);
   }
-  Stage final_stage = Stage::kImage;
-  if (with_depth) {
-    final_stage = Stage::kJoint;
-    solve(Stage::kJoint, &summary);
-    estimate_sigmas();
-  }
-  solve(final_stage, &summary);
-  covariance_of(final_stage);
-  result.corner_sigma_px = corner_sigma;
-  if (with_depth) {
+  if (with_depth_ && options_.depth_sigma_m <= 0)
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+      const std::vector<double> r = DepthResidualsM(v);
+      if (r.size() >= 10) depth_sigma_[v] = std::max(RobustSigma(r), 1e-12);
+    }
+}
+
+// After the robust image fit: corners further than options.outlier_sigmas corner sigmas from
+// their projection (or not projecting) are misdetections. Returns how many.
+int RefractiveAdjuster::RejectOutliers() {
+  if (!(options_.outlier_sigmas > 0)) return 0;
+  int count = 0;
+  for (std::size_t v = 0; v < views_.size(); ++v)
+    for (std::size_t i = 0; i < views_[v].image_points.size(); ++i) {
+      double r[2] = {0, 0};
+      GrossCornerResidualPx(v, i, r);
+      outlier_[v][i] = std::hypot(r[0], r[1]) > options_.outlier_sigmas * corner_sigma_;
+      count += outlier_[v][i];
+    }
+  result_.outlier_corners = count;
+  return count;
+}
+
+// Standard deviations of the estimated shared quantities at the final state (the poses are
+// marginalised: their columns stay in the Jacobian), into the calibration's std (intrinsics)
+// and the housing's sigma.
+void RefractiveAdjuster::ComputeCovariance(Stage stage) {
+  result_.covariance_ok = false;
+  if (!options_.compute_covariance) return;
+  ceres::Problem problem;
+  BuildProblem(stage, &problem);
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (double* b : shared_)
+    if (!problem.IsParameterBlockConstant(b)) pairs.emplace_back(b, b);
+  // Sparse QR: it fails (covariance_ok = false, no std written) on a rank-deficient Jacobian
+  // instead of returning huge numbers, which is the honest answer for an unobservable set.
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::SPARSE_QR;
+  co.num_threads = options_.num_threads;
+  ceres::Covariance covariance(co);
+  if (pairs.empty() || !covariance.Compute(pairs, &problem)) return;
+  result_.covariance_ok = true;
+  std::map<std::string, double>& sd = result_.calibration.std;
+  HousingSigma& hs = s_.housing.sigma;
+  auto variance = [&](const double* block, int size, int index) {
+    std::vector<double> c(static_cast<std::size_t>(size * size));
+    covariance.GetCovarianceBlock(block, block, c.data());
+    return c[static_cast<std::size_t>(index * size + index)];
+  };
+  sd.clear();
+  hs = HousingSigma{};
+  if (!problem.IsParameterBlockConstant(shared_[0]))
+    for (int i = 0; i < kIntrinsicsBlockSize; ++i)
+      sd[kIntrinsicKeys[i]] = std::sqrt(variance(shared_[0], kIntrinsicsBlockSize, i));
+  const double var_tx = variance(shared_[1], 2, 0), var_ty = variance(shared_[1], 2, 1);
+  hs.tilt_rad = Eigen::Vector2d(std::sqrt(var_tx), std::sqrt(var_ty));
+  hs.normal_rad = std::sqrt(var_tx + var_ty);
+  hs.air_gap_m = std::sqrt(variance(shared_[2], 1, 0));
+  if (!problem.IsParameterBlockConstant(shared_[3]))
+    hs.thickness_m = std::sqrt(variance(shared_[3], 1, 0));
+  if (!problem.IsParameterBlockConstant(shared_[4]))
+    hs.outside_n_phase = std::sqrt(variance(shared_[4], 1, 0));
+}
+
+// The estimates, the noise levels used, the solver's reports, the reprojection report over the
+// corners used and the depth RMS, at the final state.
+void RefractiveAdjuster::Report() {
+  RefractiveCalibrationResult& result = result_;
+  result.corner_sigma_px = corner_sigma_;
+  if (with_depth_) {
     double ss = 0;
-    for (double sd : depth_sigma) ss += sd * sd;
-    result.depth_sigma_m = std::sqrt(ss / static_cast<double>(depth_sigma.size()));
+    for (double sd : depth_sigma_) ss += sd * sd;
+    result.depth_sigma_m = std::sqrt(ss / static_cast<double>(depth_sigma_.size()));
   }
-  result.converged = summary.termination_type == ceres::CONVERGENCE && summary.IsSolutionUsable();
-  result.solver_brief = summary.BriefReport();
-  result.solver_report = summary.FullReport();
+  result.converged = summary_.termination_type == ceres::CONVERGENCE && summary_.IsSolutionUsable();
+  result.solver_brief = summary_.BriefReport();
+  result.solver_report = summary_.FullReport();
 
-  // Output.
   Calibration& c = result.calibration;
   c.model = "refractive";
-  c.intrinsics = FromBlock(s.intrinsics.data(), input.air_intrinsics);
+  c.intrinsics = FromBlock(s_.intrinsics.data(), input_.air_intrinsics);
+  Housing& h = s_.housing;
   // The group index follows the estimated phase index at the nominal group/phase ratio.
-  h.outside.n_group = h.outside.n_phase * inverse.water_group_per_phase;
+  h.outside.n_group = h.outside.n_phase * inverse_.water_group_per_phase;
   c.housing = h;
-  std::vector<double> components, per_view, depth;
-  corner_errors(&components, &per_view);
-  double total = 0;
-  std::size_t points = 0;
-  c.images.clear();
-  for (std::size_t v = 0; v < views.size(); ++v) {
-    const std::size_t n = views[v].image_points.size();
-    total += per_view[v];
-    points += n;
-    c.images.push_back(
-        {views[v].name, std::sqrt(per_view[v] / static_cast<double>(n)), static_cast<int>(n)});
+  ReprojectionReport reprojection;
+  for (std::size_t v = 0; v < views_.size(); ++v) {
+    reprojection.BeginImage(views_[v].name, static_cast<int>(views_[v].image_points.size()));
+    for (std::size_t i = 0; i < views_[v].image_points.size(); ++i) {
+      double r[2] = {0, 0};
+      if (outlier_[v][i])
+        reprojection.AddOutlier();
+      else if (CornerResidualPx(v, i, r))
+        reprojection.AddResidual(r[0], r[1]);
+      else
+        reprojection.AddUnprojected();
+    }
   }
-  c.rms_px = std::sqrt(total / static_cast<double>(points));
-  if (with_depth) {
+  reprojection.WriteTo(&c);
+  if (with_depth_) {
     double ss = 0;
-    for (std::size_t v = 0; v < views.size(); ++v) {
-      depth_errors(v, &depth);
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+      const std::vector<double> depth = DepthResidualsM(v);
       for (double d : depth) ss += d * d;
       result.depth_samples += static_cast<int>(depth.size());
     }
     if (result.depth_samples > 0)
       result.depth_rms_m = std::sqrt(ss / static_cast<double>(result.depth_samples));
   }
-  for (const auto& p : s.poses) result.camera_from_board.push_back(PoseFromBlock(p.data()));
-  return result;
+  for (const auto& p : s_.poses) result.camera_from_board.push_back(PoseFromBlock(p.data()));
+}
+
+// Poses, then the image fit; the noise levels and the outliers from it (the image fit again
+// without them); with depth the joint fit, re-weighted by the noise levels it shows, and again.
+RefractiveCalibrationResult RefractiveAdjuster::Run() {
+  Solve(Stage::kPoses);
+  Solve(Stage::kImage);
+  EstimateNoiseLevels();
+  if (RejectOutliers() > 0) {
+    Solve(Stage::kImage);
+    EstimateNoiseLevels();
+  }
+  const Stage final_stage = with_depth_ ? Stage::kJoint : Stage::kImage;
+  if (with_depth_) {
+    Solve(Stage::kJoint);
+    EstimateNoiseLevels();
+  }
+  Solve(final_stage);
+  ComputeCovariance(final_stage);
+  Report();
+  return result_;
+}
+
+}  // namespace
+
+RefractiveCalibrationResult CalibrateRefractive(const RefractiveCalibrationInput& input,
+                                                const RefractiveCalibrationOptions& options) {
+  return RefractiveAdjuster(input, options).Run();
 }
 
 }  // namespace aquatof

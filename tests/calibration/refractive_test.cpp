@@ -507,5 +507,128 @@ TEST(RefractiveCalibration, RobustLossIgnoresMisdetectedCorners) {
       1e3 * gap_shift(least_squares), normal_std, 1e3 * gap_std);
 }
 
+// The reprojection report recomputed with core's double forward model (FlatPort::Connect without
+// the window, as the corner functor models it; Distort, PixelFromDistorted) at a calibration's
+// estimate: per view the corners that project, their squared residuals, and the rest.
+struct RecomputedImage {
+  double sum_squares_px2 = 0;
+  int used = 0, unprojected = 0;
+};
+std::vector<RecomputedImage> RecomputeReport(const RefractiveCalibrationInput& in,
+                                             const RefractiveCalibrationResult& r,
+                                             const std::vector<std::vector<bool>>& left_out) {
+  const FlatPort port(*r.calibration.housing);
+  const Intrinsics& k = r.calibration.intrinsics;
+  std::vector<RecomputedImage> out(in.views.size());
+  for (std::size_t v = 0; v < in.views.size(); ++v)
+    for (std::size_t i = 0; i < in.views[v].image_points.size(); ++i) {
+      if (!left_out.empty() && left_out[v][i]) continue;
+      const FlatPort::Connection c = port.Connect(
+          Eigen::Vector3d::Zero(), r.camera_from_board[v] * in.views[v].object_points[i], false);
+      if (c.status != RayStatus::kOk || !(c.dir_air.z() > 0)) {
+        ++out[v].unprojected;
+        continue;
+      }
+      const Eigen::Vector2d px = PixelFromDistorted(
+          k, Distort(k, Eigen::Vector2d(c.dir_air.x(), c.dir_air.y()) / c.dir_air.z()));
+      out[v].sum_squares_px2 += (px - in.views[v].image_points[i]).squaredNorm();
+      ++out[v].used;
+    }
+  return out;
+}
+
+TEST(RefractiveCalibration, RmsIsOverTheCornersUsedAndCountsTheOutliers) {
+  // Four corners of two views moved by 3-6 px (misdetections, as in the test above) are
+  // rejected and left out of the fit: calib.json's rms_px and each image's RMS are over the
+  // other corners, and each image says how many it rejected. Oracle: the RMS recomputed with
+  // core's forward model at the returned estimate without those four corners (the functor and
+  // core agree to 1e-9 px; 1e-7 relative of a 0.07 px RMS is far above that).
+  const Housing h = TrueHousing();
+  const Intrinsics k = Intrinsics::KinectV2();
+  const RefractiveCamera camera(k, FlatPort(h));
+  RefractiveCalibrationInput in;
+  in.views = ExactViews(camera, TwoDistancePoses(10));
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> small(0.0, 0.05);
+  for (BoardView& v : in.views)
+    for (Eigen::Vector2d& p : v.image_points) p += Eigen::Vector2d(small(rng), small(rng));
+  in.air_intrinsics = k;
+  in.nominal = h;
+  std::vector<std::vector<bool>> misdetected(in.views.size());
+  for (std::size_t v = 0; v < in.views.size(); ++v)
+    misdetected[v].assign(in.views[v].image_points.size(), false);
+  const std::pair<std::size_t, std::size_t> moved[] = {{1, 5}, {1, 20}, {6, 0}, {6, 33}};
+  const Eigen::Vector2d by[] = {{4.0, -3.0}, {-5.0, 2.0}, {6.0, 0.0}, {0.0, 3.0}};
+  for (int m = 0; m < 4; ++m) {
+    in.views[moved[m].first].image_points[moved[m].second] += by[m];
+    misdetected[moved[m].first][moved[m].second] = true;
+  }
+  const RefractiveCalibrationResult r = CalibrateRefractive(in, {});
+  ASSERT_TRUE(r.converged) << r.solver_report;
+  ASSERT_EQ(r.outlier_corners, 4);
+  const std::vector<RecomputedImage> truth = RecomputeReport(in, r, misdetected);
+  const Calibration& c = r.calibration;
+  ASSERT_EQ(c.images.size(), in.views.size());
+  double ss = 0;
+  int used = 0;
+  for (std::size_t v = 0; v < in.views.size(); ++v) {
+    const CalibrationImageReport& im = c.images[v];
+    EXPECT_EQ(im.corners, static_cast<int>(in.views[v].image_points.size()));
+    EXPECT_EQ(im.outliers, v == 1 || v == 6 ? 2 : 0) << im.name;
+    EXPECT_EQ(im.unprojected, 0) << im.name;
+    EXPECT_EQ(truth[v].used, im.corners - im.outliers) << im.name;
+    EXPECT_NEAR(im.rms_px, std::sqrt(truth[v].sum_squares_px2 / truth[v].used), 1e-7 * im.rms_px)
+        << im.name;
+    ss += truth[v].sum_squares_px2;
+    used += truth[v].used;
+  }
+  EXPECT_NEAR(c.rms_px, std::sqrt(ss / used), 1e-7 * c.rms_px);
+  std::printf("with 4 rejected corners: rms %.4f px over %d corners (image 1: %.4f px)\n", c.rms_px,
+              used, c.images[1].rms_px);
+}
+
+TEST(RefractiveCalibration, CornersThatDoNotProjectAreCountedNotAveraged) {
+  // A start with the port 0.45 m in front of the camera puts the near boards' corners inside
+  // the housing: their residuals cannot be evaluated, so no solve gets past its start (not
+  // converged; outlier rejection off, so that they stay in the fit). The report at that state
+  // counts them per image as unprojected and takes the RMS over the corners that project.
+  // Oracle: the report recomputed with core's forward model at the returned state.
+  const Housing h = TrueHousing();
+  const Intrinsics k = Intrinsics::KinectV2();
+  const RefractiveCamera camera(k, FlatPort(h));
+  RefractiveCalibrationInput in;
+  in.views = ExactViews(camera, TwoDistancePoses(8));
+  in.air_intrinsics = k;
+  in.nominal = h;
+  RefractiveCalibrationOptions opt;
+  opt.initial_air_gap_m = 0.45;
+  opt.outlier_sigmas = 0;
+  opt.compute_covariance = false;
+  const RefractiveCalibrationResult r = CalibrateRefractive(in, opt);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.calibration.housing->air_gap_m, 0.45);  // still the start
+  const std::vector<RecomputedImage> truth = RecomputeReport(in, r, {});
+  const Calibration& c = r.calibration;
+  ASSERT_EQ(c.images.size(), in.views.size());
+  double ss = 0;
+  int used = 0, unprojected = 0;
+  for (std::size_t v = 0; v < in.views.size(); ++v) {
+    const CalibrationImageReport& im = c.images[v];
+    EXPECT_EQ(im.outliers, 0) << im.name;
+    EXPECT_EQ(im.unprojected, truth[v].unprojected) << im.name;
+    EXPECT_EQ(im.corners, truth[v].used + truth[v].unprojected) << im.name;
+    const double rms = truth[v].used > 0 ? std::sqrt(truth[v].sum_squares_px2 / truth[v].used) : 0;
+    EXPECT_NEAR(im.rms_px, rms, 1e-7 * rms + 1e-12) << im.name;
+    ss += truth[v].sum_squares_px2;
+    used += truth[v].used;
+    unprojected += truth[v].unprojected;
+  }
+  ASSERT_GT(unprojected, 0);
+  ASSERT_GT(used, 0);
+  EXPECT_NEAR(c.rms_px, std::sqrt(ss / used), 1e-7 * c.rms_px);
+  std::printf("port at 0.45 m: %d corners unprojected, rms %.2f px over %d corners\n", unprojected,
+              c.rms_px, used);
+}
+
 }  // namespace
 }  // namespace aquatof
