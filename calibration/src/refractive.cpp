@@ -37,24 +37,6 @@ const char* const kIntrinsicKeys[kIntrinsicsBlockSize] = {"fx", "fy", "cx", "cy"
   throw InputError("", 0, "refractive." + key, msg.str());
 }
 
-std::array<double, kIntrinsicsBlockSize> ToBlock(const Intrinsics& k) {
-  return {k.fx_px, k.fy_px, k.cx_px, k.cy_px, k.k1, k.k2, k.p1, k.p2, k.k3};
-}
-
-Intrinsics FromBlock(const double* b, const Intrinsics& like) {
-  Intrinsics k = like;
-  k.fx_px = b[0];
-  k.fy_px = b[1];
-  k.cx_px = b[2];
-  k.cy_px = b[3];
-  k.k1 = b[4];
-  k.k2 = b[5];
-  k.p1 = b[6];
-  k.p2 = b[7];
-  k.k3 = b[8];
-  return k;
-}
-
 std::array<double, kPoseBlockSize> PoseBlock(const Rigid3& p) {
   const Eigen::AngleAxisd aa(p.rotation.normalized());
   const Eigen::Vector3d r = aa.angle() * aa.axis();
@@ -362,7 +344,7 @@ void RefractiveAdjuster::CheckInput() const {
 // leak into the start), nothing estimated yet; the board poses of the virtual central camera;
 // the default whitening until the residuals tell the noise levels.
 void RefractiveAdjuster::Start() {
-  s_.intrinsics = ToBlock(input_.air_intrinsics);
+  s_.intrinsics = IntrinsicsBlock(input_.air_intrinsics);
   s_.housing = nominal_;
   s_.housing.tilt_rad = options_.initial_tilt_rad;
   s_.housing.air_gap_m = options_.initial_air_gap_m;
@@ -432,7 +414,7 @@ void RefractiveAdjuster::Parameterise(Stage stage, ceres::Problem* problem) {
 void RefractiveAdjuster::AddPriors(Stage stage, ceres::Problem* problem) {
   if (stage == Stage::kPoses) return;
   if (options_.refine_intrinsics) {
-    std::array<double, kIntrinsicsBlockSize> mean = ToBlock(input_.air_intrinsics), sigma{};
+    std::array<double, kIntrinsicsBlockSize> mean = IntrinsicsBlock(input_.air_intrinsics), sigma{};
     bool any = false;
     for (int i = 0; i < kIntrinsicsBlockSize; ++i) {
       const auto it = options_.intrinsics_prior_sigma.find(kIntrinsicKeys[i]);
@@ -602,7 +584,7 @@ void RefractiveAdjuster::Report() {
 
   Calibration& c = result.calibration;
   c.model = "refractive";
-  c.intrinsics = FromBlock(s_.intrinsics.data(), input_.air_intrinsics);
+  c.intrinsics = IntrinsicsFromBlock(s_.intrinsics.data(), input_.air_intrinsics);
   Housing& h = s_.housing;
   // The group index follows the estimated phase index at the nominal group/phase ratio.
   h.outside.n_group = h.outside.n_phase * inverse_.water_group_per_phase;
