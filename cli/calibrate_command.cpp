@@ -1,5 +1,9 @@
 // aquatof calibrate IMAGES_DIR|DATASET_DIR --model pinhole|refractive --out CALIB.json.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <map>
+#include <string>
 
 #include "aquatof/calibration/calibrate_job.h"
 #include "aquatof/core/calibration_file.h"
@@ -81,11 +85,29 @@ class CalibrateCommand : public Command {
     }
     const Calibration& c = s.calibration;
     const Intrinsics& k = c.intrinsics;
-    std::printf(
-        "  intrinsics (%s): fx %.2f fy %.2f cx %.2f cy %.2f  k1 %.4f k2 %.4f p1 %.5f "
-        "p2 %.5f k3 %.4f\n",
-        s.intrinsics_source.c_str(), k.fx_px, k.fy_px, k.cx_px, k.cy_px, k.k1, k.k2, k.p1, k.p2,
-        k.k3);
+    const std::map<std::string, double> sds = CalibrationStd(c);
+    // One line per parameter: its value and its standard deviation, or why there is none.
+    auto param = [&](const char* name, const char* key, double value, double scale,
+                     const char* unit, int decimals, const char* without) {
+      char v[64], sd[64];
+      std::snprintf(v, sizeof v, "%.*f", decimals, scale * value);
+      if (sds.count(key))
+        std::snprintf(sd, sizeof sd, "%.*f", decimals, scale * sds.at(key));
+      else
+        std::snprintf(sd, sizeof sd, "%s", without);
+      std::printf("    %-12s %12s %-4s std %s\n", name, v, unit, sd);
+    };
+    std::printf("  intrinsics (%s):\n", s.intrinsics_source.c_str());
+    const char* intrinsics_without = c.housing ? "(given, fixed)" : "(not computed)";
+    param("fx", "fx", k.fx_px, 1, "px", 3, intrinsics_without);
+    param("fy", "fy", k.fy_px, 1, "px", 3, intrinsics_without);
+    param("cx", "cx", k.cx_px, 1, "px", 3, intrinsics_without);
+    param("cy", "cy", k.cy_px, 1, "px", 3, intrinsics_without);
+    param("k1", "k1", k.k1, 1, "", 5, intrinsics_without);
+    param("k2", "k2", k.k2, 1, "", 5, intrinsics_without);
+    param("p1", "p1", k.p1, 1, "", 6, intrinsics_without);
+    param("p2", "p2", k.p2, 1, "", 6, intrinsics_without);
+    param("k3", "k3", k.k3, 1, "", 5, intrinsics_without);
     if (c.housing) {
       const Housing& nominal = s.nominal;
       std::printf(
@@ -98,16 +120,15 @@ class CalibrateCommand : public Command {
                     nominal.conditions->temperature_c, nominal.conditions->salinity_psu);
       std::printf("\n            from %s\n", s.nominal_source.c_str());
       const Housing& h = *c.housing;
-      const std::map<std::string, double> sds = CalibrationStd(c);
-      auto sd = [&](const char* key, double scale) {
-        return sds.count(key) ? scale * sds.at(key) : 0.0;
-      };
       const Eigen::Vector3d normal = PortNormal(h.tilt_rad);
-      std::printf(
-          "  housing:  air gap %.3f mm (std %.3f), normal [%.5f %.5f %.5f] (std %.3f deg), "
-          "thickness %.2f mm, n_water %.4f\n",
-          1e3 * h.air_gap_m, sd("air_gap_m", 1e3), normal.x(), normal.y(), normal.z(),
-          sd("normal_deg", 1.0), 1e3 * h.thickness_m, h.outside.n_phase);
+      std::printf("  housing (normal [%.5f %.5f %.5f]):\n", normal.x(), normal.y(), normal.z());
+      param("air gap", "air_gap_m", h.air_gap_m, 1e3, "mm", 4, "(nominal)");
+      param("tilt x", "tilt_x_deg", h.tilt_rad.x() / kDegToRad, 1, "deg", 4, "(nominal)");
+      param("tilt y", "tilt_y_deg", h.tilt_rad.y() / kDegToRad, 1, "deg", 4, "(nominal)");
+      param("normal", "normal_deg", std::acos(std::min(1.0, normal.z())) / kDegToRad, 1, "deg", 4,
+            "(nominal)");
+      param("thickness", "thickness_m", h.thickness_m, 1e3, "mm", 4, "(nominal)");
+      param("n_water", "n_water", h.outside.n_phase, 1, "", 5, "(nominal)");
       const RefractiveCalibrationResult& r = s.refractive;
       std::printf("  fit:      RMS %.3f px (corner sigma %.3f px, %d outlier corners)", c.rms_px,
                   r.corner_sigma_px, r.outlier_corners);
@@ -126,6 +147,8 @@ class CalibrateCommand : public Command {
       return kExitRuntime;
     }
     std::printf("  file:     %s\n", out_.c_str());
+    for (const std::string& w : s.warnings)
+      std::fprintf(stderr, "aquatof: warning: %s\n", OneLine(w).c_str());
     return kExitOk;
   }
 

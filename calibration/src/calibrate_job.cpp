@@ -11,6 +11,7 @@
 #include <optional>
 #include <sstream>
 
+#include "aquatof/calibration/calibration_checks.h"
 #include "aquatof/calibration/pinhole.h"
 #include "aquatof/core/dataset.h"
 #include "aquatof/core/error.h"
@@ -129,12 +130,35 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-}  // namespace
+// What the steps of a calibration share: the job, what its input is, and what each step found.
+struct Run {
+  explicit Run(const CalibrateJob& j) : job(j) {}
+  const CalibrateJob& job;
+  BoardSpec board;
+  bool input_is_dataset = false;
+  // A folder's nominal housing, from the options, and which values were defaults.
+  Housing folder_nominal;
+  std::string folder_nominal_source;
+  std::optional<Calibration> air;  // --air-intrinsics
+  std::optional<Dataset> dataset;
+  std::vector<InputImage> inputs;
+  std::vector<BoardDetection> detections;  // per input
+  std::vector<ImageU16> amplitudes;        // per input
+  int width = 0, height = 0;
+  std::vector<BoardView> views;         // the images with a detected board
+  std::vector<std::size_t> view_image;  // index into inputs, per view
+  Intrinsics guess;                     // what the input tells about the camera
+  Housing nominal;                      // the refractive model's
+  CalibrateSummary summary;
+};
 
-CalibrateSummary RunCalibration(const CalibrateJob& job) {
+// Everything that can be checked before an image is read: the options, the output (not
+// overwritten without force), the input's kind, a folder's nominal housing, --air-intrinsics.
+void CheckJob(Run* run) {
+  const CalibrateJob& job = run->job;
   if (job.model != "pinhole" && job.model != "refractive")
     throw InputError("", 0, "--model", "expected pinhole or refractive, got '" + job.model + "'");
-  const BoardSpec board = ParseBoardSpec(job.board);
+  run->board = ParseBoardSpec(job.board);
   job.detection.Check();
   job.refractive.Check();
   if (job.depth_stride_px < 1) throw InputError("", 0, "depth_stride_px", "must be >= 1");
@@ -147,35 +171,32 @@ CalibrateSummary RunCalibration(const CalibrateJob& job) {
     throw InputError("", 0, "--model pinhole",
                      "the nominal-housing options (--medium, --temperature-c, ...) are for the "
                      "refractive model");
-  const bool input_is_dataset =
+  run->input_is_dataset =
       fs::exists(job.input / "dataset.json") || fs::exists(job.input / "sequence.json");
-  if (job.nominal.any() && input_is_dataset)
+  if (job.nominal.any() && run->input_is_dataset)
     throw InputError(job.input.string(), 0, "",
                      "a dataset records its housing and the conditions of its indices; the "
                      "nominal-housing options (--medium, --temperature-c, ...) are for a folder "
                      "of images");
-  // A folder's nominal housing, checked before any image is read.
-  std::string folder_nominal_source;
-  const Housing folder_nominal = job.model == "refractive" && !input_is_dataset
-                                     ? NominalFromOptions(job.nominal, &folder_nominal_source)
-                                     : Housing{};
-  std::optional<Calibration> air;
+  if (job.model == "refractive" && !run->input_is_dataset)
+    run->folder_nominal = NominalFromOptions(job.nominal, &run->folder_nominal_source);
   if (!job.air_intrinsics.empty()) {
-    air = ReadCalibration(job.air_intrinsics);
-    if (air->model != "pinhole")
+    run->air = ReadCalibration(job.air_intrinsics);
+    if (run->air->model != "pinhole")
       throw InputError(job.air_intrinsics.string(), 0, "model",
                        "--air-intrinsics needs a pinhole calibration (made in air)");
   }
+}
 
-  // The images, and what the input tells about the camera.
-  std::vector<InputImage> inputs;
-  std::optional<Dataset> dataset;
-  if (input_is_dataset) {
-    dataset = ReadDataset(job.input);
-    for (const DatasetFrame& f : dataset->frames) {
-      const fs::path ir = dataset->directory / "ir" / f.depth_png.filename();
+// The images: a dataset's IR frames (with their depth), or a folder's PNGs in name order.
+void ListInputs(Run* run) {
+  const CalibrateJob& job = run->job;
+  if (run->input_is_dataset) {
+    run->dataset = ReadDataset(job.input);
+    for (const DatasetFrame& f : run->dataset->frames) {
+      const fs::path ir = run->dataset->directory / "ir" / f.depth_png.filename();
       if (!fs::exists(ir)) throw InputError(ir.string(), 0, "", "IR image missing");
-      inputs.push_back({f.depth_png.filename().string(), ir, f.depth_png});
+      run->inputs.push_back({f.depth_png.filename().string(), ir, f.depth_png});
     }
   } else {
     if (job.use_depth)
@@ -190,163 +211,210 @@ CalibrateSummary RunCalibration(const CalibrateJob& job) {
       if (e.is_regular_file() && ext == ".png") files.push_back(e.path());
     }
     std::sort(files.begin(), files.end());
-    for (const fs::path& f : files) inputs.push_back({f.filename().string(), f, {}});
+    for (const fs::path& f : files) run->inputs.push_back({f.filename().string(), f, {}});
   }
-  if (inputs.empty()) throw InputError(job.input.string(), 0, "", "no PNG images");
+  if (run->inputs.empty()) throw InputError(job.input.string(), 0, "", "no PNG images");
+}
 
-  // Detection, in parallel over the images (each is independent: the output does not depend on
-  // the thread count).
-  CalibrateSummary summary;
+// Detection, in parallel over the images (each is independent: the output does not depend on
+// the thread count); every image the size of the first (and of the dataset's sensor).
+void DetectBoards(Run* run) {
+  const std::vector<InputImage>& inputs = run->inputs;
+  CalibrateSummary& summary = run->summary;
   const auto t_detect = std::chrono::steady_clock::now();
   summary.images.resize(inputs.size());
-  std::vector<BoardDetection> detections(inputs.size());
-  std::vector<ImageU16> amplitudes(inputs.size());
+  run->detections.resize(inputs.size());
+  run->amplitudes.resize(inputs.size());
   std::vector<std::string> errors(inputs.size());
   auto detect = [&](std::size_t i) {
     try {
-      amplitudes[i] = ReadAmplitude(inputs[i].ir);
-      detections[i] = DetectBoard(amplitudes[i], board, job.detection);
+      run->amplitudes[i] = ReadAmplitude(inputs[i].ir);
+      run->detections[i] = DetectBoard(run->amplitudes[i], run->board, run->job.detection);
     } catch (const InputError& e) {
       errors[i] = e.what();
     }
   };
-  tbb::task_arena arena(job.threads > 0 ? job.threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(run->job.threads > 0 ? run->job.threads : tbb::task_arena::automatic);
   arena.execute(
       [&] { tbb::parallel_for(std::size_t{0}, inputs.size(), [&](std::size_t i) { detect(i); }); });
   for (const std::string& e : errors)
     if (!e.empty()) throw InputError(e);
-  const int width = amplitudes.front().width, height = amplitudes.front().height;
+  const int width = run->amplitudes.front().width, height = run->amplitudes.front().height;
   for (std::size_t i = 0; i < inputs.size(); ++i) {
-    if (amplitudes[i].width != width || amplitudes[i].height != height) {
+    if (run->amplitudes[i].width != width || run->amplitudes[i].height != height) {
       std::ostringstream msg;
-      msg << "is " << amplitudes[i].width << "x" << amplitudes[i].height << ", the first image "
-          << width << "x" << height;
+      msg << "is " << run->amplitudes[i].width << "x" << run->amplitudes[i].height
+          << ", the first image " << width << "x" << height;
       throw InputError(inputs[i].ir.string(), 0, "", msg.str());
     }
     CalibrateImageResult& r = summary.images[i];
     r.name = inputs[i].name;
-    r.found = detections[i].found;
-    r.message = detections[i].message;
-    r.corners = r.found ? board.corner_count() : 0;
+    r.found = run->detections[i].found;
+    r.message = run->detections[i].message;
+    r.corners = r.found ? run->board.corner_count() : 0;
   }
+  const std::optional<Dataset>& dataset = run->dataset;
   if (dataset && (dataset->intrinsics.width_px != width || dataset->intrinsics.height_px != height))
-    throw InputError((job.input / "dataset.json").string(), 0, "intrinsics",
+    throw InputError((run->job.input / "dataset.json").string(), 0, "intrinsics",
                      "the images are not the size of the dataset's sensor");
+  run->width = width;
+  run->height = height;
   summary.seconds_detection = Seconds(t_detect);
+}
 
-  std::vector<BoardView> views;
-  std::vector<std::size_t> view_image;  // index into inputs
-  for (std::size_t i = 0; i < inputs.size(); ++i) {
-    if (!detections[i].found) continue;
-    views.push_back({inputs[i].name, board.InnerCorners(), detections[i].corners_px});
-    view_image.push_back(i);
+// The detected boards as views; too few is bad input listing why the others failed.
+void CollectViews(Run* run) {
+  const BoardSpec& board = run->board;
+  for (std::size_t i = 0; i < run->inputs.size(); ++i) {
+    if (!run->detections[i].found) continue;
+    run->views.push_back(
+        {run->inputs[i].name, board.InnerCorners(), run->detections[i].corners_px});
+    run->view_image.push_back(i);
   }
-  summary.boards = static_cast<int>(views.size());
-  if (summary.boards < job.min_boards) {
+  CalibrateSummary& summary = run->summary;
+  summary.boards = static_cast<int>(run->views.size());
+  if (summary.boards < run->job.min_boards) {
     std::ostringstream msg;
-    msg << (views.empty() ? "every board detection failed" : "too few boards") << ": "
-        << views.size() << " of " << inputs.size() << " images have a detected " << board.squares_x
-        << "x" << board.squares_y << " board, need at least " << job.min_boards;
-    if (summary.boards < static_cast<int>(inputs.size()))
+    msg << (run->views.empty() ? "every board detection failed" : "too few boards") << ": "
+        << run->views.size() << " of " << run->inputs.size() << " images have a detected "
+        << board.squares_x << "x" << board.squares_y << " board, need at least "
+        << run->job.min_boards;
+    if (summary.boards < static_cast<int>(run->inputs.size()))
       msg << " (" << ListFailures(summary.images, 3) << ")";
-    throw InputError(job.input.string(), 0, "", msg.str());
+    throw InputError(run->job.input.string(), 0, "", msg.str());
   }
+}
 
-  // The in-air intrinsics (read before the detection, checked against the images after it) and
-  // the nominal housing.
-  if (air && (air->intrinsics.width_px != width || air->intrinsics.height_px != height))
+// The in-air intrinsics (read before the detection, checked against the images after it) and
+// the nominal housing: the dataset's record (its conditions, thickness and indices), or for a
+// folder the options'.
+void CameraAndHousing(Run* run) {
+  const CalibrateJob& job = run->job;
+  const std::optional<Calibration>& air = run->air;
+  if (air && (air->intrinsics.width_px != run->width || air->intrinsics.height_px != run->height))
     throw InputError(job.air_intrinsics.string(), 0, "sensor",
                      "the in-air calibration is for another image size");
-  Intrinsics guess;
-  guess.width_px = width;
-  guess.height_px = height;
+  Intrinsics& guess = run->guess;
+  guess.width_px = run->width;
+  guess.height_px = run->height;
   if (air) {
     guess = air->intrinsics;
-  } else if (dataset) {
-    guess = dataset->intrinsics;
+  } else if (run->dataset) {
+    guess = run->dataset->intrinsics;
   } else {
     // A folder of images of an unknown camera: a 70-degree horizontal field of view.
-    guess.fx_px = guess.fy_px = 0.714 * width;
-    guess.cx_px = 0.5 * (width - 1);
-    guess.cy_px = 0.5 * (height - 1);
+    guess.fx_px = guess.fy_px = 0.714 * run->width;
+    guess.cx_px = 0.5 * (run->width - 1);
+    guess.cy_px = 0.5 * (run->height - 1);
     guess.k1 = guess.k2 = guess.k3 = guess.p1 = guess.p2 = 0;
   }
-  // The nominal housing: the dataset's record (its conditions, thickness and indices), or for a
-  // folder the options'.
-  Housing nominal;
   if (job.model == "refractive") {
-    if (dataset) {
-      nominal = dataset->housing;
-      summary.nominal_source = "the dataset's (" + dataset->kind + ")";
+    if (run->dataset) {
+      run->nominal = run->dataset->housing;
+      run->summary.nominal_source = "the dataset's (" + run->dataset->kind + ")";
     } else {
-      nominal = folder_nominal;
-      summary.nominal_source = folder_nominal_source;
+      run->nominal = run->folder_nominal;
+      run->summary.nominal_source = run->folder_nominal_source;
     }
-    summary.nominal = nominal;
+    run->summary.nominal = run->nominal;
   }
+}
 
-  const auto t_solve = std::chrono::steady_clock::now();
-  Calibration& c = summary.calibration;
-  if (job.model == "pinhole") {
-    // Zhang's method needs boards that are not all parallel.
-    const std::string degenerate =
-        DegeneratePoses(InitialBoardPoses(views, guess, 1.0), job.refractive.min_normal_spread_deg,
-                        job.refractive.min_distance_spread, true);
-    if (!degenerate.empty()) throw InputError(job.input.string(), 0, "", degenerate);
-    c = CalibratePinhole(views, width, height, {});
-    summary.intrinsics_source = "estimated (pinhole)";
+// Zhang's method needs boards that are not all parallel.
+void SolvePinhole(Run* run) {
+  const std::string degenerate = DegeneratePoses(InitialBoardPoses(run->views, run->guess, 1.0),
+                                                 run->job.refractive.min_normal_spread_deg,
+                                                 run->job.refractive.min_distance_spread, true);
+  if (!degenerate.empty()) throw InputError(run->job.input.string(), 0, "", degenerate);
+  run->summary.calibration = CalibratePinhole(run->views, run->width, run->height, {});
+  run->summary.intrinsics_source = "estimated (pinhole)";
+}
+
+// The in-air intrinsics: --air-intrinsics, else the dataset's, both fixed; else (a folder) the
+// under-water pinhole solution turned into in-air intrinsics, refined. With --use-depth the ToF
+// samples of each view's board.
+void SolveRefractive(Run* run) {
+  const CalibrateJob& job = run->job;
+  const std::optional<Dataset>& dataset = run->dataset;
+  const std::optional<Calibration>& air = run->air;
+  CalibrateSummary& summary = run->summary;
+  if (dataset && !dataset->housing.present)
+    throw InputError((job.input / "dataset.json").string(), 0, "housing",
+                     "the dataset has no housing; use --model pinhole");
+  RefractiveCalibrationInput in;
+  in.views = run->views;
+  in.nominal = run->nominal;
+  RefractiveCalibrationOptions options = job.refractive;
+  if (air) {
+    in.air_intrinsics = air->intrinsics;
+    summary.intrinsics_source = "--air-intrinsics " + job.air_intrinsics.string();
+  } else if (dataset) {
+    in.air_intrinsics = dataset->intrinsics;
+    summary.intrinsics_source = "the dataset's (dataset.json)";
   } else {
-    if (dataset && !dataset->housing.present)
-      throw InputError((job.input / "dataset.json").string(), 0, "housing",
-                       "the dataset has no housing; use --model pinhole");
-    RefractiveCalibrationInput in;
-    in.views = views;
-    in.nominal = nominal;
-    RefractiveCalibrationOptions options = job.refractive;
-    if (air) {
-      in.air_intrinsics = air->intrinsics;
-      summary.intrinsics_source = "--air-intrinsics " + job.air_intrinsics.string();
-    } else if (dataset) {
-      in.air_intrinsics = dataset->intrinsics;
-      summary.intrinsics_source = "the dataset's (dataset.json)";
-    } else {
-      const Calibration pinhole = CalibratePinhole(views, width, height, {});
-      in.air_intrinsics =
-          AirIntrinsicsFromUnderwaterPinhole(pinhole.intrinsics, nominal.outside.n_phase);
-      options.refine_intrinsics = true;
-      summary.intrinsics_source = "refined from the under-water pinhole solution";
-    }
-    if (job.use_depth) {
-      if (!dataset) throw InputError(job.input.string(), 0, "--use-depth", "needs a dataset");
-      for (std::size_t k = 0; k < views.size(); ++k) {
-        const ImageU16 depth = ReadDepthFrame(*dataset, dataset->frames[view_image[k]]);
-        in.depth.push_back(BoardDepthSamples(depth, dataset->depth_scale, amplitudes[view_image[k]],
-                                             views[k].image_points, board.inner_x(),
-                                             board.inner_y(), job.depth_stride_px));
-        summary.images[view_image[k]].depth_samples = static_cast<int>(in.depth.back().size());
-      }
-    }
-    summary.refractive = CalibrateRefractive(in, options);
-    c = summary.refractive.calibration;
-    summary.converged = summary.refractive.converged;
-    summary.solver_brief = summary.refractive.solver_brief;
-    summary.solver_report = summary.refractive.solver_report;
-    // The in-air intrinsics' uncertainties when they were given (and not refined here).
-    if (air && !options.refine_intrinsics)
-      for (const char* key : {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"})
-        if (air->std.count(key)) c.std[key] = air->std.at(key);
+    const Calibration pinhole = CalibratePinhole(run->views, run->width, run->height, {});
+    in.air_intrinsics =
+        AirIntrinsicsFromUnderwaterPinhole(pinhole.intrinsics, run->nominal.outside.n_phase);
+    options.refine_intrinsics = true;
+    summary.intrinsics_source = "refined from the under-water pinhole solution";
   }
-  summary.seconds_solve = Seconds(t_solve);
-  c.intrinsics.width_px = width;
-  c.intrinsics.height_px = height;
+  if (job.use_depth) {
+    if (!dataset) throw InputError(job.input.string(), 0, "--use-depth", "needs a dataset");
+    for (std::size_t k = 0; k < run->views.size(); ++k) {
+      const std::size_t i = run->view_image[k];
+      const ImageU16 depth = ReadDepthFrame(*dataset, dataset->frames[i]);
+      in.depth.push_back(BoardDepthSamples(depth, dataset->depth_scale, run->amplitudes[i],
+                                           run->views[k].image_points, run->board.inner_x(),
+                                           run->board.inner_y(), job.depth_stride_px));
+      summary.images[i].depth_samples = static_cast<int>(in.depth.back().size());
+    }
+  }
+  summary.refractive = CalibrateRefractive(in, options);
+  Calibration& c = summary.calibration;
+  c = summary.refractive.calibration;
+  summary.converged = summary.refractive.converged;
+  summary.solver_brief = summary.refractive.solver_brief;
+  summary.solver_report = summary.refractive.solver_report;
+  // The in-air intrinsics' uncertainties when they were given (and not refined here).
+  if (air && !options.refine_intrinsics)
+    for (const char* key : {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"})
+      if (air->std.count(key)) c.std[key] = air->std.at(key);
+}
+
+// The sensor size, the images without a board, each image's RMS and the warnings into the
+// summary; the file when the fit converged.
+void Finish(Run* run) {
+  CalibrateSummary& summary = run->summary;
+  Calibration& c = summary.calibration;
+  c.intrinsics.width_px = run->width;
+  c.intrinsics.height_px = run->height;
   for (const CalibrateImageResult& im : summary.images)
     if (!im.found) c.failed_images.push_back(im.name);
   std::map<std::string, double> rms;
   for (const CalibrationImageReport& r : c.images) rms[r.name] = r.rms_px;
   for (CalibrateImageResult& im : summary.images)
     if (rms.count(im.name)) im.rms_px = rms[im.name];
-  if (summary.converged) WriteCalibration(job.out, c, job.force);
-  return summary;
+  summary.warnings = CalibrationWarnings(c, run->views);
+  if (summary.converged) WriteCalibration(run->job.out, c, run->job.force);
+}
+
+}  // namespace
+
+CalibrateSummary RunCalibration(const CalibrateJob& job) {
+  Run run(job);
+  CheckJob(&run);
+  ListInputs(&run);
+  DetectBoards(&run);
+  CollectViews(&run);
+  CameraAndHousing(&run);
+  const auto t_solve = std::chrono::steady_clock::now();
+  if (job.model == "pinhole")
+    SolvePinhole(&run);
+  else
+    SolveRefractive(&run);
+  run.summary.seconds_solve = Seconds(t_solve);
+  Finish(&run);
+  return run.summary;
 }
 
 }  // namespace aquatof

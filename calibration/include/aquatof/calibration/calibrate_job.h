@@ -13,7 +13,8 @@
 //   NominalHousingOptions with media.h's indices, and the summary says which values were
 //   defaults.
 //   --use-depth (datasets only): adds the ToF range residuals of the board plane.
-// Nothing here prints; the summary carries what the CLI reports.
+// The summary carries the warnings of calibration_checks.h (an ill-conditioned or folding lens,
+// views not covering the image). Nothing here prints; the summary carries what the CLI reports.
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -77,6 +78,8 @@ struct CalibrateSummary {
   Housing nominal;                // the refractive model's nominal housing
   std::string nominal_source;     // where it came from: the dataset, or which values were defaults
   RefractiveCalibrationResult refractive;  // the refractive fit's details (model refractive)
+  // What the calibration does not determine (calibration_checks.h): the file is written anyway.
+  std::vector<std::string> warnings;
   double seconds_detection = 0, seconds_solve = 0;
 };
 
