@@ -1,7 +1,7 @@
 // RunCalibration (what `aquatof calibrate` does) on a small rendered dataset: images without a
 // board are listed, not fatal; non-convergence writes nothing and carries the solver's summary.
 // Oracles: calibrate_job.h's contract; the scene's housing for the result (depth-aided air gap
-// within 0.5 mm, the default-noise tolerance).
+// within 0.5 mm, the calibrator's default-noise target).
 #include "aquatof/calibration/calibrate_job.h"
 
 #include <gtest/gtest.h>

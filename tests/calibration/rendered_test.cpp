@@ -3,9 +3,9 @@
 // (10 views; calibration_bench runs 30): the image-only port normal is observable only through
 // the centre of the refraction pattern, so its precision is set by the view count and the corner
 // noise, and the oracle for it is the calibrator's own covariance (3 sigma) checked for
-// consistency with the truth; the other tolerances are the issue's (noise-free: RMS < 0.05 px,
-// depth-aided air gap < 0.2 mm; default noise: RMS within 1.5 x the corner error actually present,
-// depth-aided air gap < 0.5 mm).
+// consistency with the truth; the other tolerances are the calibrator's targets (noise-free: RMS <
+// 0.05 px, depth-aided air gap < 0.2 mm; default noise: RMS within 1.5 x the corner error actually
+// present, depth-aided air gap < 0.5 mm).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -163,7 +163,7 @@ TEST_F(RenderedBoards, NoiseFree) {
 }
 
 TEST_F(RenderedBoards, DefaultNoise) {
-  // Also issue 5's "the exact pipeline with the estimated calibration within 0.5 mm mean
+  // Also the target "the exact pipeline with the estimated calibration within 0.5 mm mean
   // absolute error of the same pipeline with the true parameters", at its correction stage
   // (ExactCorrectionMae; with the true parameters the error is 0 to rounding). The truth is the
   // rendered images' effective camera (principal point moved by the renderer's sample offset).

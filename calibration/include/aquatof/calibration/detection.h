@@ -1,5 +1,5 @@
 #pragma once
-// Checkerboard corners in IR amplitude images (issue 5, "Board images"): the board spec of
+// Checkerboard corners in IR amplitude images: the board spec of
 // `--board 7x8:0.030`, and OpenCV detection after enhancement. Under water the IR image of a board
 // is dim and falls off toward the edges (the thesis enhanced its images by hand before detection).
 #include <Eigen/Core>

@@ -1,9 +1,9 @@
 #pragma once
-// Refractive flat-port calibration in Ceres (issue 5, model 2, and with ToF range samples model
-// 3): the in-air intrinsics (fixed or refined with a prior), the port normal (2 tilt angles), the
-// air gap, optionally the port thickness and the outside index (with priors), and one pose per
-// board view, fitted to the detected corners through the exact forward projection of core/
-// (refractive_cost.h). Robust loss; uncertainties from ceres::Covariance.
+// Refractive flat-port calibration in Ceres, from the board corners alone or with the ToF range
+// samples of the boards: the in-air intrinsics (fixed or refined with a prior), the port normal (2
+// tilt angles), the air gap, optionally the port thickness and the outside index (with priors), and
+// one pose per board view, fitted to the detected corners through the exact forward projection of
+// core/ (refractive_cost.h). Robust loss; uncertainties from ceres::Covariance.
 //
 // Initialisation, needing no guess of the housing: the port starts normal to the optical axis
 // with the air gap at `initial_air_gap_m` (1 mm), the thickness and indices at their nominal
