@@ -13,7 +13,37 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config git clang-format \
 # The benchmarks' peer (Open3D 0.16), installed by `make bench` only.
 BENCH_PACKAGES := python3-open3d
 
-.PHONY: all deps bench-deps configure build test demo bench format clean
+# The sanitizer and fuzzing builds (README.md, "Reliability"): clang, its sanitizer and libFuzzer
+# runtimes (libclang-rt-dev) and llvm-symbolizer (llvm), installed by those targets only.
+SANITIZE_PACKAGES := clang libclang-rt-dev llvm
+ASAN_BUILD ?= build-asan
+TSAN_BUILD ?= build-tsan
+FUZZ_SECONDS ?= 60
+FUZZ_JOBS ?= 1
+SANITIZE_CMAKE_FLAGS := -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+  -DCMAKE_BUILD_TYPE=Release "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -DNDEBUG" \
+  -DAQUATOF_BENCH=OFF -DAQUATOF_WERROR=OFF \
+  $(shell command -v ccache > /dev/null && echo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+SUPP := $(CURDIR)/tests/sanitizers
+# An error stops the process with exit code 86, which no test expects (a child process's report
+# cannot pass for an expected exit 1 or 2).
+SAN_ENV := ASAN_OPTIONS=detect_leaks=1:exitcode=86:check_initialization_order=1:strict_init_order=1:detect_stack_use_after_return=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:exitcode=86:suppressions=$(SUPP)/ubsan.supp \
+  LSAN_OPTIONS=suppressions=$(SUPP)/lsan.supp:print_suppressions=0 \
+  TSAN_OPTIONS=halt_on_error=1:exitcode=86:second_deadlock_stack=1:suppressions=$(SUPP)/tsan.supp
+# ThreadSanitizer runs the threaded parts: the renderer, fusion and tracking, the calibrators and
+# the sweeps (ctest regex).
+TSAN_TESTS := ^(sim|recon|calibration|experiments)/
+TSAN_TARGETS := sim_tests recon_tests calibration_tests experiments_tests aquatof
+# The CI subset under ASan + UBSan: core/ (every file format's reader and writer, the config
+# parser, the optics) and sim/ (the scene and glTF loaders, a threaded render on 1 and 2
+# threads) without its long physics renders; it builds only core and sim.
+CI_TARGETS := core_tests sim_tests
+CI_TESTS := ^(core|sim)/
+CI_EXCLUDE := ^sim/(Measurement\.|Effects\.[^S]|IdealRender\.)
+
+.PHONY: all deps bench-deps configure build test demo bench format clean \
+  sanitize-deps sanitize sanitize-thread sanitize-ci fuzz
 
 all: build
 
@@ -30,6 +60,9 @@ deps:
 
 bench-deps:
 	@$(MAKE) --no-print-directory deps DEB_PACKAGES="$(DEB_PACKAGES) $(BENCH_PACKAGES)"
+
+sanitize-deps:
+	@$(MAKE) --no-print-directory deps DEB_PACKAGES="$(DEB_PACKAGES) $(SANITIZE_PACKAGES)"
 
 configure: deps
 	@if [ ! -f $(BUILD)/build.ninja ]; then cmake -S . -B $(BUILD) -G Ninja $(CMAKE_FLAGS); fi
@@ -48,6 +81,35 @@ bench: bench-deps build
 	$(BUILD)/bench/recon_bench
 	$(BUILD)/bench/tsdf_bench
 	$(BUILD)/bench/fusion_bench
+
+# ASan + UBSan (and libFuzzer's coverage, for `make fuzz`) over the whole ctest suite.
+$(ASAN_BUILD)/build.ninja:
+	@$(MAKE) --no-print-directory sanitize-deps
+	cmake -S . -B $(ASAN_BUILD) -G Ninja $(SANITIZE_CMAKE_FLAGS) \
+	  -DAQUATOF_SANITIZE=address,undefined -DAQUATOF_FUZZ=ON
+
+sanitize: $(ASAN_BUILD)/build.ninja
+	cmake --build $(ASAN_BUILD) -j $(JOBS)
+	$(SAN_ENV) ctest --test-dir $(ASAN_BUILD) --output-on-failure -j $(JOBS)
+
+sanitize-ci: $(ASAN_BUILD)/build.ninja
+	cmake --build $(ASAN_BUILD) -j $(JOBS) --target $(CI_TARGETS)
+	$(SAN_ENV) ctest --test-dir $(ASAN_BUILD) --output-on-failure -j $(JOBS) -R '$(CI_TESTS)' \
+	  -E '$(CI_EXCLUDE)'
+
+$(TSAN_BUILD)/build.ninja:
+	@$(MAKE) --no-print-directory sanitize-deps
+	cmake -S . -B $(TSAN_BUILD) -G Ninja $(SANITIZE_CMAKE_FLAGS) -DAQUATOF_SANITIZE=thread
+
+sanitize-thread: $(TSAN_BUILD)/build.ninja
+	cmake --build $(TSAN_BUILD) -j $(JOBS) --target $(TSAN_TARGETS)
+	$(SAN_ENV) ctest --test-dir $(TSAN_BUILD) --output-on-failure -j $(JOBS) -R '$(TSAN_TESTS)'
+
+# Each libFuzzer harness FUZZ_SECONDS seconds (FUZZ_JOBS at a time); figures in
+# $(ASAN_BUILD)/fuzz/stats.txt, findings in $(ASAN_BUILD)/fuzz/findings/.
+fuzz: $(ASAN_BUILD)/build.ninja
+	cmake --build $(ASAN_BUILD) -j $(JOBS) --target aquatof fuzz_all
+	$(SAN_ENV) fuzz/run.sh $(ASAN_BUILD) $(FUZZ_SECONDS) $(FUZZ_JOBS)
 
 format:
 	git ls-files '*.cpp' '*.h' | xargs clang-format -i
