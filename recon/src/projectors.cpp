@@ -95,8 +95,14 @@ inline R NGather(const float* table, RI index) {
 
 #if defined(__GNUC__) && defined(__x86_64__)
 #define AQUATOF_PROJECTORS_X86 1
+// clang ignores GCC's target pragma; its own applies the attribute to every function of the
+// region, the lambdas included.
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx2")
+#endif
 namespace avx2 {
 
 // 32 lanes as four AVX registers.
@@ -169,10 +175,18 @@ inline R NGather(const float* table, RI index) {
 #include "projector_kernels.inc"
 
 }  // namespace avx2
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx512f,avx512dq"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx512f,avx512dq")
+#endif
 namespace avx512 {
 
 // 32 lanes as two AVX-512 registers; masks are kept as vectors (all-ones lanes) so that the
@@ -253,7 +267,11 @@ inline R NGather(const float* table, RI index) {
 #include "projector_kernels.inc"
 
 }  // namespace avx512
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 #endif
 
 }  // namespace
