@@ -81,7 +81,10 @@ struct State {
 }  // namespace
 
 void RefractiveCalibrationOptions::Check() const {
-  for (const auto& [key, sigma] : intrinsics_prior_sigma) {
+  for (const auto& entry : intrinsics_prior_sigma) {
+    // Not a structured binding: clang 14 cannot capture one in the lambda below.
+    const std::string& key = entry.first;
+    const double sigma = entry.second;
     if (std::find_if(std::begin(kIntrinsicKeys), std::end(kIntrinsicKeys),
                      [&](const char* k) { return key == k; }) == std::end(kIntrinsicKeys))
       throw InputError("", 0, "refractive.intrinsics_prior_sigma." + key, "unknown intrinsic");
