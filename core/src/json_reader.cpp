@@ -23,7 +23,8 @@ JsonNode JsonNode::Parse(const std::string& text, const std::string& name) {
   json value;
   try {
     value = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double's range (1e999).
     throw InputError(name, 0, "", std::string("malformed JSON: ") + e.what());
   }
   return Wrap(std::move(value), name);

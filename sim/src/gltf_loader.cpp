@@ -709,6 +709,9 @@ TriangleMesh LoadGltf(const std::filesystem::path& file, const std::filesystem::
                   json_text.begin(), json_text.begin() + static_cast<std::ptrdiff_t>(end), '\n'));
     }
     Fail(file, "", std::string("malformed JSON: ") + e.what(), line);
+  } catch (const Json::exception& e) {
+    // out_of_range: a number beyond double's range (1e999).
+    Fail(file, "", std::string("malformed JSON: ") + e.what());
   }
   if (!root.is_object()) Fail(file, "", "the glTF JSON root must be an object");
 

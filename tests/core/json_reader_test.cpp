@@ -68,6 +68,15 @@ TEST(JsonReader, MalformedTextNamesTheFile) {
   EXPECT_EQ(e.find('\n'), std::string::npos);
 }
 
+// Oracle: RFC 8259 numbers have no range, nlohmann's parser throws out_of_range (not parse_error)
+// for one beyond double's: that too is malformed input, not a failure of the program. Found by
+// fuzz/calib_json_fuzz.cpp (tests/core/data/fuzz/calib_number_overflow.json).
+TEST(JsonReader, ANumberBeyondDoublesRangeIsMalformed) {
+  const std::string e = ErrorOf([] { JsonNode::Parse("{\"a\": 1e999}", "h.json"); });
+  EXPECT_EQ(e.rfind("h.json: malformed JSON: ", 0), 0u) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos);
+}
+
 TEST(JsonReader, AMissingFileIsBadInput) {
   const testing::TempDir tmp;
   const std::string e = ErrorOf([&] { JsonNode::Load(tmp.path() / "none.json"); });

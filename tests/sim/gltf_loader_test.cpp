@@ -295,6 +295,11 @@ TEST(GltfLoader, BrokenInputsGiveOneLineInputErrors) {
   WriteText(malformed, "{\n  \"asset\": {\"version\": \"2.0\"},\n  \"nodes\": [\n}\n");
   ExpectOneLineNaming(LoadFailure(malformed, dir.path()), malformed);
 
+  // A number beyond double's range: nlohmann-json throws out_of_range, not parse_error.
+  const fs::path overflow = dir.path() / "overflow.gltf";
+  WriteText(overflow, "{\"asset\": {\"version\": \"2.0\"}, \"scene\": 1e999}");
+  ExpectOneLineNaming(LoadFailure(overflow, dir.path()), overflow);
+
   const fs::path missing = dir.path() / "does_not_exist.gltf";
   ExpectOneLineNaming(LoadFailure(missing, dir.path()), missing);
 
