@@ -36,11 +36,12 @@ SAN_ENV := ASAN_OPTIONS=detect_leaks=1:exitcode=86:check_initialization_order=1:
 TSAN_TESTS := ^(sim|recon|calibration|experiments)/
 TSAN_TARGETS := sim_tests recon_tests calibration_tests experiments_tests aquatof
 # The CI subset under ASan + UBSan: core/ (every file format's reader and writer, the config
-# parser, the optics) and sim/ (the scene and glTF loaders, a threaded render on 1 and 2
-# threads) without its long physics renders; it builds only core and sim.
+# parser, the optics) and sim/ (the scene and glTF loaders, the built-in assets, a threaded
+# render on 1 and 2 threads) without the long numerical tests and physics renders (each 1-14 s
+# in the Release build, 40-600 s under the sanitizers); it builds only core and sim.
 CI_TARGETS := core_tests sim_tests
 CI_TESTS := ^(core|sim)/
-CI_EXCLUDE := ^sim/(Measurement\.|Effects\.[^S]|IdealRender\.)
+CI_EXCLUDE := ^(core/(Radiometry\.(Backscatter|Normalisation|OnAxis)|RefractiveCamera\.InverseRoundTripUnderWater|Camera\.UndistortInvertsDistortOverTheWholeImage)|sim/(Measurement\.|Effects\.[^S]|IdealRender\.|DatasetRecord\.))
 
 .PHONY: all deps bench-deps configure build test demo bench format clean \
   sanitize-deps sanitize sanitize-thread sanitize-ci fuzz

@@ -8,11 +8,19 @@ foreach(name ${AQUATOF_FUZZ_HARNESSES})
   add_executable(${name}_fuzz ${name}_fuzz.cpp)
   target_link_options(${name}_fuzz PRIVATE -fsanitize=fuzzer)
   target_compile_definitions(${name}_fuzz PRIVATE AQUATOF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  target_link_libraries(${name}_fuzz PRIVATE aquatof_experiments aquatof_score aquatof_sim
-                                             aquatof_core)
   set_target_properties(${name}_fuzz PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
   aquatof_target_warnings(${name}_fuzz)
 endforeach()
+
+# Each harness links only the library of its parser.
+foreach(name calib_json dataset_json exr png sequence_json)
+  target_link_libraries(${name}_fuzz PRIVATE aquatof_core)
+endforeach()
+target_link_libraries(ply_fuzz PRIVATE aquatof_score aquatof_core)
+target_link_libraries(gltf_fuzz PRIVATE aquatof_sim aquatof_core)
+target_link_libraries(scene_yaml_fuzz PRIVATE aquatof_sim aquatof_core)
+target_link_libraries(cell_json_fuzz PRIVATE aquatof_experiments aquatof_sim aquatof_core)
+target_link_libraries(experiment_yaml_fuzz PRIVATE aquatof_experiments aquatof_sim aquatof_core)
 
 add_executable(make_seeds make_seeds.cpp)
 target_link_libraries(make_seeds PRIVATE aquatof_core)

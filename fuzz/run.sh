@@ -20,24 +20,32 @@ if [ ! -f "$SEEDS/.done" ]; then
   echo "fuzz: generating seeds into $SEEDS"
   rm -rf "$SEEDS" "$F/render" "$F/smoke"
   mkdir -p "$SEEDS"
-  "$BUILD/aquatof" render "$SRC/scenes/pool_wall.yaml" --out "$F/render" --frames 1 --ideal \
-    --threads 2 > /dev/null
-  "$F/make_seeds" "$SEEDS" "$SRC" "$F/render"
-  mkdir -p "$SEEDS/scene_yaml" "$SEEDS/experiment_yaml" "$SEEDS/dataset_json" "$SEEDS/cell_json"
+  # Seeds from this build's own render and sweep cell when the aquatof binary is built.
+  rendered=""
+  if [ -x "$BUILD/aquatof" ]; then
+    "$BUILD/aquatof" render "$SRC/scenes/pool_wall.yaml" --out "$F/render" --frames 1 --ideal \
+      --threads 2 > /dev/null
+    rendered=$F/render
+  fi
+  "$F/make_seeds" "$SEEDS" "$SRC" $rendered
+  mkdir -p "$SEEDS"/{calib_json,cell_json,dataset_json,experiment_yaml,scene_yaml,sequence_json}
   cp "$SRC"/tests/core/data/calib_v1_*.json "$SEEDS/calib_json/"
-  cp "$SRC"/tests/core/data/dataset_v1_*.json "$F/render/dataset.json" "$SEEDS/dataset_json/" 2>/dev/null || true
-  cp "$F/render/dataset.json" "$SEEDS/dataset_json/rendered_v2.json"
+  cp "$SRC"/tests/core/data/dataset_v1_*.json "$SEEDS/dataset_json/"
+  [ -n "$rendered" ] && cp "$rendered/dataset.json" "$SEEDS/dataset_json/rendered_v2.json"
   cp "$SRC"/tests/core/data/sequence_v1.json "$SEEDS/sequence_json/"
-  for s in "$SRC"/scenes/*.yaml "$SRC"/experiments/scenes/*.yaml; do
-    cp "$s" "$SEEDS/scene_yaml/$(basename "$(dirname "$s")")_$(basename "$s")"
+  for s in "$SRC"/scenes/*.yaml; do cp "$s" "$SEEDS/scene_yaml/scenes_$(basename "$s")"; done
+  for s in "$SRC"/experiments/scenes/*.yaml; do
+    cp "$s" "$SEEDS/scene_yaml/experiments_scenes_$(basename "$s")"
   done
   cp "$SRC"/experiments/*.yaml "$SEEDS/experiment_yaml/"
   # One finished cell of the smoke experiment: the cell.json the cell_json harness reads.
-  "$BUILD/aquatof" sweep "$SRC/experiments/smoke.yaml" --cell 0 --out "$F/smoke" --threads 2 \
-    > /dev/null
-  cp "$F/smoke/cells/cell_0000/cell.json" "$SEEDS/cell_json/smoke_cell_0000.json"
+  if [ -n "$rendered" ]; then
+    "$BUILD/aquatof" sweep "$SRC/experiments/smoke.yaml" --cell 0 --out "$F/smoke" --threads 2 \
+      > /dev/null
+    cp "$F/smoke/cells/cell_0000/cell.json" "$SEEDS/cell_json/smoke_cell_0000.json"
+  fi
   rm -rf "$F/render" "$F/smoke"
-  touch "$SEEDS/.done"
+  [ -n "$rendered" ] && touch "$SEEDS/.done"
 fi
 
 run_one() {
@@ -52,7 +60,8 @@ run_one() {
     "$F/corpus/$h" "$SEEDS/$h" $extra > "$log" 2>&1 || true
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   units=$(ls "$F/corpus/$h" | wc -l)
-  found=$(ls "$F/findings/$h" | wc -l)
+  # crash-, leak-, timeout- and oom- inputs are findings; slow-unit- ones (> 10 s) are noted only.
+  found=$(ls "$F/findings/$h" | grep -c -v "^slow-unit-" || true)
   echo "$h ${execs:-0} $SECONDS_EACH $units $found"
 }
 
