@@ -50,7 +50,7 @@ fi
 
 run_one() {
   h=$1
-  mkdir -p "$F/corpus/$h" "$F/findings/$h" "$F/logs"
+  mkdir -p "$F/corpus/$h" "$F/findings/$h" "$F/logs" "$SEEDS/$h"
   extra=""
   [ -d "$SRC/fuzz/corpus/$h" ] && extra="$SRC/fuzz/corpus/$h"
   log=$F/logs/$h.log
