@@ -355,10 +355,14 @@ RTCScene Renderer::Impl::BuildParticles(int frame_index,
         1.5 * focal * particles.radius_m / std::max(1e-6, std::min(sagittal, meridional)) + 1.0;
     const Eigen::Vector2d xu(c.dir_air.x() / c.dir_air.z(), c.dir_air.y() / c.dir_air.z());
     const Eigen::Vector2d px = PixelFromDistorted(k, Distort(k, xu));
-    const int u0 = std::max(0, static_cast<int>(std::floor(px.x() - radius_px)));
-    const int u1 = std::min(w - 1, static_cast<int>(std::ceil(px.x() + radius_px)));
-    const int v0 = std::max(0, static_cast<int>(std::floor(px.y() - radius_px)));
-    const int v1 = std::min(h - 1, static_cast<int>(std::ceil(px.y() + radius_px)));
+    // Clamped to the image in double: a near-grazing ray distorts to |px| ~ 1e12, beyond int.
+    const double u0d = std::floor(px.x() - radius_px), u1d = std::ceil(px.x() + radius_px);
+    const double v0d = std::floor(px.y() - radius_px), v1d = std::ceil(px.y() + radius_px);
+    if (!(u1d >= 0 && u0d <= w - 1 && v1d >= 0 && v0d <= h - 1)) continue;
+    const int u0 = static_cast<int>(std::max(0.0, u0d));
+    const int u1 = static_cast<int>(std::min(w - 1.0, u1d));
+    const int v0 = static_cast<int>(std::max(0.0, v0d));
+    const int v1 = static_cast<int>(std::min(h - 1.0, v1d));
     for (int v = v0; v <= v1; ++v)
       for (int u = u0; u <= u1; ++u)
         if ((u - px.x()) * (u - px.x()) + (v - px.y()) * (v - px.y()) <= radius_px * radius_px)
