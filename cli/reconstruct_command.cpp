@@ -28,8 +28,8 @@ class ReconstructCommand : public Command {
     job_.calib = calib_;
     const ReconstructSummary s = Reconstruct(job_, ProgressPrinter("reconstruct"));
     std::printf("aquatof reconstruct: %s, pipeline %s\n", dataset_.c_str(), job_.pipeline.c_str());
-    std::printf("  frames:   %d (%.2f s, %.1f frames/s), tracked %d, resets %d\n", s.frames,
-                s.seconds, s.frames_per_second, s.tracked, s.resets);
+    std::printf("  frames:   %d (%.2f s, %.1f frames/s), %s\n", s.frames, s.seconds,
+                s.frames_per_second, TrackingSummary(s).c_str());
     std::printf("  mesh:     %zu triangles\n", s.mesh_triangles);
     std::printf("  files:    %s/ (mesh.ply, cloud.ply, trajectory.txt, stats.json, config.json)\n",
                 s.out.string().c_str());

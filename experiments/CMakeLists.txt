@@ -4,7 +4,7 @@ if(TARGET aquatof_score)
   add_library(aquatof_experiments ${AQUATOF_EXPERIMENTS_SOURCES})
   target_include_directories(aquatof_experiments PUBLIC include)
   target_link_libraries(aquatof_experiments
-    PUBLIC aquatof_core
-    PRIVATE aquatof_recon aquatof_sim aquatof_calibration aquatof_score TBB::tbb nlohmann_json::nlohmann_json)
+    PUBLIC aquatof_core aquatof_recon
+    PRIVATE aquatof_sim aquatof_calibration aquatof_score TBB::tbb nlohmann_json::nlohmann_json)
   aquatof_target_warnings(aquatof_experiments)
 endif()

@@ -187,6 +187,10 @@ void ConfigDocument::RequireAllKeysRead() const {
   Walker{*state_}.Walk(state_->root, "");
 }
 
+std::vector<std::string> ConfigDocument::ReadKeys() const {
+  return {state_->read.begin(), state_->read.end()};
+}
+
 std::string ConfigDocument::EffectiveYaml() const {
   YAML::Emitter out;
   out << state_->root;

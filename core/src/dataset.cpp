@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "aquatof/core/error.h"
@@ -210,6 +211,9 @@ Dataset ReadDataset(const std::filesystem::path& dir) {
     d.depth_scale = root.At("depth_scale").NumberIn(1e-9, 1e12);
     d.modulation_speed_of_light_m_per_s = root.Number("speed_of_light_m_per_s", 0.0);
     d.housing = v1 ? ReadDatasetHousingV1(root) : HousingFromJson(root.At("housing"));
+    if (const std::optional<JsonNode> seed = root.Optional("seed"))
+      d.seed =
+          static_cast<std::uint64_t>(seed->IntegerIn(0, std::numeric_limits<long long>::max()));
     const JsonNode frames = root.At("frames");
     if (!frames.IsArray() || frames.size() == 0) frames.Fail("expected a non-empty list");
     for (const JsonNode& frame : frames.Elements()) {

@@ -14,7 +14,7 @@
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
 #include "aquatof/experiments/sweep.h"
-#include "aquatof/recon/pipeline.h"
+#include "aquatof/recon/pipelines.h"
 #include "aquatof/score/coloured_ply.h"
 #include "aquatof/sim/snapshot.h"
 #include "process.h"
@@ -174,9 +174,9 @@ struct SummaryColumns {
   bool calibration = false;  // the calibration's focal-length ratio and reprojection error
 
   explicit SummaryColumns(const Experiment& e) {
-    calibration = e.refractive_calibration &&
-                  std::find(e.pipelines.begin(), e.pipelines.end(), "exact") != e.pipelines.end();
-    for (const std::string& p : e.pipelines) calibration |= NeedsPinholeCalibration(p);
+    calibration =
+        e.UsesCalibration(PipelineCalibration::kPinhole) ||
+        (e.refractive_calibration && e.UsesCalibration(PipelineCalibration::kRefractiveOptional));
   }
 
   std::string Header(const Experiment& e) const {
@@ -202,7 +202,10 @@ std::string CalibrationValues(const json& cell, const std::string& p) {
   const json* model = nullptr;
   if (cell.contains("calibration")) {
     const json& c = cell.at("calibration");
-    const char* key = NeedsPinholeCalibration(p) ? "pinhole" : p == "exact" ? "refractive" : "";
+    const PipelineCalibration need = FindPipeline(p)->calibration;
+    const char* key = need == PipelineCalibration::kPinhole              ? "pinhole"
+                      : need == PipelineCalibration::kRefractiveOptional ? "refractive"
+                                                                         : "";
     if (*key && c.contains(key)) model = &c.at(key);
   }
   const json* rep = model && model->at("reprojection").contains("rms_px")

@@ -20,6 +20,7 @@
 #include "aquatof/core/rng.h"
 #include "aquatof/experiments/sweep.h"
 #include "aquatof/recon/pipeline.h"
+#include "aquatof/recon/pipelines.h"
 #include "aquatof/score/score.h"
 #include "aquatof/sim/builtin_assets.h"
 #include "aquatof/sim/dataset_writer.h"
@@ -361,11 +362,9 @@ void RunCell(const Experiment& e, std::size_t index, const std::filesystem::path
   if (!e.pipelines.empty()) {
     const TriangleMesh truth = ReadPly(dataset.truth_ply);
     std::filesystem::path pinhole_calib, refractive_calib;
-    const bool pinhole =
-        std::any_of(e.pipelines.begin(), e.pipelines.end(), NeedsPinholeCalibration);
+    const bool pinhole = e.UsesCalibration(PipelineCalibration::kPinhole);
     const bool refractive =
-        e.refractive_calibration &&
-        std::find(e.pipelines.begin(), e.pipelines.end(), "exact") != e.pipelines.end();
+        e.refractive_calibration && e.UsesCalibration(PipelineCalibration::kRefractiveOptional);
     if (pinhole || refractive) {
       const auto tc = std::chrono::steady_clock::now();
       cell["calibration"] = CellCalibrations(e, index, dataset, pinhole, refractive, dir,
@@ -379,8 +378,9 @@ void RunCell(const Experiment& e, std::size_t index, const std::filesystem::path
       job.out = dir / ("recon_" + p);
       job.force = true;
       job.overrides = e.CellReconOverrides(index);
-      if (NeedsPinholeCalibration(p)) job.calib = pinhole_calib;
-      if (p == "exact") job.calib = refractive_calib;
+      const PipelineCalibration need = FindPipeline(p)->calibration;
+      if (need == PipelineCalibration::kPinhole) job.calib = pinhole_calib;
+      if (need == PipelineCalibration::kRefractiveOptional) job.calib = refractive_calib;
       auto tr = std::chrono::steady_clock::now();
       const ReconstructSummary s = Reconstruct(job);
       t_recon += Seconds(tr);

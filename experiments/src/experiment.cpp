@@ -6,7 +6,7 @@
 #include "aquatof/core/rng.h"
 #include "aquatof/core/version.h"
 #include "aquatof/experiments/sweep.h"
-#include "aquatof/recon/pipeline.h"
+#include "aquatof/recon/pipelines.h"
 #include "aquatof/sim/snapshot.h"
 
 namespace aquatof {
@@ -60,6 +60,12 @@ double Experiment::CellCalibrationDistance(std::size_t index) const {
     if (grid[k].measure_axis && grid[k].key == kCalibrationDistanceKey)
       return std::stod(grid[k].values[pick[k]]);
   return pinhole_calibration_distance_m;
+}
+
+bool Experiment::UsesCalibration(PipelineCalibration calibration) const {
+  for (const std::string& p : pipelines)
+    if (FindPipeline(p)->calibration == calibration) return true;
+  return false;
 }
 
 std::uint64_t Experiment::CellSeed(std::size_t index) const {
@@ -139,9 +145,7 @@ Experiment LoadExperiment(const std::filesystem::path& file,
       const ConfigNode p = r->Child("pipelines");
       for (const ConfigNode& name : p.Elements()) {
         const std::string n = name.AsString();
-        const auto& all = PipelineNames();
-        if (std::find(all.begin(), all.end(), n) == all.end())
-          name.Fail("unknown pipeline (raw, calib, median, thesis, exact, pinhole)");
+        if (FindPipeline(n) == nullptr) name.Fail("unknown pipeline (" + PipelineNameList() + ")");
         e.pipelines.push_back(n);
       }
       if (auto s = r->Optional("set"))

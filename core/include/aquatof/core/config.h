@@ -34,6 +34,8 @@ class ConfigDocument {
   ConfigNode Root();
   // Throws InputError at the first key (in document order) that was never read.
   void RequireAllKeysRead() const;
+  // The dotted paths read so far, sorted (list elements by index: "objects.0.asset").
+  std::vector<std::string> ReadKeys() const;
   // The effective document (after overrides) as YAML text, for provenance records.
   std::string EffectiveYaml() const;
   const std::string& file() const;

@@ -14,6 +14,7 @@
 // "normal_in_camera", "n_phase", "n_group"} (absent = bare sensor) and "medium": {"n_phase",
 // "n_group"} (absent = air). Indices are relative to air, as in dataset.json.
 #include <Eigen/Core>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -42,7 +43,8 @@ struct Dataset {
   double depth_scale = 1000.0;                   // PNG units per metre
   double modulation_speed_of_light_m_per_s = 0;  // from dataset.json, 0 if unknown
   std::vector<DatasetFrame> frames;
-  std::filesystem::path truth_ply;  // empty when absent
+  std::filesystem::path truth_ply;    // empty when absent
+  std::optional<std::uint64_t> seed;  // the render's seed (dataset.json), absent for recordings
   bool has_ground_truth_poses() const;
 };
 

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "aquatof/recon/pipelines.h"
+
 namespace aquatof {
 
 inline constexpr const char* kExperimentFormat = "aquatof-experiment/1";
@@ -86,6 +88,8 @@ struct Experiment {
   // The reconstruction overrides of cell `index`: measure.reconstruct.set, then the axes'
   // recon_keys with the cell's values.
   std::vector<std::string> CellReconOverrides(std::size_t index) const;
+  // Whether one of the pipelines takes this kind of calibration (pipelines.h).
+  bool UsesCalibration(PipelineCalibration calibration) const;
 
  private:
   std::vector<std::size_t> CellPick(std::size_t index) const;

@@ -1,15 +1,7 @@
 #pragma once
-// `aquatof reconstruct`: the pipelines of design.md, each a chain of named stages:
-//   raw     fusion only (the device's factory intrinsics, no corrections)
-//   calib   + camera calibration (a pinhole calibration JSON, --calib)
-//   median  + median filter
-//   thesis  + the thesis's ToF and refraction corrections (Anwer 2017, section 3.3)
-//   exact   our refractive inverse (calibration: the refractive JSON, else the dataset's housing)
-//           + median filter + refraction-aware fusion
-//   pinhole an under-water pinhole calibration (--calib) + median filter + the ToF correction a
-//           pinhole can make (PinholeTofCorrection: the range along its rays); the thesis's
-//           model with its ToF correction made exact, to isolate the pinhole's own error (E8)
-// Stage parameters are overridable with --set (keys in recon/README.md).
+// `aquatof reconstruct`: one of the pipelines of design.md (pipelines.h: raw, calib, median,
+// thesis, exact, pinhole), each a chain of named stages, over a dataset. Stage parameters are
+// --set keys (reconstruct_options.h; the table in recon/README.md).
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -30,23 +22,23 @@ struct ReconstructSummary {
   int frames = 0;
   int tracked = 0;
   int resets = 0;
+  bool tracking = true;  // fusion.track; false: the dataset's poses were used
   double seconds = 0;
   double frames_per_second = 0;
   std::size_t mesh_triangles = 0;
   std::filesystem::path out;
 };
 
-// The pipeline names, in order.
-const std::vector<std::string>& PipelineNames();
-// Whether a pipeline needs a pinhole calibration (--calib, model pinhole): calib, median, thesis,
-// pinhole.
-bool NeedsPinholeCalibration(const std::string& pipeline);
-
-// Runs a pipeline over a dataset and writes mesh.ply, cloud.ply, trajectory.txt, stats.json and
-// config.json into `out` (written to a temporary sibling, renamed when complete). Throws
+// Runs a pipeline over a dataset and writes mesh.ply, cloud.ply, trajectory.txt, stats.json,
+// config.json (and what output.* asks for) into `out` (written to a temporary sibling, renamed
+// when complete). Throws
 // InputError for bad input (unknown pipeline, missing or corrupt frames, a calibration for
 // another sensor, bad --set keys), RuntimeError for failures while writing.
 ReconstructSummary Reconstruct(const ReconstructJob& job,
                                const std::function<void(int, int)>& progress = {});
+
+// What tracking did, for a reader: "tracked 29 of 29 after the first frame, 0 resets" (the
+// first frame starts the model and is never tracked), "tracking off: the dataset's poses".
+std::string TrackingSummary(const ReconstructSummary& summary);
 
 }  // namespace aquatof
