@@ -98,8 +98,7 @@ OpenCvResult CalibrateWithOpenCv(const std::vector<BoardView>& views, int width,
   for (int i = 0; i < 9; ++i) r.std[i] = std_intrinsics.at<double>(i);
   // OpenCV's solution in the corner model of our fit (refractive_cost.h: angle-axis pose, the
   // intrinsics block), RMS over all corners.
-  const double intrinsics[9] = {r.k.fx_px, r.k.fy_px, r.k.cx_px, r.k.cy_px, r.k.k1,
-                                r.k.k2,    r.k.p1,    r.k.p2,    r.k.k3};
+  const LensT<double> lens = LensOf(r.k);
   double sum_squares = 0, corners = 0;
   for (std::size_t v = 0; v < views.size(); ++v) {
     double pose[6];
@@ -110,7 +109,7 @@ OpenCvResult CalibrateWithOpenCv(const std::vector<BoardView>& views, int width,
     for (std::size_t i = 0; i < views[v].image_points.size(); ++i) {
       const Eigen::Vector3d p = CameraFromBoardT(pose, views[v].object_points[i]);
       double u = 0, w = 0;
-      PixelFromUndistortedT(intrinsics, p.x() / p.z(), p.y() / p.z(), &u, &w);
+      PixelFromUndistortedT(lens, p.x() / p.z(), p.y() / p.z(), &u, &w);
       sum_squares += (Eigen::Vector2d(u, w) - views[v].image_points[i]).squaredNorm();
       ++corners;
     }
