@@ -66,6 +66,11 @@ std::string FlagCell(const std::string& flag) {
 
 std::string FormatOptionNumber(double value) {
   char buffer[32];
+  // Whole numbers in full ("100", not the equally short "1e+02").
+  if (std::isfinite(value) && value == std::trunc(value) && std::abs(value) < 1e15) {
+    std::snprintf(buffer, sizeof buffer, "%.0f", value);
+    return buffer;
+  }
   for (int precision = 1; precision <= 17; ++precision) {
     std::snprintf(buffer, sizeof buffer, "%.*g", precision, value);
     if (std::strtod(buffer, nullptr) == value) break;

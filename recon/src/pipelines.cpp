@@ -30,6 +30,18 @@ const PipelineSpec* FindPipeline(const std::string& name) {
   return nullptr;
 }
 
+std::string PipelineCalibrationText(PipelineCalibration calibration) {
+  switch (calibration) {
+    case PipelineCalibration::kNone:
+      return "none";
+    case PipelineCalibration::kPinhole:
+      return "pinhole, required";
+    case PipelineCalibration::kRefractiveOptional:
+      return "refractive, optional";
+  }
+  return "";
+}
+
 std::string PipelineNameList(const char* separator) {
   std::string out;
   for (const PipelineSpec& p : Pipelines())

@@ -4,12 +4,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "aquatof/core/calibration_file.h"
+#include "aquatof/core/dataset.h"
 #include "aquatof/core/error.h"
 #include "aquatof/core/image_io.h"
+#include "aquatof/core/refractive_camera.h"
+#include "aquatof/recon/reconstruct_options.h"
 #include "aquatof/sim/dataset_writer.h"
 #include "common/test_util.h"
 
@@ -77,6 +81,22 @@ TEST(ReconstructPipeline, WritesTheDocumentedOutputs) {
   EXPECT_TRUE(stats["ms_per_frame"].contains("integrate"));
   const auto config = nlohmann::json::parse(std::ifstream(tmp.path() / "out" / "config.json"));
   EXPECT_TRUE(config["generator"].contains("git_revision"));
+  // config.json records every registered key at its dotted path (the truncation as fusion
+  // resolved it), the version of the build and the seed of the dataset.
+  EXPECT_EQ(config["generator"]["version"], AQUATOF_PROJECT_VERSION);
+  const auto dataset = nlohmann::json::parse(std::ifstream(data / "dataset.json"));
+  EXPECT_EQ(config["dataset_seed"], dataset["seed"]);
+  ReconstructOptions defaults;
+  OptionRegistry registry("reconstruct");
+  RegisterReconstructOptions(registry, &defaults);
+  for (const auto& option : registry.options()) {
+    std::string pointer = "/" + option->key();
+    std::replace(pointer.begin(), pointer.end(), '.', '/');
+    EXPECT_TRUE(config.contains(nlohmann::json::json_pointer(pointer))) << option->key();
+  }
+  EXPECT_EQ(config["tsdf"]["resolution"], 128);  // the job's override
+  EXPECT_EQ(config["output"]["obj"], true);
+  EXPECT_DOUBLE_EQ(config["tsdf"]["truncation_m"].get<double>(), 4.0 / 192.0);
   int lines = 0;
   std::ifstream t(tmp.path() / "out" / "trajectory.txt");
   for (std::string l; std::getline(t, l);) lines += !l.empty() && l[0] != '#';
@@ -149,6 +169,93 @@ TEST(ReconstructPipeline, TrackingLossResetsAndContinues) {
   const auto stats = nlohmann::json::parse(std::ifstream(tmp.path() / "out" / "stats.json"));
   EXPECT_GE(stats["events"].size(), 1u);
   EXPECT_EQ(stats["per_frame"][1]["tracking"], "lost");
+}
+
+// Oracle: the renderer's ground truth (exr/ true_x, true_y, true_z: the point each pixel-centre
+// ray hits) for the points, and core's pixel ray (the exit point on the port) for the range.
+// The depth PNGs are whole millimetres of reported Z, about 0.4 mm of distance in water; the
+// median filter of a plane moves a pixel by at most that again: 2 mm per pixel, and the median
+// over the frame within 0.5 mm.
+TEST(ReconstructPipeline, CorrectedFramesAreTheTruePointsAndRangesAlongTheTrueRays) {
+  TempDir tmp;
+  const auto data = RenderSmall(tmp.path());
+  ReconstructJob job = Job(data, tmp.path() / "out");
+  job.overrides.push_back("output.points=true");
+  job.overrides.push_back("output.range=true");
+  Reconstruct(job);
+  const Dataset dataset = ReadDataset(data);
+  const RefractiveCamera camera(dataset.intrinsics, FlatPort(dataset.housing));
+  for (const char* name : {"000000", "000001", "000002"}) {
+    const ExrImage out = ReadExr(tmp.path() / "out" / "corrected" / (std::string(name) + ".exr"));
+    const ExrImage truth = ReadExr(data / "exr" / (std::string(name) + ".exr"));
+    ASSERT_EQ(out.width, 512);
+    ASSERT_EQ(out.height, 424);
+    const ExrChannel *x = out.Find("x"), *y = out.Find("y"), *z = out.Find("z"),
+                     *range = out.Find("range");
+    ASSERT_TRUE(x && y && z && range);
+    const ExrChannel *tx = truth.Find("true_x"), *ty = truth.Find("true_y"),
+                     *tz = truth.Find("true_z");
+    std::vector<double> point_errors, range_errors;
+    int valid = 0;
+    for (int v = 0; v < out.height; ++v)
+      for (int u = 0; u < out.width; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * out.width + u;
+        const bool has_point = std::isfinite(x->pixels[i]);
+        EXPECT_EQ(has_point, range->pixels[i] > 0) << u << "," << v;
+        if (!has_point || !(tz->pixels[i] > 0)) continue;
+        ++valid;
+        const Eigen::Vector3d p(x->pixels[i], y->pixels[i], z->pixels[i]);
+        const Eigen::Vector3d t(tx->pixels[i], ty->pixels[i], tz->pixels[i]);
+        point_errors.push_back((p - t).norm());
+        RefractiveCamera::SampleRay ray;
+        camera.TraceSample(u, v, 0, 0, &ray);
+        range_errors.push_back(
+            std::abs(static_cast<double>(range->pixels[i]) - (t - ray.exit_point).norm()));
+      }
+    ASSERT_GT(valid, 512 * 424 / 2) << name;
+    for (std::vector<double>* e : {&point_errors, &range_errors}) {
+      std::sort(e->begin(), e->end());
+      EXPECT_LT(e->back(), 0.002) << name;
+      EXPECT_LT((*e)[e->size() / 2], 0.0005) << name;
+    }
+  }
+  // A pinhole pipeline's rays start at the centre of projection: the range is |point|.
+  ReconstructJob raw = Job(data, tmp.path() / "raw", "raw");
+  raw.overrides.push_back("output.points=true");
+  raw.overrides.push_back("output.range=true");
+  raw.overrides.push_back("frames.count=1");
+  Reconstruct(raw);
+  const ExrImage r = ReadExr(tmp.path() / "raw" / "corrected" / "000000.exr");
+  const ExrChannel *x = r.Find("x"), *y = r.Find("y"), *z = r.Find("z"), *range = r.Find("range");
+  for (std::size_t i = 0; i < range->pixels.size(); i += 97) {
+    if (!(range->pixels[i] > 0)) continue;
+    const Eigen::Vector3d p(x->pixels[i], y->pixels[i], z->pixels[i]);
+    EXPECT_NEAR(p.norm(), static_cast<double>(range->pixels[i]), 1e-5) << i;
+  }
+  EXPECT_FALSE(std::filesystem::exists(tmp.path() / "raw" / "corrected" / "000001.exr"));
+}
+
+// What the summary line says about tracking (the first frame starts the model, so N frames
+// have N - 1 to track; with tracking off nothing is tracked and that is not a failure).
+TEST(ReconstructPipeline, TrackingSummaryCountsTheTrackableFrames) {
+  ReconstructSummary s;
+  s.frames = 30;
+  s.tracked = 29;
+  s.resets = 0;
+  EXPECT_EQ(TrackingSummary(s), "tracked 29 of 29 after the first frame, 0 resets");
+  s.tracked = 22;
+  s.resets = 1;
+  EXPECT_EQ(TrackingSummary(s), "tracked 22 of 29 after the first frame, 1 reset");
+  s.tracking = false;
+  s.tracked = 0;
+  EXPECT_EQ(TrackingSummary(s), "tracking off: the dataset's poses");
+  TempDir tmp;
+  const auto data = RenderSmall(tmp.path());
+  ReconstructJob job = Job(data, tmp.path() / "out");
+  job.overrides.push_back("fusion.track=false");
+  const ReconstructSummary off = Reconstruct(job);
+  EXPECT_FALSE(off.tracking);
+  EXPECT_EQ(TrackingSummary(off), "tracking off: the dataset's poses");
 }
 
 }  // namespace

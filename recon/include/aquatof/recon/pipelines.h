@@ -27,6 +27,9 @@ struct PipelineSpec {
 const std::vector<PipelineSpec>& Pipelines();
 // The pipeline called `name`, or nullptr.
 const PipelineSpec* FindPipeline(const std::string& name);
+// The calibration column of recon/README.md's pipeline table: "none", "pinhole, required",
+// "refractive, optional".
+std::string PipelineCalibrationText(PipelineCalibration calibration);
 // "raw, calib, median, thesis, exact, pinhole" (for messages) and "raw | calib | ..." (--help).
 std::string PipelineNameList(const char* separator = ", ");
 
