@@ -7,6 +7,8 @@
 #include "aquatof/core/version.h"
 #include "aquatof/experiments/sweep.h"
 #include "aquatof/recon/pipelines.h"
+#include "aquatof/recon/reconstruct_options.h"
+#include "aquatof/sim/scene.h"
 #include "aquatof/sim/snapshot.h"
 
 namespace aquatof {
@@ -73,6 +75,93 @@ std::uint64_t Experiment::CellSeed(std::size_t index) const {
   return HashCounters(seed, index, 0x5eedULL) % 1000000000ULL;
 }
 
+namespace {
+
+// Where an override came from in the experiment file: its node (for the line) and its key.
+struct OverrideSource {
+  std::string text;  // KEY=VALUE
+  std::string key;
+  int line = 0;
+  std::string note;  // appended to a message: "grid value 0.5"
+};
+
+// An error of an override checked below: the experiment file, the override's line and its key,
+// the message of the stage that refused it. An error that is not an override's (the scene
+// file's own) passes unchanged.
+[[noreturn]] void FailAt(const std::filesystem::path& file, const OverrideSource& source,
+                         const InputError& e) {
+  if (e.file().rfind("--set ", 0) != 0) throw e;
+  const std::string inner = e.file().substr(6);
+  std::string message = e.message();
+  if (!e.key().empty() && e.key() != source.key) message = e.key() + ": " + message;
+  if (inner != source.key) message = inner + ": " + message;
+  if (!source.note.empty()) message += " (" + source.note + ")";
+  throw InputError(file.string(), source.line, source.key, message);
+}
+
+// Every scene override (set, each grid value with the common set) parsed with the scene, and
+// every reconstruction override (measure.reconstruct.set, each recon_keys value) by the
+// reconstruction's registry, so that a sweep stops before its first cell.
+void CheckOverrides(const Experiment& e, const std::vector<OverrideSource>& set,
+                    const std::vector<std::vector<OverrideSource>>& axis_values,
+                    const std::vector<OverrideSource>& recon_set) {
+  const auto scene = [&](const std::vector<const OverrideSource*>& sources) {
+    std::vector<std::string> overrides;
+    for (const OverrideSource* s : sources) overrides.push_back(s->text);
+    try {
+      LoadScene(e.scene, overrides);
+    } catch (const InputError& error) {
+      for (const OverrideSource* s : sources)
+        if (error.file() == "--set " + s->key ||
+            error.file().rfind("--set " + s->key + ".", 0) == 0)
+          FailAt(e.file, *s, error);
+      throw;
+    }
+  };
+  const auto recon = [&](const std::vector<const OverrideSource*>& sources) {
+    std::vector<std::string> overrides;
+    for (const OverrideSource* s : sources) overrides.push_back(s->text);
+    try {
+      ParseReconstructOptions(overrides, Housing{});
+    } catch (const InputError& error) {
+      for (const OverrideSource* s : sources)
+        if (error.file() == "--set " + s->key ||
+            error.file().rfind("--set " + s->key + ".", 0) == 0)
+          FailAt(e.file, *s, error);
+      // A combination the stages refuse ("--set" alone): the last override is the newest.
+      if (!sources.empty()) FailAt(e.file, *sources.back(), error);
+      throw;
+    }
+  };
+  std::vector<const OverrideSource*> base;
+  for (const OverrideSource& s : set) base.push_back(&s);
+  scene(base);
+  std::vector<const OverrideSource*> recon_base;
+  for (const OverrideSource& s : recon_set) recon_base.push_back(&s);
+  recon(recon_base);
+  for (std::size_t k = 0; k < e.grid.size(); ++k) {
+    const GridAxis& axis = e.grid[k];
+    if (axis.measure_axis) continue;
+    for (std::size_t i = 0; i < axis.values.size(); ++i) {
+      const std::string note = "grid value " + axis.values[i];
+      const OverrideSource value{axis.key + "=" + axis.values[i], axis.key, axis_values[k][i].line,
+                                 note};
+      std::vector<const OverrideSource*> sources = base;
+      sources.push_back(&value);
+      scene(sources);
+      for (const std::string& rk : axis.recon_keys) {
+        const OverrideSource r{rk + "=" + axis.values[i], rk, axis_values[k][i].line,
+                               note + " of " + axis.key + ", recon_keys"};
+        std::vector<const OverrideSource*> rs = recon_base;
+        rs.push_back(&r);
+        recon(rs);
+      }
+    }
+  }
+}
+
+}  // namespace
+
 Experiment LoadExperiment(const std::filesystem::path& file,
                           const std::vector<std::string>& overrides) {
   if (!std::filesystem::exists(file))
@@ -82,6 +171,8 @@ Experiment LoadExperiment(const std::filesystem::path& file,
   ConfigNode root = doc.Root();
   Experiment e;
   e.file = file;
+  std::vector<OverrideSource> set_sources, recon_sources;
+  std::vector<std::vector<OverrideSource>> value_sources;
   const ConfigNode format = root.Child("format");
   if (format.AsString() != kExperimentFormat)
     format.Fail(std::string("unsupported format (expected ") + kExperimentFormat + ")");
@@ -102,6 +193,7 @@ Experiment LoadExperiment(const std::filesystem::path& file,
       const std::string text = item.AsString();
       if (text.find('=') == std::string::npos) item.Fail("expected key.path=value");
       e.set.push_back(text);
+      set_sources.push_back({text, text.substr(0, text.find('=')), item.line(), ""});
     }
   }
   if (auto r = root.Optional("render")) {
@@ -114,7 +206,11 @@ Experiment LoadExperiment(const std::filesystem::path& file,
       a.key = axis.Child("key").AsString();
       a.name = axis.GetString("name", a.key);
       const ConfigNode values = axis.Child("values");
-      for (const ConfigNode& v : values.Elements()) a.values.push_back(v.AsYamlFlow());
+      value_sources.emplace_back();
+      for (const ConfigNode& v : values.Elements()) {
+        a.values.push_back(v.AsYamlFlow());
+        value_sources.back().push_back({"", a.key, v.line(), ""});
+      }
       if (a.values.empty()) values.Fail("needs at least one value");
       if (auto labels = axis.Optional("labels")) {
         for (const ConfigNode& l : labels->Elements()) a.labels.push_back(l.AsYamlFlow());
@@ -149,7 +245,12 @@ Experiment LoadExperiment(const std::filesystem::path& file,
         e.pipelines.push_back(n);
       }
       if (auto s = r->Optional("set"))
-        for (const ConfigNode& item : s->Elements()) e.recon_set.push_back(item.AsString());
+        for (const ConfigNode& item : s->Elements()) {
+          const std::string text = item.AsString();
+          if (text.find('=') == std::string::npos) item.Fail("expected key.path=value");
+          e.recon_set.push_back(text);
+          recon_sources.push_back({text, text.substr(0, text.find('=')), item.line(), ""});
+        }
       e.pinhole_calibration_distance_m = r->GetDoubleIn("pinhole_calibration_distance_m",
                                                         e.pinhole_calibration_distance_m, 0.1, 5.0);
       e.refractive_calibration = r->GetBool("refractive_calibration", false);
@@ -199,6 +300,7 @@ Experiment LoadExperiment(const std::filesystem::path& file,
   }
   e.retries = static_cast<int>(root.GetIntIn("retries", e.retries, 0, 10));
   doc.RequireAllKeysRead();
+  CheckOverrides(e, set_sources, value_sources, recon_sources);
   e.effective_yaml = doc.EffectiveYaml();
   return e;
 }

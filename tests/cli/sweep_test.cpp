@@ -162,6 +162,10 @@ TEST_F(Sweep, BadExperimentFilesNameTheKeyAndLine) {
   WriteExperiment(Experiment("[[0, 0, 0.5]]"));
   ExpectBadInput(Run(ResultsArg() + " --set seed=-4"), "seed", Results());
   ExpectBadInput(Run(ResultsArg() + " --cell 5"), "cell 5 does not exist", Results());
+  // A grid value the scene refuses (a list of two where the key takes three numbers) stops the
+  // sweep before its first cell, at the value's line.
+  WriteExperiment(Experiment("\n      - [0, 0, 0.5]\n      - [0, 0.6]"));
+  ExpectBadInput(Run(ResultsArg()), "exp.yaml:11: objects.0.pose.translation_m:", Results());
 }
 
 }  // namespace

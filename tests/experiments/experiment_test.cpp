@@ -17,7 +17,12 @@ using testing::WriteText;
 
 class ExperimentFile : public ::testing::Test {
  protected:
-  void SetUp() override { WriteText(dir() / "scene.yaml", "format: aquatof-scene/1\n"); }
+  // A scene with one object, so that grid axes can set its keys.
+  void SetUp() override {
+    WriteText(dir() / "scene.yaml",
+              "format: aquatof-scene/1\n"
+              "objects:\n  - asset: builtin:pool_wall\n    pose: {translation_m: [0, 0, 0.5]}\n");
+  }
   std::filesystem::path Write(const std::string& text) {
     WriteText(dir() / "e.yaml", text);
     return dir() / "e.yaml";
@@ -137,6 +142,56 @@ TEST_F(ExperimentFile, StrictParsingNamesFileLineAndKey) {
             std::string::npos);
   EXPECT_NE(ErrorOf([&] { LoadExperiment(dir() / "none.yaml", {}); }).find("not found"),
             std::string::npos);
+}
+
+// Oracle: experiments/README.md's contract: a grid key or value the scene or the reconstruction
+// refuses is exit 2 before any cell, naming the experiment file, the value's line and the key.
+TEST_F(ExperimentFile, GridKeysAndValuesAreCheckedAgainstTheSceneAndTheReconstruction) {
+  const std::string base =
+      "format: aquatof-experiment/1\nname: x\nscene: scene.yaml\n"
+      "measure: {reconstruct: {pipelines: [exact]}}\ngrid:\n";
+  const auto error = [&](const std::string& grid) {
+    return ErrorOf([&] { LoadExperiment(Write(base + grid), {}); });
+  };
+  // A typo in a scene key (line 7: the value's line).
+  const std::string typo = error("  - key: medium.scatering_per_m\n    values: [0, 0.5]\n");
+  EXPECT_NE(typo.find("e.yaml:7: medium.scatering_per_m: unknown key"), std::string::npos) << typo;
+  // A value outside the scene's range (the thickness in millimetres), on its own line.
+  const std::string mm = error(
+      "  - key: housing.port.thickness_m\n    values:\n      - 0.003\n      - 5\n"
+      "    recon_keys: [thesis.tof.perspex_thickness_m]\n");
+  EXPECT_NE(mm.find("e.yaml:9: housing.port.thickness_m: value 5 must be in [0, 0.2]"),
+            std::string::npos)
+      << mm;
+  EXPECT_NE(mm.find("grid value 5"), std::string::npos) << mm;
+  // A reconstruction key the registry does not know, and a value it refuses.
+  const std::string rk = error(
+      "  - key: medium.scattering_per_m\n    values: [0, 0.5]\n"
+      "    recon_keys: [median.windw]\n");
+  EXPECT_NE(rk.find("e.yaml:7: median.windw: unknown key"), std::string::npos) << rk;
+  const std::string rv =
+      error("  - key: medium.temperature_c\n    values: [5, 4]\n    recon_keys: [median.window]\n");
+  EXPECT_NE(rv.find("e.yaml:7: median.window: value 4 must be odd"), std::string::npos) << rv;
+  // measure.reconstruct.set and the common set are checked too, at their own lines.
+  const std::string rs = ErrorOf([&] {
+    LoadExperiment(Write("format: aquatof-experiment/1\nname: x\nscene: scene.yaml\n"
+                         "measure:\n  reconstruct:\n    pipelines: [exact]\n"
+                         "    set: [tsdf.resolution=100]\n"),
+                   {});
+  });
+  EXPECT_NE(rs.find("e.yaml:7: tsdf.resolution: value 100 must be a multiple of 8"),
+            std::string::npos)
+      << rs;
+  const std::string ss = ErrorOf([&] {
+    LoadExperiment(Write("format: aquatof-experiment/1\nname: x\nscene: scene.yaml\n"
+                         "set:\n  - medium.salinity=35\n"),
+                   {});
+  });
+  EXPECT_NE(ss.find("e.yaml:5: medium.salinity: unknown key"), std::string::npos) << ss;
+  // Valid grids load.
+  EXPECT_EQ(error("  - key: housing.port.thickness_m\n    values: [0.002, 0.005]\n"
+                  "    recon_keys: [thesis.tof.perspex_thickness_m]\n"),
+            "no error");
 }
 
 }  // namespace

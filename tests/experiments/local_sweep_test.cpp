@@ -40,7 +40,9 @@ constexpr const char* kFakeCell =
 class LocalSweepTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    WriteText(dir() / "scene.yaml", "format: aquatof-scene/1\n");
+    // A valid scene: the experiment's grid is checked against it when it loads.
+    WriteText(dir() / "scene.yaml",
+              "format: aquatof-scene/1\nobjects:\n  - asset: builtin:pool_wall\n");
     WriteText(dir() / "e.yaml",
               "format: aquatof-experiment/1\nname: fake\nscene: scene.yaml\nretries: 0\n"
               "grid:\n  - {key: medium.scattering_per_m, values: [0, 1, 2, 3]}\n");
