@@ -480,8 +480,8 @@ std::string ReconstructionTable(const Experiment& e, const std::filesystem::path
     params_header += a.name + std::string(w - a.name.size() + 2, ' ');
   }
   t << "  " << params_header
-    << "pipeline  flatness_mm  mean_abs_mm  mean_mm   std_mm  aligned_abs_mm  completeness  "
-       "fscore  frames/s  tracked\n";
+    << "pipeline  flatness_mm  mean_abs_mm  mean_mm   std_mm  aligned_abs_mm  "
+       "completeness_observed  fscore_observed  frames/s  tracked\n";
   for (std::size_t i = 0; i < std::min(max_cells, e.num_cells()); ++i) {
     const std::filesystem::path f = CellDir(results_dir, i) / "cell.json";
     if (!std::filesystem::exists(f)) continue;
@@ -498,16 +498,19 @@ std::string ReconstructionTable(const Experiment& e, const std::filesystem::path
                            ? pj.at("score_aligned")
                            : sc;
       std::snprintf(line, sizeof line,
-                    "%-8s  %11.2f  %11.2f  %7.2f  %7.2f  %14.2f  %12.3f  %6.3f  %8.1f  %3d/%d\n",
+                    "%-8s  %11.2f  %11.2f  %7.2f  %7.2f  %14.2f  %21.3f  %15.3f  %8.1f  %3d/%d\n",
                     p.c_str(), mm(sc, "flatness_rms_m"), mm(sc, "mean_abs_m"), mm(sc, "mean_m"),
                     mm(sc, "std_m"), mm(al, "mean_abs_m"),
                     ob.is_object() ? ob.value("completeness", 0.0) : std::nan(""),
                     ob.is_object() ? ob.value("fscore", 0.0) : std::nan(""),
                     pj.at("recon").value("frames_per_s", 0.0), pj.at("recon").value("tracked", 0),
-                    pj.at("recon").value("frames", 0));
+                    std::max(0, pj.at("recon").value("frames", 0) - 1));
       t << "  " << params << line;
     }
   }
+  // The first frame starts the model and is never tracked: N frames have N - 1 to track.
+  t << "  (completeness_observed, fscore_observed: against the truth in view, summary.csv's "
+       "columns of those names; tracked: of the frames after the first)\n";
   return t.str();
 }
 

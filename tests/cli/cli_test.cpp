@@ -561,6 +561,16 @@ TEST_F(Cli, DemoRunsTheStagesAndPrintsTheTable) {
   EXPECT_NE(r.out.find("pipeline  flatness_mm  mean_abs_mm"), std::string::npos) << r.out;
   for (const char* p : {"raw", "calib", "median", "thesis", "exact"})
     EXPECT_NE(r.out.find(std::string("\n  ") + p + " "), std::string::npos) << p << "\n" << r.out;
+  // One name per quantity: the in-view figures under summary.csv's names; 3 frames have 2 to
+  // track (the first starts the model).
+  EXPECT_NE(r.out.find("  completeness_observed  fscore_observed  frames/s  tracked\n"),
+            std::string::npos)
+      << r.out;
+  const std::size_t exact_row = r.out.find("\n  exact ");
+  ASSERT_NE(exact_row, std::string::npos) << r.out;
+  const std::string exact_line =
+      r.out.substr(exact_row + 1, r.out.find('\n', exact_row + 1) - exact_row - 1);
+  EXPECT_EQ(exact_line.substr(exact_line.size() - 2), "/2") << exact_line;
   EXPECT_NE(r.out.find("figures:"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::is_regular_file(out() / "figures" / "e2_stages.png"));
   EXPECT_TRUE(fs::is_regular_file(out() / "README.md"));
