@@ -165,6 +165,8 @@ void CheckJob(Run* run) {
   if (job.out.empty()) throw InputError("", 0, "--out", "missing");
   if (!job.force && fs::exists(job.out))
     throw InputError(job.out.string(), 0, "", "already exists; use --force to overwrite");
+  if (!fs::exists(job.input))
+    throw InputError(job.input.string(), 0, "", "not found (a dataset or image folder)");
   if (!fs::is_directory(job.input))
     throw InputError(job.input.string(), 0, "", "not a directory (a dataset or image folder)");
   if (job.nominal.any() && job.model == "pinhole")

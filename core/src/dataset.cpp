@@ -191,6 +191,10 @@ bool Dataset::has_ground_truth_poses() const {
 }
 
 Dataset ReadDataset(const std::filesystem::path& dir) {
+  if (!std::filesystem::exists(dir))
+    throw InputError(dir.string(), 0, "",
+                     "dataset not found (a directory written by render, or a "
+                     "TUM-style recording)");
   if (!std::filesystem::is_directory(dir)) throw InputError(dir.string(), 0, "", "not a directory");
   Dataset d;
   d.directory = dir;

@@ -368,7 +368,7 @@ TEST_F(CalibrateCli, BadInputIsOneLineAndExitCode2) {
   ExpectBadInput(calibrate("two_images", "--model refractive --use-depth"), out, "--use-depth");
   ExpectBadInput(calibrate("two", "--model refractive --board 7x8"), out, "--board");
   ExpectBadInput(calibrate("two", "--model fisheye"), out, "--model");
-  ExpectBadInput(calibrate("missing", "--model pinhole"), out, "not a directory");
+  ExpectBadInput(calibrate("missing", "--model pinhole"), out, "not found");
   ExpectBadInput(calibrate("two", "--model refractive --air-intrinsics '" +
                                       (root() / "nothing.json").string() + "'"),
                  out, "nothing.json");

@@ -139,6 +139,16 @@ TEST(Formats, SequenceV1AndV2Read) {
   EXPECT_EQ(d2.housing.port.n_group, PmmaOpticsRelativeToAir(850e-9, 15.0).n_group);
 }
 
+TEST(Formats, AMissingDatasetIsNotFoundAndAFileIsNotADirectory) {
+  // Oracle: the message names what is wrong with the path the user typed.
+  const testing::TempDir tmp;
+  const std::string missing = ErrorOf([&] { ReadDataset(tmp.path() / "nowhere"); });
+  EXPECT_NE(missing.find("nowhere: dataset not found"), std::string::npos) << missing;
+  std::ofstream(tmp.path() / "file.txt") << "x";
+  const std::string file = ErrorOf([&] { ReadDataset(tmp.path() / "file.txt"); });
+  EXPECT_NE(file.find("file.txt: not a directory"), std::string::npos) << file;
+}
+
 TEST(Formats, MistypedDatasetValuesNameTheFileAndTheKeyPath) {
   const json v2 = [] {
     json j = ReadJson(Golden("dataset_v1_tilted.json"));
