@@ -86,6 +86,13 @@ class SweepCommand : public Command {
       PrintWhere(results);
       return r.failed ? kExitRuntime : kExitOk;
     }
+    // Nothing to merge is a mistake (a wrong --out, or the sweep never ran), not an empty table.
+    std::size_t finished = 0;
+    for (std::size_t i = 0; i < e.num_cells(); ++i)
+      finished += std::filesystem::exists(CellDir(results, i) / "cell.json");
+    if (finished == 0)
+      throw InputError(results.string(), 0, "--collect",
+                       "no finished cell to collect (run the sweep into this directory first)");
     Collect(e, results, source);
     PrintWhere(results);
     return kExitOk;

@@ -185,6 +185,16 @@ TEST_F(JsonInput, CellJsonValuesOfTheWrongType) {
   const CommandResult ok = Aquatof(sweep + " --collect");
   EXPECT_EQ(ok.exit_code, 0) << ok.err;
   EXPECT_TRUE(fs::exists(summary));
+  // A folder without a finished cell (a wrong --out, or a sweep that never ran) is bad input,
+  // and nothing is written into it.
+  const fs::path empty = dir() / "empty";
+  fs::create_directories(empty);
+  const std::string collect_empty =
+      "sweep '" + (dir() / "exp.yaml").string() + "' --out '" + empty.string() + "' --collect";
+  ExpectBadInput(Aquatof(collect_empty), empty,
+                 "--collect: no finished cell to collect (run the sweep into this directory first)",
+                 empty / "summary.csv");
+  EXPECT_TRUE(fs::is_empty(empty));
 }
 
 }  // namespace
