@@ -151,6 +151,14 @@ int main(int argc, char** argv) {
       ->Unit(benchmark::kMillisecond)
       ->MinTime(3.0)
       ->UseRealTime();
+  benchmark::RegisterBenchmark("RenderDefaults_4spp_edge_filter_only",
+                               [](benchmark::State& s) {
+                                 RenderBenchmark(s, false,
+                                                 {"sensor.decoder.bilateral_filter=false"});
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->MinTime(3.0)
+      ->UseRealTime();
   benchmark::RegisterBenchmark(
       "RenderDefaults_4spp_turbidity_particles",
       [](benchmark::State& s) {

@@ -17,13 +17,44 @@ constexpr double kLog2E = 1.4426950408889634;
 
 }  // namespace
 
+namespace {
+
+// One frequency's measurement of one pixel: I + iQ, its squared norm and its direction (zero
+// when the norm is).
+struct Measurement {
+  double re = 0, im = 0, norm2 = 0, ux = 0, uy = 0;
+};
+
+// exp(-x) for x in [0, x_max], from a table of 4096 steps h with linear interpolation (relative
+// error below h^2 / 8: 4e-7 at the default exponent, x_max = 7.2): the filter evaluates it 8
+// times per pixel and frequency.
+class ExpTable {
+ public:
+  explicit ExpTable(double x_max) : x_max_(std::max(x_max, 1e-12)), scale_(kSize / x_max_) {
+    for (int k = 0; k <= kSize + 1; ++k) value_[k] = std::exp(-k / scale_);
+  }
+  double operator()(double x) const {
+    const double t = std::min(x, x_max_) * scale_;
+    const int k = static_cast<int>(t);
+    return value_[k] + (t - k) * (value_[k + 1] - value_[k]);
+  }
+
+ private:
+  static constexpr int kSize = 4096;
+  double x_max_, scale_;
+  std::array<double, kSize + 2> value_{};
+};
+
+}  // namespace
+
 void BilateralFilter(const DemodulatedImage& in, const DeviceFilterOptions& options,
                      double gain_e_per_dn, DemodulatedImage* out,
                      std::vector<std::uint8_t>* edge_ok) {
-  if (in.px.size() != static_cast<std::size_t>(in.width) * in.height)
+  const std::size_t n = static_cast<std::size_t>(in.width) * in.height;
+  if (in.px.size() != n)
     throw RuntimeError("BilateralFilter: image size does not match its dimensions");
   *out = in;
-  edge_ok->assign(in.px.size(), 1);
+  edge_ok->assign(n, 1);
   // The 3 x 3 spatial kernel, row-major from (-1, -1); only ratios matter.
   std::array<double, 9> g{};
   for (int j = 0; j < 9; ++j) {
@@ -34,10 +65,49 @@ void BilateralFilter(const DemodulatedImage& in, const DeviceFilterOptions& opti
   // |I + iQ| = 1.5 amplitude in electrons.
   const double threshold_iq = 1.5 * options.bilateral_amplitude_threshold_dn * gain_e_per_dn;
   const double threshold2 = threshold_iq * threshold_iq;
-  auto measured = [&](std::size_t i, int f) {
-    return in.px[i].saturated ? Phasor() : in.px[i].iq[f];
+  const double decay = options.bilateral_exponent * kLog2E;  // d is in [0, 1]
+  const ExpTable exp_minus(decay);
+  // A saturated pixel has no usable measurement (zero), as the device's.
+  std::vector<std::array<Measurement, kNumFrequencies>> m(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+                        if (in.px[i].saturated) continue;
+                        for (int f = 0; f < kNumFrequencies; ++f) {
+                          Measurement& x = m[i][f];
+                          x.re = in.px[i].iq[f].real();
+                          x.im = in.px[i].iq[f].imag();
+                          x.norm2 = x.re * x.re + x.im * x.im;
+                          const double inv = x.norm2 > 0 ? 1.0 / std::sqrt(x.norm2) : 0.0;
+                          x.ux = x.re * inv;
+                          x.uy = x.im * inv;
+                        }
+                      }
+                    });
+  // One pixel and frequency: the weighted mean into `filtered`, the sum of the accepted
+  // neighbours' d returned.
+  auto filter = [&](int u, int v, int f, Phasor* filtered) {
+    const Measurement& c = m[in.index(u, v)][f];
+    // A pixel below the threshold takes all its neighbours, unweighted by phase.
+    const bool bright = c.norm2 >= threshold2;
+    const double min_norm2 = bright ? threshold2 : 0.0;
+    double re = g[4] * c.re, im = g[4] * c.im, weight_sum = g[4], distance_sum = 0;
+    for (int j = 0; j < 9; ++j) {
+      if (j == 4) continue;
+      const Measurement& o = m[in.index(u + j % 3 - 1, v + j / 3 - 1)][f];
+      if (o.norm2 < min_norm2) continue;
+      // d = (1 - cos(phase difference)) / 2; undefined phases count as uncorrelated.
+      const double d = c.norm2 > 0 && o.norm2 > 0 ? 0.5 * (1.0 - (c.ux * o.ux + c.uy * o.uy)) : 0.5;
+      const double w = bright ? g[j] * exp_minus(decay * d) : g[j];
+      re += w * o.re;
+      im += w * o.im;
+      weight_sum += w;
+      distance_sum += d;
+    }
+    *filtered = Phasor(re / weight_sum, im / weight_sum);
+    return distance_sum;
   };
-  // Rows are independent (each reads `in`, writes its own pixels): the same bytes on any number
+  // Rows are independent (each reads `m`, writes its own pixels): the same bytes on any number
   // of threads.
   tbb::parallel_for(tbb::blocked_range<int>(1, std::max(1, in.height - 1), 8),
                     [&](const tbb::blocked_range<int>& rows) {
@@ -45,36 +115,9 @@ void BilateralFilter(const DemodulatedImage& in, const DeviceFilterOptions& opti
                         for (int u = 1; u + 1 < in.width; ++u) {
                           const std::size_t i = in.index(u, v);
                           bool passed = true;
-                          for (int f = 0; f < kNumFrequencies; ++f) {
-                            const Phasor c = measured(i, f);
-                            const double c_norm = std::abs(c);
-                            // A pixel below the threshold takes all its neighbours, unweighted by
-                            // phase.
-                            const bool bright = std::norm(c) >= threshold2;
-                            const double min_norm2 = bright ? threshold2 : 0.0;
-                            const double decay = bright ? options.bilateral_exponent * kLog2E : 0.0;
-                            Phasor sum = g[4] * c;
-                            double weight_sum = g[4], distance_sum = 0;
-                            for (int j = 0; j < 9; ++j) {
-                              if (j == 4) continue;
-                              const Phasor o = measured(in.index(u + j % 3 - 1, v + j / 3 - 1), f);
-                              if (std::norm(o) < min_norm2) continue;
-                              const double o_norm = std::abs(o);
-                              // d = (1 - cos(phase difference)) / 2; undefined phases count as
-                              // uncorrelated.
-                              const double d =
-                                  c_norm > 0 && o_norm > 0
-                                      ? 0.5 * (1.0 - (c.real() * o.real() + c.imag() * o.imag()) /
-                                                         (c_norm * o_norm))
-                                      : 0.5;
-                              const double w = g[j] * std::exp(-decay * d);
-                              sum += w * o;
-                              weight_sum += w;
-                              distance_sum += d;
-                            }
-                            out->px[i].iq[f] = sum / weight_sum;
-                            passed = passed && distance_sum < options.bilateral_max_edge;
-                          }
+                          for (int f = 0; f < kNumFrequencies; ++f)
+                            passed &=
+                                filter(u, v, f, &out->px[i].iq[f]) < options.bilateral_max_edge;
                           (*edge_ok)[i] = passed ? 1 : 0;
                         }
                     });
