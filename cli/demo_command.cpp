@@ -61,7 +61,8 @@ class DemoCommand : public Command {
     for (const std::string& f : r.failures) std::printf("  failed: %s\n", f.c_str());
     const std::filesystem::path source = kSourceDir;
     const bool have_plots = std::filesystem::is_directory(source / "plots");
-    Collect(e, out, have_plots ? source : std::filesystem::path());
+    for (const std::string& p : Collect(e, out, have_plots ? source : std::filesystem::path()))
+      std::fprintf(stderr, "aquatof: warning: %s\n", p.c_str());
     std::printf("%s", ReconstructionTable(e, out).c_str());
     std::printf("  results:  %s/README.md, summary.csv, cells/cell_0000/recon_*/\n",
                 out.string().c_str());

@@ -7,6 +7,7 @@
 #include "aquatof/core/error.h"
 #include "aquatof/experiments/slurm.h"
 #include "aquatof/experiments/sweep.h"
+#include "aquatof_demo_scene.h"
 #include "command.h"
 
 namespace aquatof::cli {
@@ -35,7 +36,8 @@ class SweepCommand : public Command {
                   "only merge the finished cells into summary.csv, README.md and figures/");
     sub->add_flag("--force", force_, "re-run finished cells too");
     sub->add_option("--source-dir", source_dir_,
-                    "source tree with plots/ (default: the experiment file's parent directory)");
+                    "source tree whose plots/ draws the figures (default: the tree the experiment "
+                    "file is in, else the one aquatof was built from)");
     AddThreadsOption(sub, threads);
     return sub;
   }
@@ -44,9 +46,7 @@ class SweepCommand : public Command {
     const Experiment e = LoadExperiment(file_, overrides_);
     const std::filesystem::path results =
         out_.empty() ? std::filesystem::path("results") / e.name : std::filesystem::path(out_);
-    const std::filesystem::path source =
-        source_dir_.empty() ? std::filesystem::absolute(file_).parent_path().parent_path()
-                            : std::filesystem::path(source_dir_);
+    const std::filesystem::path source = PlotSourceDir();
     if (cell_) {
       RunCell(e, static_cast<std::size_t>(*cell_), results);
       std::printf("aquatof sweep: %s cell %d done (%s)\n", e.name.c_str(), *cell_,
@@ -81,7 +81,7 @@ class SweepCommand : public Command {
           "aquatof sweep: %s: %zu cells: %zu run, %zu finished before, %zu failed (%.1f s)\n",
           e.name.c_str(), r.cells, r.done, r.skipped, r.failed, r.seconds);
       for (const std::string& f : r.failures) std::printf("  failed: %s\n", f.c_str());
-      Collect(e, results, source);
+      PrintFigureProblems(Collect(e, results, source));
       std::printf("%s", ReconstructionTable(e, results).c_str());
       PrintWhere(results);
       return r.failed ? kExitRuntime : kExitOk;
@@ -93,12 +93,29 @@ class SweepCommand : public Command {
     if (finished == 0)
       throw InputError(results.string(), 0, "--collect",
                        "no finished cell to collect (run the sweep into this directory first)");
-    Collect(e, results, source);
+    PrintFigureProblems(Collect(e, results, source));
     PrintWhere(results);
     return kExitOk;
   }
 
  private:
+  // Where plots/ is: --source-dir (which must have one), else the source tree the experiment
+  // file is in (experiments/NAME.yaml), else the tree this binary was built from; empty if none.
+  std::filesystem::path PlotSourceDir() const {
+    namespace fs = std::filesystem;
+    if (!source_dir_.empty()) {
+      if (!fs::is_directory(fs::path(source_dir_) / "plots"))
+        throw InputError(source_dir_, 0, "--source-dir", "has no plots/ directory");
+      return source_dir_;
+    }
+    const fs::path tree = fs::absolute(file_).parent_path().parent_path();
+    if (fs::is_directory(tree / "plots")) return tree;
+    if (fs::is_directory(fs::path(kSourceDir) / "plots")) return kSourceDir;
+    return {};
+  }
+  static void PrintFigureProblems(const std::vector<std::string>& problems) {
+    for (const std::string& p : problems) std::fprintf(stderr, "aquatof: warning: %s\n", p.c_str());
+  }
   static void PrintWhere(const std::filesystem::path& results) {
     std::printf("  results:  %s/ (summary.csv, README.md, figures/, cells/)\n",
                 results.string().c_str());

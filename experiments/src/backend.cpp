@@ -323,19 +323,27 @@ void DrawHeatmapSnapshots(const Experiment& e, const std::filesystem::path& resu
 
 // Runs each plot script, `python3 plots/SCRIPT RESULTS_DIR`, with its output in
 // figures/SCRIPT.log; one note per script for the README.
+// `problems` gets one line per figure not drawn, for the terminal.
 std::vector<std::string> RunPlotScripts(const Experiment& e,
                                         const std::filesystem::path& results_dir,
-                                        const std::filesystem::path& source_dir) {
+                                        const std::filesystem::path& source_dir,
+                                        std::vector<std::string>* problems) {
   std::vector<std::string> notes;
   for (const std::string& script : e.plots) {
-    if (source_dir.empty()) {
-      notes.push_back(script + " (not drawn: no source tree with plots/)");
+    const std::filesystem::path path = source_dir / "plots" / script;
+    if (source_dir.empty() || !std::filesystem::is_regular_file(path)) {
+      notes.push_back(script + " (not drawn: no source tree with plots/" + script + ")");
+      problems->push_back("figure " + script + " not drawn: " +
+                          (source_dir.empty() ? std::string("no source tree with plots/")
+                                              : path.string() + " not found") +
+                          " (sweep --source-dir)");
       continue;
     }
-    const runner::ExitStatus status = runner::RunLogged(
-        {"/usr/bin/python3", (source_dir / "plots" / script).string(), results_dir.string()},
-        results_dir / "figures" / (script + ".log"));
+    const std::filesystem::path log = results_dir / "figures" / (script + ".log");
+    const runner::ExitStatus status =
+        runner::RunLogged({"/usr/bin/python3", path.string(), results_dir.string()}, log);
     notes.push_back(script + (status.Success() ? "" : " (failed, see figures/" + script + ".log)"));
+    if (!status.Success()) problems->push_back("figure " + script + " failed: see " + log.string());
   }
   return notes;
 }
@@ -413,10 +421,20 @@ std::string Readme(const Experiment& e, const std::filesystem::path& results_dir
                    const std::vector<std::string>& missing) {
   std::ostringstream md;
   md << "# " << e.title << "\n\n" << e.description << "\n\n";
-  md << "Regenerate: `build/aquatof sweep "
-     << (source_dir.empty() ? e.file : std::filesystem::relative(e.file, source_dir)).string()
-     << " --out " << results_dir.filename().string()
-     << "` (from the source directory; finished cells are kept).\n\n";
+  // An experiment inside the source tree is named relative to it (the command runs from there);
+  // one elsewhere by its absolute path, with the source tree its figures came from.
+  const std::filesystem::path file = std::filesystem::absolute(e.file).lexically_normal();
+  const std::filesystem::path relative =
+      source_dir.empty()
+          ? std::filesystem::path()
+          : file.lexically_relative(std::filesystem::absolute(source_dir).lexically_normal());
+  const bool inside = !relative.empty() && *relative.begin() != "..";
+  md << "Regenerate: `build/aquatof sweep " << (inside ? relative : file).string() << " --out "
+     << (inside ? results_dir.filename() : std::filesystem::absolute(results_dir)).string()
+     << (inside || source_dir.empty()
+             ? std::string()
+             : " --source-dir " + std::filesystem::absolute(source_dir).string())
+     << "` (" << (inside ? "from the source directory; " : "") << "finished cells are kept).\n\n";
   if (manifest) {
     md << "## The datasets (manifest.json)\n\n"
        << manifest->datasets << " datasets, " << manifest->frames
@@ -445,8 +463,8 @@ SweepReport RunLocalSweep(const Experiment& e, const SweepOptions& o,
   return LocalSweep(e, o, progress).Run();
 }
 
-void Collect(const Experiment& e, const std::filesystem::path& results_dir,
-             const std::filesystem::path& source_dir) {
+std::vector<std::string> Collect(const Experiment& e, const std::filesystem::path& results_dir,
+                                 const std::filesystem::path& source_dir) {
   std::vector<std::string> missing;
   const std::string csv = SummaryCsv(e, results_dir, &missing);
   WriteFileAtomic(results_dir / "summary.csv", csv, true);
@@ -454,11 +472,14 @@ void Collect(const Experiment& e, const std::filesystem::path& results_dir,
   if (e.keep_datasets) manifest = WriteManifest(e, results_dir);
   std::filesystem::create_directories(results_dir / "figures");
   if (e.heatmap_images) DrawHeatmapSnapshots(e, results_dir);
-  const std::vector<std::string> figure_notes = RunPlotScripts(e, results_dir, source_dir);
+  std::vector<std::string> problems;
+  const std::vector<std::string> figure_notes =
+      RunPlotScripts(e, results_dir, source_dir, &problems);
   WriteFileAtomic(results_dir / "README.md",
                   Readme(e, results_dir, source_dir, csv, manifest ? &*manifest : nullptr,
                          figure_notes, missing),
                   true);
+  return problems;
 }
 
 std::string ReconstructionTable(const Experiment& e, const std::filesystem::path& results_dir,

@@ -168,5 +168,42 @@ TEST_F(Sweep, BadExperimentFilesNameTheKeyAndLine) {
   ExpectBadInput(Run(ResultsArg()), "exp.yaml:11: objects.0.pose.translation_m:", Results());
 }
 
+TEST_F(Sweep, FiguresOfAnExperimentOutsideTheTreeAndFiguresNotDrawnAreReported) {
+  // Oracle: experiments/README.md's contract for figures: an experiment outside the source tree
+  // draws with the plots/ of the tree aquatof was built from (its README's Regenerate line then
+  // names that tree and the experiment's absolute path); a figure whose script is missing or
+  // fails is one warning line on stderr, the sweep still exits 0; a --source-dir without plots/
+  // is bad input (exit 2). The experiment file lies in a temporary directory, outside the tree.
+  WriteExperiment(Experiment("[[0, 0, 0.5]]", "plots: [no_such_plot.py]\n"));
+  CommandResult r = Run(ResultsArg());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path built_plots = fs::path(AQUATOF_SOURCE_DIR) / "plots" / "no_such_plot.py";
+  EXPECT_NE(r.err.find("aquatof: warning: figure no_such_plot.py not drawn: " +
+                       built_plots.string() + " not found"),
+            std::string::npos)
+      << r.err;
+  const std::string readme = ReadText(Results() / "README.md");
+  EXPECT_NE(
+      readme.find("Regenerate: `build/aquatof sweep " + (dir() / "exp.yaml").string() + " --out " +
+                  Results().string() + " --source-dir " + std::string(AQUATOF_SOURCE_DIR) + "`"),
+      std::string::npos)
+      << readme;
+
+  // A source tree of one's own whose script fails.
+  const fs::path mine = dir() / "mine";
+  fs::create_directories(mine / "plots");
+  WriteText(mine / "plots" / "no_such_plot.py", "import sys\nsys.exit(3)\n");
+  r = Run(ResultsArg() + " --collect --source-dir '" + mine.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("aquatof: warning: figure no_such_plot.py failed: see " +
+                       (Results() / "figures" / "no_such_plot.py.log").string()),
+            std::string::npos)
+      << r.err;
+  // A --source-dir without plots/.
+  r = Run(ResultsArg() + " --collect --source-dir '" + dir().string() + "'");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--source-dir: has no plots/ directory"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace aquatof

@@ -138,9 +138,10 @@ inline constexpr const char* kCellFormat = "aquatof-cell/1";
 nlohmann::json ReadCellRecord(const std::filesystem::path& file, const Experiment& e);
 
 // Merges every cell.json into summary.csv (deterministic: no timings, fixed column order), writes
-// README.md (the table, next to the thesis's numbers where given) and runs the plot scripts.
-void Collect(const Experiment& e, const std::filesystem::path& results_dir,
-             const std::filesystem::path& source_dir);
+// README.md (the table, next to the thesis's numbers where given) and runs the plot scripts
+// (source_dir/plots/SCRIPT). Returns one line per figure not drawn (no script, or it failed).
+std::vector<std::string> Collect(const Experiment& e, const std::filesystem::path& results_dir,
+                                 const std::filesystem::path& source_dir);
 
 // A terminal table of the reconstructions of the finished cells (for experiments with pipelines;
 // empty otherwise): cell parameters, pipeline, flatness, mean abs, std, completeness, F-score,
