@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "aquatof/core/constants.h"
+#include "aquatof/core/dataset.h"
 #include "aquatof/core/error.h"
 #include "aquatof/core/fs.h"
 #include "aquatof/core/json_reader.h"
@@ -27,26 +28,10 @@ bool IsIntrinsicKey(const std::string& key) {
 }
 
 Intrinsics ReadIntrinsics(const JsonNode& root) {
-  Intrinsics in;
   const JsonNode sensor = root.At("sensor");
-  in.width_px = static_cast<int>(sensor.At("width").IntegerIn(1, 100000));
-  in.height_px = static_cast<int>(sensor.At("height").IntegerIn(1, 100000));
-  const JsonNode k = root.At("intrinsics");
-  in.fx_px = k.Number("fx");
-  in.fy_px = k.Number("fy");
-  in.cx_px = k.Number("cx");
-  in.cy_px = k.Number("cy");
-  in.k1 = k.Number("k1");
-  in.k2 = k.Number("k2");
-  in.p1 = k.Number("p1");
-  in.p2 = k.Number("p2");
-  in.k3 = k.Number("k3");
-  try {
-    in.Check();
-  } catch (const InputError& e) {
-    k.Fail(e.what());
-  }
-  return in;
+  return IntrinsicsFromJson(root.At("intrinsics"),
+                            static_cast<int>(sensor.At("width").IntegerIn(1, 100000)),
+                            static_cast<int>(sensor.At("height").IntegerIn(1, 100000)));
 }
 
 // aquatof-calibration/1's housing: indices given (a missing group index or port index, which
@@ -175,10 +160,7 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c, b
   j["generator"] = GeneratorJson();
   j["model"] = c.model;
   j["sensor"] = {{"width", c.intrinsics.width_px}, {"height", c.intrinsics.height_px}};
-  const Intrinsics& k = c.intrinsics;
-  j["intrinsics"] = {{"fx", k.fx_px}, {"fy", k.fy_px}, {"cx", k.cx_px},
-                     {"cy", k.cy_px}, {"k1", k.k1},    {"k2", k.k2},
-                     {"p1", k.p1},    {"p2", k.p2},    {"k3", k.k3}};
+  j["intrinsics"] = IntrinsicsToJson(c.intrinsics);
   if (c.housing) j["housing"] = HousingToJson(*c.housing);
   j["std"] = CalibrationStd(c);
   j["rms_px"] = c.rms_px;

@@ -12,27 +12,6 @@
 namespace aquatof {
 namespace {
 
-Intrinsics ReadIntrinsics(const JsonNode& k, int w, int h) {
-  Intrinsics in;
-  in.width_px = w;
-  in.height_px = h;
-  in.fx_px = k.Number("fx");
-  in.fy_px = k.Number("fy");
-  in.cx_px = k.Number("cx");
-  in.cy_px = k.Number("cy");
-  in.k1 = k.Number("k1");
-  in.k2 = k.Number("k2");
-  in.p1 = k.Number("p1");
-  in.p2 = k.Number("p2");
-  in.k3 = k.Number("k3");
-  try {
-    in.Check();
-  } catch (const InputError& e) {
-    k.Fail(e.what());
-  }
-  return in;
-}
-
 int ImageSize(const JsonNode& n) {
   return static_cast<int>(n.IntegerIn(1, 100000));
 }
@@ -44,6 +23,18 @@ void CheckHousing(const JsonNode& root, const Housing& h) {
   } catch (const InputError& e) {
     root.FailAt(e.key(), e.message());
   }
+}
+
+// The port of a /1 housing object: its layers, the tilt from its normal, its indices.
+void ReadV1PortLayers(const JsonNode& housing, Housing* h) {
+  h->air_gap_m = housing.Number("air_gap_m");
+  h->thickness_m = housing.Number("thickness_m");
+  const JsonNode normal = housing.At("normal_in_camera");
+  const Eigen::Vector3d n = normal.Vector3();
+  if (std::abs(n.norm() - 1.0) > 1e-6) normal.Fail("must be a unit vector");
+  h->tilt_rad = TiltOfNormal(n);
+  h->port.n_phase = housing.At("n_phase").NumberIn(1.0, 5.0);
+  h->port.n_group = housing.At("n_group").NumberIn(1.0, 5.0);
 }
 
 // dataset.json aquatof-dataset/1: the port in "housing" (with tilt_deg and the normal), the
@@ -76,14 +67,7 @@ Housing ReadDatasetHousingV1(const JsonNode& root) {
     CheckHousing(root, h);
     return h;
   }
-  h.air_gap_m = housing->Number("air_gap_m");
-  h.thickness_m = housing->Number("thickness_m");
-  const JsonNode normal = housing->At("normal_in_camera");
-  const Eigen::Vector3d n = normal.Vector3();
-  if (std::abs(n.norm() - 1.0) > 1e-6) normal.Fail("must be a unit vector");
-  h.tilt_rad = TiltOfNormal(n);
-  h.port.n_phase = housing->At("n_phase").NumberIn(1.0, 5.0);
-  h.port.n_group = housing->At("n_group").NumberIn(1.0, 5.0);
+  ReadV1PortLayers(*housing, &h);
   h.port_material = housing->String("material", "custom");
   if (const std::optional<JsonNode> w = housing->Optional("window_m")) {
     const Eigen::Vector2d v = w->Vector2();
@@ -109,14 +93,7 @@ Housing ReadSequenceHousingV1(const JsonNode& root) {
   }
   Housing h;
   h.outside = outside;
-  h.air_gap_m = housing->Number("air_gap_m");
-  h.thickness_m = housing->Number("thickness_m");
-  const JsonNode normal = housing->At("normal_in_camera");
-  const Eigen::Vector3d n = normal.Vector3();
-  if (std::abs(n.norm() - 1.0) > 1e-6) normal.Fail("must be a unit vector");
-  h.tilt_rad = TiltOfNormal(n);
-  h.port.n_phase = housing->At("n_phase").NumberIn(1.0, 5.0);
-  h.port.n_group = housing->At("n_group").NumberIn(1.0, 5.0);
+  ReadV1PortLayers(*housing, &h);
   CheckHousing(root, h);
   return h;
 }
@@ -211,7 +188,7 @@ Dataset ReadDataset(const std::filesystem::path& dir) {
     const JsonNode sensor = root.At("sensor");
     const int w = ImageSize(sensor.At("width"));
     const int h = ImageSize(sensor.At("height"));
-    d.intrinsics = ReadIntrinsics(sensor.At("intrinsics"), w, h);
+    d.intrinsics = IntrinsicsFromJson(sensor.At("intrinsics"), w, h);
     d.depth_scale = root.At("depth_scale").NumberIn(1e-9, 1e12);
     d.modulation_speed_of_light_m_per_s = root.Number("speed_of_light_m_per_s", 0.0);
     d.housing = v1 ? ReadDatasetHousingV1(root) : HousingFromJson(root.At("housing"));
@@ -241,7 +218,7 @@ Dataset ReadDataset(const std::filesystem::path& dir) {
                   " or aquatof-sequence/1)");
     const int w = ImageSize(root.At("width"));
     const int h = ImageSize(root.At("height"));
-    d.intrinsics = ReadIntrinsics(root.At("intrinsics"), w, h);
+    d.intrinsics = IntrinsicsFromJson(root.At("intrinsics"), w, h);
     const JsonNode scale = root.At("depth_scale");
     d.depth_scale = scale.Number();
     if (!(d.depth_scale > 0)) scale.Fail("must be > 0");
@@ -278,6 +255,32 @@ ImageU16 ReadDepthFrame(const Dataset& dataset, const DatasetFrame& frame) {
     throw InputError(frame.depth_png.string(), 0, "", msg.str());
   }
   return img;
+}
+
+nlohmann::json IntrinsicsToJson(const Intrinsics& k) {
+  return {{"fx", k.fx_px}, {"fy", k.fy_px}, {"cx", k.cx_px}, {"cy", k.cy_px}, {"k1", k.k1},
+          {"k2", k.k2},    {"p1", k.p1},    {"p2", k.p2},    {"k3", k.k3}};
+}
+
+Intrinsics IntrinsicsFromJson(const JsonNode& k, int width_px, int height_px) {
+  Intrinsics in;
+  in.width_px = width_px;
+  in.height_px = height_px;
+  in.fx_px = k.Number("fx");
+  in.fy_px = k.Number("fy");
+  in.cx_px = k.Number("cx");
+  in.cy_px = k.Number("cy");
+  in.k1 = k.Number("k1");
+  in.k2 = k.Number("k2");
+  in.p1 = k.Number("p1");
+  in.p2 = k.Number("p2");
+  in.k3 = k.Number("k3");
+  try {
+    in.Check();
+  } catch (const InputError& e) {
+    k.Fail(e.what());
+  }
+  return in;
 }
 
 }  // namespace aquatof

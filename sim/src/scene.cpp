@@ -138,12 +138,15 @@ void ParseHousing(const ConfigNode& n, Housing* h, PortIndexOverrides* port) {
     if (h->port_material != "pmma" && h->port_material != "custom")
       p->Child("material").Fail("unknown material (pmma, or custom with n_phase and n_group)");
     h->thickness_m = p->GetDoubleIn("thickness_m", h->thickness_m, 0, 0.2);
-    port->n_phase = p->GetAutoDouble("n_phase");
-    port->n_group = p->GetAutoDouble("n_group");
-    for (const char* key : {"n_phase", "n_group"}) {
-      if (auto v = p->GetAutoDouble(key); v && !(*v >= 1.0 && *v <= 5.0))
+    // A number, or absent / `auto`: the material's index at the scene's conditions.
+    auto index = [&](const char* key) {
+      const std::optional<double> v = p->GetAutoDouble(key);
+      if (v && !(*v >= 1.0 && *v <= 5.0))
         p->Child(key).Fail("refractive index must be in [1, 5] (relative to air)");
-    }
+      return v;
+    };
+    port->n_phase = index("n_phase");
+    port->n_group = index("n_group");
     if (h->port_material == "custom" && (!port->n_phase || !port->n_group))
       p->Child("material").Fail("a custom port needs n_phase and n_group");
   }

@@ -62,4 +62,10 @@ Dataset ReadDataset(const std::filesystem::path& directory);
 // the file on corruption or a wrong resolution.
 ImageU16 ReadDepthFrame(const Dataset& dataset, const DatasetFrame& frame);
 
+// The "intrinsics" object dataset.json, sequence.json and calib.json share ({"fx", "fy", "cx",
+// "cy", "k1", "k2", "p1", "p2", "k3"}, pixels), and back; the reader checks the lens
+// (Intrinsics::Check) and names the object's key path on failure.
+nlohmann::json IntrinsicsToJson(const Intrinsics& k);
+Intrinsics IntrinsicsFromJson(const JsonNode& k, int width_px, int height_px);
+
 }  // namespace aquatof
