@@ -379,7 +379,7 @@ void SolveRefractive(Run* run) {
   summary.solver_report = summary.refractive.solver_report;
   // The in-air intrinsics' uncertainties when they were given (and not refined here).
   if (air && !options.refine_intrinsics)
-    for (const char* key : {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"})
+    for (const char* key : kIntrinsicNames)
       if (air->std.count(key)) c.std[key] = air->std.at(key);
 }
 

@@ -54,9 +54,6 @@ struct PinholeCornerCost {
   Eigen::Vector2d observed_px_;
 };
 
-const char* const kIntrinsicKeys[kIntrinsicsBlockSize] = {"fx", "fy", "cx", "cy", "k1",
-                                                          "k2", "p1", "p2", "k3"};
-
 // The views a calibration can use: at least 6 corners, as many image as board points, the board
 // plane z = 0 (what the closed-form start needs).
 std::vector<BoardView> UsableViews(const std::vector<BoardView>& views) {
@@ -240,7 +237,7 @@ std::map<std::string, double> IntrinsicsStd(ceres::Problem* problem, const Pinho
       kIntrinsicsBlockSize - fixed + kPoseBlockSize * static_cast<double>(s.poses.size());
   const double sigma2 = sum_squares / (2.0 * static_cast<double>(corners) - free_parameters);
   for (int i = 0; i < kIntrinsicsBlockSize; ++i)
-    sd[kIntrinsicKeys[i]] = std::sqrt(
+    sd[kIntrinsicNames[i]] = std::sqrt(
         std::max(0.0, c[static_cast<std::size_t>(i * kIntrinsicsBlockSize + i)]) * sigma2);
   return sd;
 }

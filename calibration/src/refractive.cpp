@@ -28,9 +28,6 @@ namespace aquatof {
 
 namespace {
 
-const char* const kIntrinsicKeys[kIntrinsicsBlockSize] = {"fx", "fy", "cx", "cy", "k1",
-                                                          "k2", "p1", "p2", "k3"};
-
 [[noreturn]] void FailOption(const std::string& key, double value, const std::string& range) {
   std::ostringstream msg;
   msg << "is " << value << ", allowed " << range;
@@ -86,8 +83,8 @@ void RefractiveCalibrationOptions::Check() const {
     // Not a structured binding: clang 14 cannot capture one in the lambda below.
     const std::string& key = entry.first;
     const double sigma = entry.second;
-    if (std::find_if(std::begin(kIntrinsicKeys), std::end(kIntrinsicKeys),
-                     [&](const char* k) { return key == k; }) == std::end(kIntrinsicKeys))
+    if (std::find_if(std::begin(kIntrinsicNames), std::end(kIntrinsicNames),
+                     [&](const char* k) { return key == k; }) == std::end(kIntrinsicNames))
       throw InputError("", 0, "refractive.intrinsics_prior_sigma." + key, "unknown intrinsic");
     if (!std::isfinite(sigma)) FailOption("intrinsics_prior_sigma." + key, sigma, "finite");
   }
@@ -420,7 +417,7 @@ void RefractiveAdjuster::AddPriors(Stage stage, ceres::Problem* problem) {
     std::array<double, kIntrinsicsBlockSize> mean = IntrinsicsBlock(input_.air_intrinsics), sigma{};
     bool any = false;
     for (int i = 0; i < kIntrinsicsBlockSize; ++i) {
-      const auto it = options_.intrinsics_prior_sigma.find(kIntrinsicKeys[i]);
+      const auto it = options_.intrinsics_prior_sigma.find(kIntrinsicNames[i]);
       sigma[static_cast<std::size_t>(i)] =
           it != options_.intrinsics_prior_sigma.end() ? it->second : 0.0;
       any |= sigma[static_cast<std::size_t>(i)] > 0;
@@ -560,7 +557,7 @@ void RefractiveAdjuster::ComputeCovariance(Stage stage) {
   hs = HousingSigma{};
   if (!problem.IsParameterBlockConstant(shared_[0]))
     for (int i = 0; i < kIntrinsicsBlockSize; ++i)
-      sd[kIntrinsicKeys[i]] = std::sqrt(variance(shared_[0], kIntrinsicsBlockSize, i));
+      sd[kIntrinsicNames[i]] = std::sqrt(variance(shared_[0], kIntrinsicsBlockSize, i));
   const double var_tx = variance(shared_[1], 2, 0), var_ty = variance(shared_[1], 2, 1);
   hs.tilt_rad = Eigen::Vector2d(std::sqrt(var_tx), std::sqrt(var_ty));
   hs.normal_rad = std::sqrt(var_tx + var_ty);

@@ -16,13 +16,12 @@ namespace {
 
 using nlohmann::json;
 
-const char* const kIntrinsicKeys[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
 // The keys of the housing's estimates in the top-level "std" (derived from Housing::sigma).
 const char* const kHousingStdKeys[] = {"air_gap_m",  "tilt_x_deg",  "tilt_y_deg",
                                        "normal_deg", "thickness_m", "n_water"};
 
 bool IsIntrinsicKey(const std::string& key) {
-  for (const char* k : kIntrinsicKeys)
+  for (const char* k : kIntrinsicNames)
     if (key == k) return true;
   return false;
 }

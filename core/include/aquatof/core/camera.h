@@ -39,6 +39,9 @@ struct Intrinsics {
 // (px), k1, k2, p1, p2, k3. Double for the camera tables, a Ceres Jet for the calibrator, float
 // lanes for fusion's kernels (recon/src/projector_kernels.inc).
 inline constexpr int kIntrinsicsBlockSize = 9;
+// Their names in that order: the keys of calib.json's "intrinsics" and "std".
+inline constexpr std::array<const char*, kIntrinsicsBlockSize> kIntrinsicNames = {
+    "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
 template <typename T>
 struct LensT {
   T fx, fy, cx, cy, k1, k2, p1, p2, k3;
