@@ -1,5 +1,6 @@
 #include "aquatof/core/fs.h"
 
+#include <fcntl.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -59,9 +60,14 @@ std::string FirstLineOf(const fs::path& path) {
   return line;
 }
 
-// The start time of process `pid` in clock ticks after boot (/proc/PID/stat field 22), if the
-// process exists and /proc shows it.
-std::optional<unsigned long long> ProcessStartTicks(long long pid) {
+// What /proc/PID/stat says of a process: its state (field 3: 'R', 'S', ..., 'Z' for a zombie)
+// and its start time in clock ticks after boot (field 22), if the process exists and /proc
+// shows it.
+struct ProcessStat {
+  char state = '?';
+  unsigned long long start_ticks = 0;
+};
+std::optional<ProcessStat> ReadProcessStat(long long pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
   std::string stat;
   if (!std::getline(in, stat)) return std::nullopt;
@@ -71,10 +77,11 @@ std::optional<unsigned long long> ProcessStartTicks(long long pid) {
   if (close == std::string::npos) return std::nullopt;
   std::istringstream fields(stat.substr(close + 1));
   std::string field;
-  for (int k = 3; k < 22; ++k) fields >> field;
-  unsigned long long ticks = 0;
-  if (!(fields >> ticks)) return std::nullopt;
-  return ticks;
+  ProcessStat out;
+  if (!(fields >> out.state)) return std::nullopt;
+  for (int k = 4; k < 22; ++k) fields >> field;
+  if (!(fields >> out.start_ticks)) return std::nullopt;
+  return out;
 }
 
 std::string HostName() {
@@ -101,7 +108,8 @@ StagingOwner StagingOwner::OfThisProcess() {
   o.boot_id = FirstLineOf("/proc/sys/kernel/random/boot_id");
   o.pid_namespace = PidNamespace();
   o.pid = static_cast<long long>(::getpid());
-  o.start_ticks = ProcessStartTicks(o.pid).value_or(0);
+  const std::optional<ProcessStat> stat = ReadProcessStat(o.pid);
+  o.start_ticks = stat ? stat->start_ticks : 0;
   return o;
 }
 
@@ -159,8 +167,10 @@ bool StagingOwner::ProvablyGone() const {
   // kill(pid, 0) sees every process of the namespace, also where /proc hides other users'
   // (hidepid): EPERM means it exists.
   if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) return true;
-  const std::optional<unsigned long long> started = ProcessStartTicks(pid);
-  return started && *started != start_ticks;
+  // The pid reused by another process, or the owner a zombie (dead, its parent not having
+  // reaped it yet: it writes nothing any more).
+  const std::optional<ProcessStat> stat = ReadProcessStat(pid);
+  return stat && (stat->start_ticks != start_ticks || stat->state == 'Z' || stat->state == 'X');
 }
 
 std::vector<fs::path> RemoveAbandonedStagingDirectories(const fs::path& parent) {
@@ -232,20 +242,30 @@ void WriteFileAtomic(const fs::path& path, const std::string& contents, bool for
   if (!force && fs::exists(fs::symlink_status(path, ec))) throw AlreadyExists(path);
   CreateParentDirectories(path);
   const fs::path temporary = TemporarySibling(path);
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      throw RuntimeError("cannot write " + path.string() + " (via " + temporary.string() +
-                         "): " + std::strerror(errno));
-    }
-    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-    out.close();
-    if (!out) {
-      fs::remove(temporary, ec);
-      throw RuntimeError("cannot write " + path.string() + " (via " + temporary.string() +
-                         "): write failed");
-    }
+  // POSIX calls rather than a stream: a full disk or a read-only folder is then reported with
+  // the system's own reason (ENOSPC, EROFS, EDQUOT), which a stream's failbit loses.
+  const auto fail = [&](const char* what, int error) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw RuntimeError("cannot write " + path.string() + " (via " + temporary.string() +
+                       "): " + what + ": " + std::strerror(error));
+  };
+  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw RuntimeError("cannot write " + path.string() + " (via " + temporary.string() +
+                       "): " + std::strerror(errno));
   }
+  for (std::size_t done = 0; done < contents.size();) {
+    const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int error = n < 0 ? errno : EIO;
+      ::close(fd);
+      fail("write", error);
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::close(fd) != 0) fail("close", errno);
   fs::rename(temporary, path, ec);
   if (ec) {
     std::error_code ignored;
@@ -267,12 +287,14 @@ StagedDirectory::StagedDirectory(const fs::path& final_dir, bool force)
     const fs::path candidate = HiddenSibling(final_, "staging");
     if (fs::create_directory(candidate, ec)) {
       staging_ = candidate;
-      std::ofstream owner(staging_ / kStagingOwnerFile, std::ios::binary | std::ios::trunc);
-      owner << StagingOwner::OfThisProcess().ToText();
-      owner.close();
-      if (!owner) {
+      // Written whole or not at all: a record that exists is complete, so a process killed
+      // while writing it leaves a directory without a record, never a half one.
+      try {
+        WriteFileAtomic(staging_ / kStagingOwnerFile, StagingOwner::OfThisProcess().ToText(),
+                        /*force=*/false);
+      } catch (...) {
         fs::remove_all(staging_, ec);
-        throw RuntimeError("cannot write " + (staging_ / kStagingOwnerFile).string());
+        throw;
       }
       return;
     }

@@ -190,6 +190,37 @@ TEST_F(AbandonedStagingTest, ADeadOwnerOnThisHostIsRemovedByTheNextRun) {
   EXPECT_EQ(ListEntries(root_), (std::vector<std::string>{"kept.txt", "out"}));
 }
 
+TEST_F(AbandonedStagingTest, AZombieOwnerIsGone) {
+  // Oracle: fs.h's rule. A process that has exited but is not yet reaped (its parent killed
+  // with it, init not having got to it) keeps its pid and start time in /proc, state 'Z'; it
+  // writes nothing any more.
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string text = StagingOwner::OfThisProcess().ToText();
+    const ssize_t written = ::write(fds[1], text.data(), text.size());
+    ::_exit(written == static_cast<ssize_t>(text.size()) ? 0 : 1);
+  }
+  ::close(fds[1]);
+  std::string text;
+  char buffer[256];
+  for (ssize_t n; (n = ::read(fds[0], buffer, sizeof buffer)) > 0;)
+    text.append(buffer, static_cast<std::size_t>(n));
+  ::close(fds[0]);
+  siginfo_t info{};
+  // Waits for the exit but leaves the child a zombie (WNOWAIT).
+  ASSERT_EQ(::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOWAIT), 0);
+  StagingOwner owner;
+  ASSERT_TRUE(StagingOwner::FromText(text, &owner)) << text;
+  ASSERT_TRUE(fs::exists("/proc/" + std::to_string(pid))) << "a zombie keeps its /proc entry";
+  EXPECT_TRUE(owner.ProvablyGone());
+  int status = 0;
+  EXPECT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(owner.ProvablyGone());
+}
+
 TEST_F(AbandonedStagingTest, LiveOwnersOtherHostsAndUnprovableOnesAreKept) {
   // Oracle: fs.h's rule: only an owner of this host that provably no longer runs is gone.
   const StagingOwner self = StagingOwner::OfThisProcess();
