@@ -100,7 +100,7 @@ class LocalSweep {
       args.push_back("--set");
       args.push_back(s);
     }
-    running_.push_back({runner::SpawnLogged(args, dir / "log.txt"), cell, attempt});
+    running_.push_back({runner::SpawnCell(args, dir / "log.txt"), cell, attempt});
   }
 
   // A cell is done when its child succeeded and left cell.json (a child whose status someone

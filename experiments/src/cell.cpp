@@ -24,6 +24,7 @@
 #include "aquatof/score/score.h"
 #include "aquatof/sim/builtin_assets.h"
 #include "aquatof/sim/dataset_writer.h"
+#include "process.h"
 
 namespace aquatof {
 namespace {
@@ -293,6 +294,7 @@ bool CellDone(const std::filesystem::path& results_dir, std::size_t index) {
 }
 
 void RunCell(const Experiment& e, std::size_t index, const std::filesystem::path& results_dir) {
+  runner::FollowTheRunner();
   if (index >= e.num_cells())
     throw InputError("--cell", 0, "",
                      "cell " + std::to_string(index) + " does not exist (the experiment has " +

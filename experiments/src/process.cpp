@@ -1,13 +1,16 @@
 #include "process.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
 #include <cerrno>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <thread>
 
@@ -44,17 +47,43 @@ ExitStatus WaitForChild(pid_t pid) {
 
 }  // namespace
 
-pid_t SpawnLogged(const std::vector<std::string>& args, const std::filesystem::path& log) {
+namespace {
+
+pid_t Spawn(const std::vector<std::string>& args, const std::filesystem::path& log,
+            char* const* environment) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
   std::vector<char*> argv = Argv(args);
   pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, args[0].c_str(), &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawnp(&pid, args[0].c_str(), &fa, nullptr, argv.data(), environment);
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) throw RuntimeError("cannot start " + args[0] + ": " + std::strerror(rc));
   return pid;
+}
+
+}  // namespace
+
+pid_t SpawnLogged(const std::vector<std::string>& args, const std::filesystem::path& log) {
+  return Spawn(args, log, environ);
+}
+
+pid_t SpawnCell(const std::vector<std::string>& args, const std::filesystem::path& log) {
+  const std::string prefix = std::string(kRunnerPidVariable) + "=";
+  std::vector<std::string> variables = {prefix + std::to_string(::getpid())};
+  for (char** v = environ; *v; ++v)
+    if (std::strncmp(*v, prefix.c_str(), prefix.size()) != 0) variables.emplace_back(*v);
+  std::vector<char*> environment = Argv(variables);
+  return Spawn(args, log, environment.data());
+}
+
+void FollowTheRunner() {
+  const char* runner = std::getenv(kRunnerPidVariable);
+  if (!runner) return;
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  // The runner may have died before the request was made: then our parent is someone else.
+  if (std::to_string(::getppid()) != runner) std::_Exit(1);
 }
 
 std::optional<ExitStatus> PollChild(pid_t pid) {

@@ -24,6 +24,18 @@ struct ExitStatus {
 // (created or truncated). Throws RuntimeError if it cannot be started.
 pid_t SpawnLogged(const std::vector<std::string>& args, const std::filesystem::path& log);
 
+// The local runner's cells: started as SpawnLogged does, each told the runner's pid (in the
+// environment variable kRunnerPidVariable) so that FollowTheRunner can tie it to the runner.
+inline constexpr const char* kRunnerPidVariable = "AQUATOF_SWEEP_RUNNER_PID";
+pid_t SpawnCell(const std::vector<std::string>& args, const std::filesystem::path& log);
+
+// In a cell that SpawnCell started: the kernel kills it (SIGKILL) when the runner dies, and it
+// exits now (code 1) if the runner is already gone. A runner killed without its process group
+// then leaves no cell writing behind it, racing the re-run's cell for the same directory (the
+// killed cell's staging directories, their owner gone, are removed by the next run). Elsewhere
+// (a Slurm task, a user's `sweep --cell`) it does nothing.
+void FollowTheRunner();
+
 // The status of child `pid` if it has ended (reaping it), nothing while it runs.
 std::optional<ExitStatus> PollChild(pid_t pid);
 
