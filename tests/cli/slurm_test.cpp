@@ -28,14 +28,8 @@ using testing::CommandResult;
 using testing::Lines;
 using testing::ReadText;
 using testing::WriteText;
+constexpr auto Quote = testing::ShellQuote;
 
-// 'PATH' for the shell (the test paths have no quotes).
-std::string Quote(const fs::path& p) {
-  std::string q(1, '\'');
-  q.append(p.string());
-  q.push_back('\'');
-  return q;
-}
 
 const fs::path kSmoke = fs::path(AQUATOF_SOURCE_DIR) / "experiments" / "smoke.yaml";
 

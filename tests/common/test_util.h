@@ -146,6 +146,15 @@ constexpr const char* kWallScene =
     "    pose: {translation_m: [0, 0, 0.5]}\n"
     "camera: {trajectory: static, frames: 1}\n";
 
+// 'PATH' for the shell (test paths hold no quotes). Built by appending: GCC 12's -Wrestrict
+// false positive on "'" + std::string.
+inline std::string ShellQuote(const std::filesystem::path& p) {
+  std::string q(1, '\'');
+  q.append(p.string());
+  q.push_back('\'');
+  return q;
+}
+
 // The result of a shell command: its exit code (-1 if it did not exit normally) and output.
 struct CommandResult {
   int exit_code = -1;
