@@ -237,42 +237,80 @@ std::string ReadFile(const fs::path& path) {
   return std::move(contents).str();
 }
 
-void WriteFileAtomic(const fs::path& path, const std::string& contents, bool force) {
+AtomicFileWriter::AtomicFileWriter(const fs::path& path, bool force) : path_(path) {
   std::error_code ec;
   if (!force && fs::exists(fs::symlink_status(path, ec))) throw AlreadyExists(path);
   CreateParentDirectories(path);
-  const fs::path temporary = TemporarySibling(path);
+  temporary_ = TemporarySibling(path);
   // POSIX calls rather than a stream: a full disk or a read-only folder is then reported with
   // the system's own reason (ENOSPC, EROFS, EDQUOT), which a stream's failbit loses.
-  const auto fail = [&](const char* what, int error) {
-    std::error_code ignored;
-    fs::remove(temporary, ignored);
-    throw RuntimeError("cannot write " + path.string() + " (via " + temporary.string() +
-                       "): " + what + ": " + std::strerror(error));
-  };
-  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) {
-    throw RuntimeError("cannot write " + path.string() + " (via " + temporary.string() +
-                       "): " + std::strerror(errno));
-  }
-  for (std::size_t done = 0; done < contents.size();) {
-    const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
+  fd_ = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) Fail("open", errno);
+}
+
+AtomicFileWriter::~AtomicFileWriter() {
+  if (committed_) return;
+  if (fd_ >= 0) ::close(fd_);
+  std::error_code ignored;  // a destructor never throws
+  fs::remove(temporary_, ignored);
+}
+
+void AtomicFileWriter::Fail(const char* what, int error) {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  std::error_code ignored;
+  fs::remove(temporary_, ignored);
+  throw RuntimeError("cannot write " + path_.string() + " (via " + temporary_.string() +
+                     "): " + what + ": " + std::strerror(error));
+}
+
+void AtomicFileWriter::WriteAll(const char* data, std::size_t size) {
+  for (std::size_t done = 0; done < size;) {
+    const ssize_t n = ::write(fd_, data + done, size - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const int error = n < 0 ? errno : EIO;
-      ::close(fd);
-      fail("write", error);
-    }
+    if (n <= 0) Fail("write", n < 0 ? errno : EIO);
     done += static_cast<std::size_t>(n);
   }
-  if (::close(fd) != 0) fail("close", errno);
-  fs::rename(temporary, path, ec);
+}
+
+void AtomicFileWriter::Write(const void* data, std::size_t size) {
+  if (fd_ < 0 || committed_)
+    throw RuntimeError("AtomicFileWriter::Write after a failure or Commit");
+  const char* bytes = static_cast<const char*>(data);
+  if (buffer_.size() + size > kBufferBytes) {
+    WriteAll(buffer_.data(), buffer_.size());
+    buffer_.clear();
+  }
+  if (size >= kBufferBytes) {
+    WriteAll(bytes, size);
+  } else {
+    buffer_.append(bytes, size);
+  }
+}
+
+void AtomicFileWriter::Commit() {
+  if (fd_ < 0 || committed_)
+    throw RuntimeError("AtomicFileWriter::Commit after a failure or Commit");
+  WriteAll(buffer_.data(), buffer_.size());
+  buffer_.clear();
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) Fail("close", errno);
+  std::error_code ec;
+  fs::rename(temporary_, path_, ec);
   if (ec) {
     std::error_code ignored;
-    fs::remove(temporary, ignored);
-    throw RuntimeError("cannot rename " + temporary.string() + " to " + path.string() + ": " +
+    fs::remove(temporary_, ignored);
+    throw RuntimeError("cannot rename " + temporary_.string() + " to " + path_.string() + ": " +
                        ec.message());
   }
+  committed_ = true;
+}
+
+void WriteFileAtomic(const fs::path& path, const std::string& contents, bool force) {
+  AtomicFileWriter writer(path, force);
+  writer.Write(contents.data(), contents.size());
+  writer.Commit();
 }
 
 StagedDirectory::StagedDirectory(const fs::path& final_dir, bool force)

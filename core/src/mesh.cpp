@@ -633,6 +633,8 @@ void AppendLittleEndian(std::string& out, T value) {
 
 void WritePlyBinary(const std::filesystem::path& path, const TriangleMesh& mesh) {
   mesh.Check(path.string());
+  // Streamed in pieces of about a megabyte: a large mesh is not held a second time as bytes.
+  AtomicFileWriter writer(path, /*force=*/true);
   std::string out =
       "ply\n"
       "format binary_little_endian 1.0\n"
@@ -649,17 +651,24 @@ void WritePlyBinary(const std::filesystem::path& path, const TriangleMesh& mesh)
       "property list uchar int vertex_indices\n"
       "property float nir_albedo\n"
       "end_header\n";
-  out.reserve(out.size() + mesh.vertices.size() * 3 * sizeof(double) +
-              mesh.triangles.size() * (1 + 3 * sizeof(std::int32_t) + sizeof(float)));
+  constexpr std::size_t kPiece = std::size_t{1} << 20;
+  const auto flush_if_full = [&] {
+    if (out.size() < kPiece) return;
+    writer.Write(out);
+    out.clear();
+  };
   for (const Eigen::Vector3d& p : mesh.vertices) {
     for (int axis = 0; axis < 3; ++axis) AppendLittleEndian<double>(out, p[axis]);
+    flush_if_full();
   }
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     AppendLittleEndian<std::uint8_t>(out, 3);
     for (int k = 0; k < 3; ++k) AppendLittleEndian<std::int32_t>(out, mesh.triangles[t][k]);
     AppendLittleEndian<float>(out, mesh.nir_albedo[t]);
+    flush_if_full();
   }
-  WriteFileAtomic(path, out, /*force=*/true);
+  writer.Write(out);
+  writer.Commit();
 }
 
 TriangleMesh ReadPly(const std::filesystem::path& path) {

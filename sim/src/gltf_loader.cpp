@@ -741,6 +741,9 @@ TriangleMesh LoadGltf(const std::filesystem::path& file, const std::filesystem::
   }
   if (!loaded)
     Fail(file, "", "invalid glTF: " + (err.empty() ? std::string("unknown error") : err));
+  // The model holds its own copy of the buffers: the file's bytes go before the mesh is built.
+  std::vector<unsigned char>().swap(bytes);
+  std::string().swap(json_text);
   return MeshFromModel(model, default_albedo, file);
 }
 

@@ -312,6 +312,33 @@ TEST_F(AtomicFileTest, WriteThenReadIsByteExact) {
   EXPECT_EQ(ListEntries(path.parent_path()), (std::vector<std::string>{"blob.bin", "empty"}));
 }
 
+TEST_F(AtomicFileTest, AWriterInPiecesIsTheConcatenationAndNothingUntilCommit) {
+  // Oracle: identity with the concatenated pieces (small ones that are buffered, and one larger
+  // than the buffer that goes straight through), and the guarantees of WriteFileAtomic.
+  std::string whole;
+  const fs::path path = root_ / "mesh.ply";
+  {
+    AtomicFileWriter writer(path, /*force=*/false);
+    for (int piece = 0; piece < 5; ++piece) {
+      std::string bytes(piece == 3 ? (3u << 20) + 7 : 1000u + piece,
+                        static_cast<char>('a' + piece));
+      bytes[0] = '\0';
+      writer.Write(bytes);
+      whole += bytes;
+      EXPECT_FALSE(fs::exists(path)) << "visible before Commit";
+    }
+    writer.Commit();
+  }
+  EXPECT_EQ(ReadFile(path), whole);
+  EXPECT_THROW(AtomicFileWriter(path, /*force=*/false), InputError);
+  {
+    AtomicFileWriter abandoned(path, /*force=*/true);
+    abandoned.Write(std::string(10, 'x'));
+  }  // destroyed without Commit: the old file stays, the temporary goes
+  EXPECT_EQ(ReadFile(path), whole);
+  EXPECT_EQ(ListEntries(root_), std::vector<std::string>{"mesh.ply"});
+}
+
 TEST_F(AtomicFileTest, TemporarySiblingIsHiddenUniqueAndKeepsTheExtension) {
   const fs::path path = root_ / "depth.png";
   const fs::path a = TemporarySibling(path);

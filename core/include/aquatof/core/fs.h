@@ -1,6 +1,7 @@
 #pragma once
 // Output files and directories are never half-written and never silently overwritten:
 // everything is written to a temporary sibling, then renamed into place.
+#include <cstddef>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -70,8 +71,37 @@ std::vector<std::filesystem::path> RemoveAbandonedStagingDirectories(
 
 // Writes `contents` to a temporary sibling of `path` and renames it into place, creating
 // missing parent directories. Refuses an existing file unless `force` (InputError); write
-// failures throw RuntimeError. (All writers in core/ use it or the same pattern.)
+// failures throw RuntimeError with the system's reason. (All writers in core/ use it or
+// AtomicFileWriter.)
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents, bool force);
+// A file written in pieces (an output too large to hold in memory twice, e.g. a
+// 10-million-triangle PLY) with WriteFileAtomic's guarantees: the pieces go (buffered) to a
+// temporary sibling, Commit() renames it into place; destroyed without Commit() (an exception
+// while producing the pieces), the temporary is removed. Refuses an existing file unless
+// `force` (InputError); failures throw RuntimeError with the system's reason.
+class AtomicFileWriter {
+ public:
+  AtomicFileWriter(const std::filesystem::path& path, bool force);
+  ~AtomicFileWriter();
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+
+  void Write(const void* data, std::size_t size);
+  void Write(const std::string& bytes) { Write(bytes.data(), bytes.size()); }
+  void Commit();
+
+ private:
+  static constexpr std::size_t kBufferBytes = std::size_t{1} << 20;
+  [[noreturn]] void Fail(const char* what, int error);
+  void WriteAll(const char* data, std::size_t size);
+
+  std::filesystem::path path_;
+  std::filesystem::path temporary_;
+  int fd_ = -1;
+  std::string buffer_;
+  bool committed_ = false;
+};
+
 // A unique temporary sibling name for `path` (same directory, hidden, with pid and a counter),
 // keeping the extension last: "dir/a.png" -> "dir/.a.tmp-PID-N.png". Nothing is created. (A
 // writer killed between writing and renaming leaves it; it has no room for an owner record, so
