@@ -8,6 +8,7 @@
 
 #include <tbb/parallel_for.h>
 #include <atomic>
+#include <limits>
 
 namespace aquatof {
 
@@ -18,16 +19,24 @@ RefractiveCamera::RefractiveCamera(const Intrinsics& intrinsics, const FlatPort&
   lattice_w_ = 2 * w + 1;
   lattice_h_ = 2 * h + 1;
   lattice_.resize(static_cast<std::size_t>(lattice_w_) * lattice_h_);
-  std::atomic<int> failed_index{-1};
+  // The message names the first failing lattice point in row-major order, whatever the
+  // threads' scheduling (an atomic minimum).
+  constexpr int kNone = std::numeric_limits<int>::max();
+  std::atomic<int> failed_index{kNone};
   tbb::parallel_for(0, lattice_h_, [&](int j) {
     for (int i = 0; i < lattice_w_; ++i) {
       const double u = 0.5 * i - 0.5, v = 0.5 * j - 0.5;
       const UndistortResult r = Undistort(intrinsics_, DistortedFromPixel(intrinsics_, u, v));
-      if (!r.converged) failed_index = j * lattice_w_ + i;
+      if (!r.converged) {
+        const int index = j * lattice_w_ + i;
+        int seen = failed_index.load();
+        while (index < seen && !failed_index.compare_exchange_weak(seen, index)) {
+        }
+      }
       lattice_[static_cast<std::size_t>(j) * lattice_w_ + i] = r.xu;
     }
   });
-  if (failed_index >= 0) {
+  if (failed_index != kNone) {
     std::ostringstream msg;
     msg << "the lens distortion model cannot be inverted at pixel ("
         << 0.5 * (failed_index % lattice_w_) - 0.5 << ", "

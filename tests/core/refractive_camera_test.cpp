@@ -2,8 +2,13 @@
 #include "aquatof/core/refractive_camera.h"
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <sstream>
+#include <string>
 
 #include "common/housing_util.h"
+#include "common/test_util.h"
 
 namespace aquatof {
 namespace {
@@ -112,6 +117,33 @@ TEST(RefractiveCamera, BareCameraInAirIsAPinhole) {
       const Eigen::Vector2d xu = cam.Pixel(u, v).xu;
       EXPECT_LT((p - 1.234 * Eigen::Vector3d(xu.x(), xu.y(), 1.0)).norm(), 1e-12);
     }
+}
+
+TEST(RefractiveCamera, ALensThatCannotBeInvertedIsNamedAtItsFirstPixelOnAnyThreadCount) {
+  // Oracle: a serial scan of the half-pixel lattice in row-major order with core's own
+  // Undistort: the message names its first point that does not converge, on 1 and 2 threads.
+  Intrinsics k = Intrinsics::KinectV2();
+  k.k1 = -2.0;  // barrel so strong that the corners have no preimage
+  std::string expected;
+  for (int j = 0; j < 2 * k.height_px + 1 && expected.empty(); ++j)
+    for (int i = 0; i < 2 * k.width_px + 1; ++i) {
+      const double u = 0.5 * i - 0.5, v = 0.5 * j - 0.5;
+      if (!Undistort(k, DistortedFromPixel(k, u, v)).converged) {
+        std::ostringstream s;
+        s << "pixel (" << u << ", " << v << ")";
+        expected = s.str();
+        break;
+      }
+    }
+  ASSERT_FALSE(expected.empty()) << "the lens inverts everywhere: no failure to name";
+  for (const int threads : {1, 2}) {
+    tbb::task_arena arena(threads);
+    const std::string message = testing::ErrorOf([&] {
+      arena.execute(
+          [&] { RefractiveCamera camera(k, FlatPort(testing::WaterHousing(0.002, 0.003))); });
+    });
+    EXPECT_NE(message.find(expected), std::string::npos) << threads << " thread(s): " << message;
+  }
 }
 
 }  // namespace
