@@ -319,8 +319,13 @@ void RunCell(const Experiment& e, std::size_t index, const std::filesystem::path
   render.force = true;
   render.ideal = e.ideal;
   if (e.frames > 0) render.frames = e.frames;
-  RenderDataset(render);
+  const RenderSummary rendered = RenderDataset(render);
   timing["render"] = Seconds(t0);
+  // The render's warnings (render_checks.h: one line each), in the cell's log as `aquatof
+  // render` prints them, and in cell.json.
+  for (const std::string& w : rendered.warnings)
+    std::fprintf(stderr, "aquatof: warning: %s\n", w.c_str());
+  cell["render_warnings"] = rendered.warnings;
 
   t0 = std::chrono::steady_clock::now();
   const Dataset dataset = ReadDataset(render.out);

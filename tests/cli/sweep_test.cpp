@@ -89,6 +89,29 @@ TEST_F(Sweep, RunsEveryCellAndCollectsTheSummary) {
   EXPECT_NE(ReadText(Results() / "README.md").find("| cell | distance_m |"), std::string::npos);
 }
 
+TEST_F(Sweep, RenderWarningsReachTheCellsLogAndRecord) {
+  // Oracle: render_checks.h's few-valid-pixels warning, as `aquatof render` gives it: the wall
+  // at 0.3 m under water is reported at about 0.3 x 1.34 = 0.40 m, nearer than the device's
+  // 0.5 m, so no pixel is valid; at 0.5 m every pixel is and there is no warning.
+  WriteExperiment(Experiment("[[0, 0, 0.3], [0, 0, 0.5]]"));
+  const CommandResult r = Run(ResultsArg());
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  for (int i = 0; i < 2; ++i) {
+    const fs::path cell = Results() / "cells" / ("cell_000" + std::to_string(i));
+    const nlohmann::json warnings =
+        nlohmann::json::parse(ReadText(cell / "cell.json")).at("render_warnings");
+    const std::string log = ReadText(cell / "log.txt");
+    if (i == 0) {
+      ASSERT_EQ(warnings.size(), 1u) << warnings.dump();
+      EXPECT_NE(log.find("aquatof: warning: " + warnings[0].get<std::string>()), std::string::npos)
+          << log;
+    } else {
+      EXPECT_TRUE(warnings.empty()) << warnings.dump();
+      EXPECT_EQ(log.find("warning"), std::string::npos) << log;
+    }
+  }
+}
+
 // The terminal table's tracked column: "N/N-1" frames tracked after the first, or "off" when the
 // reconstruction used the dataset's poses (fusion.track=false), recorded in cell.json. Oracle:
 // the two reconstructions' own settings.
