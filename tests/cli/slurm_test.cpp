@@ -10,12 +10,14 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/test_util.h"
@@ -29,7 +31,6 @@ using testing::Lines;
 using testing::ReadText;
 using testing::WriteText;
 constexpr auto Quote = testing::ShellQuote;
-
 
 const fs::path kSmoke = fs::path(AQUATOF_SOURCE_DIR) / "experiments" / "smoke.yaml";
 
@@ -192,6 +193,57 @@ TEST(SlurmBackend, SmokeSweepMatchesLocalRetriesAndResubmitsOnlyMissingCells) {
   r = Sweep(tiny, "--collect --out " + Quote(queued), logs);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_EQ(Lines(ReadText(queued / "summary.csv")).size(), 3u);
+}
+
+TEST(SlurmBackend, ATaskKilledMidCellIsSubmittedAgainAloneAndTheSummaryIsTheLocalOne) {
+  // A node failing under a cell, as SIGKILL to its task (scancel -s KILL) while it writes its
+  // dataset. Oracles: the local backend's summary.csv, jobs.json (what was submitted), and fs.h's
+  // rule for the killed task's staging directory (its owner provably gone: removed by the run
+  // that re-does the cell).
+  Cluster cluster;
+  if (!cluster.started()) GTEST_SKIP() << cluster.reason();
+  testing::TempDir temp;
+  const fs::path logs = temp.path() / "logs", tiny = temp.path() / "tiny.yaml";
+  WriteText(temp.path() / "scene.yaml", kTinyScene);
+  WriteText(tiny, TinyExperiment("[builtin:pool_wall, builtin:pool_wall]", 0));
+  const fs::path local = temp.path() / "local", slurm = temp.path() / "slurm";
+  CommandResult r = Sweep(tiny, "--out " + Quote(local), logs);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  r = Sweep(tiny, "--backend slurm --no-wait --out " + Quote(slurm), logs);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const std::string job = Jobs(slurm)[0].at("job_id").get<std::string>();
+
+  // Killed once cell 1 has a staging directory with its owner record (the deadline only guards
+  // against a hang).
+  const fs::path cell = slurm / "cells" / "cell_0001";
+  const auto writing = [&] {
+    if (!fs::exists(cell)) return false;
+    for (const auto& entry : fs::directory_iterator(cell))
+      if (entry.path().filename().string().find(".staging-") != std::string::npos &&
+          fs::exists(entry.path() / ".aquatof-staging-owner"))
+        return true;
+    return false;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(2);
+  while (!writing() && !fs::exists(cell / "cell.json") &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  ASSERT_TRUE(writing()) << "cell 1 finished (or never started) before the kill";
+  ASSERT_EQ(testing::RunCommand("scancel -s KILL " + job + "_1", logs).exit_code, 0);
+  // The rest of the job ends (cell 0), then the sweep is run again.
+  while (testing::RunCommand("squeue -h -j " + job, logs).out.find(job) != std::string::npos &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_FALSE(fs::exists(cell / "cell.json")) << "the killed cell finished";
+
+  r = Sweep(tiny, "--backend slurm --out " + Quote(slurm), logs);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("1 run, 1 finished before, 0 failed"), std::string::npos) << r.out;
+  const nlohmann::json jobs = Jobs(slurm);
+  ASSERT_EQ(jobs.size(), 2u) << jobs.dump();
+  EXPECT_EQ(jobs[1].at("cells"), nlohmann::json({1}));
+  EXPECT_EQ(ReadText(slurm / "summary.csv"), ReadText(local / "summary.csv"));
+  EXPECT_FALSE(writing()) << "the killed task's staging directory is still there";
 }
 
 }  // namespace
