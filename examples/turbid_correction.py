@@ -13,6 +13,7 @@ in numpy, and score it beside the thesis's and the exact pipelines.
 """
 import argparse
 import os
+import warnings
 
 import numpy as np
 
@@ -28,7 +29,8 @@ def median5(depth_m):
         depth_m.shape + (25,))
     windows = np.where(windows > 0, windows, np.nan)
     enough = np.count_nonzero(~np.isnan(windows), axis=-1) >= 13
-    with np.errstate(all="ignore"):
+    with warnings.catch_warnings():  # windows without a valid pixel: NaN, masked out below
+        warnings.simplefilter("ignore", RuntimeWarning)
         m = np.nanmedian(windows, axis=-1)
     return np.where(enough & (depth_m > 0), m, 0.0)
 
@@ -42,6 +44,11 @@ def my_correction(dataset):
         pose = frame.world_from_camera
         clouds.append(points[::4] @ pose[:3, :3].T + pose[:3, 3])
     return np.concatenate(clouds)
+
+
+def _in_view(score):
+    c = score.get("completeness_observed")
+    return "-" if c is None else f"{c:.3f}"
 
 
 def main():
@@ -71,11 +78,14 @@ def main():
     rows.append(("numpy (median + exact inverse)",
                  aquatof.score(my_correction(aquatof.Dataset(scan)), scan)))
 
+    # Completeness of the part of the wall the frames saw (the dataset as the truth gives it; the
+    # whole wall is far larger than the view). It needs a surface: a point cloud has none ("-").
     print(f"{'pipeline':32s} {'points':>8s} {'mean_abs_mm':>11s} {'std_mm':>7s} "
-          f"{'p95_abs_mm':>10s} {'completeness':>12s}")
+          f"{'p95_abs_mm':>10s} {'completeness (in view)':>22s}")
     for name, s in rows:
         print(f"{name:32s} {s['n_points']:8d} {1000 * s['mean_abs_m']:11.2f} "
-              f"{1000 * s['std_m']:7.2f} {1000 * s['p95_abs_m']:10.2f} {s['completeness']:12.3f}")
+              f"{1000 * s['std_m']:7.2f} {1000 * s['p95_abs_m']:10.2f} "
+              f"{_in_view(s):>22s}")
 
 
 if __name__ == "__main__":
