@@ -8,12 +8,13 @@ that ignores the water (Z times the undistorted ray) is centimetres off (the 1.3
 """
 import filecmp
 import json
+import os
 
 import numpy as np
 import pytest
 
 import aquatof
-from conftest import POOL_WALL, run_cli
+from conftest import POOL_WALL, SOURCE_DIR, run_cli
 
 SETS = {"fusion.track": False}
 
@@ -88,3 +89,17 @@ def test_calibrate_without_boards_is_bad_input(cli_pool, tmp_path):
     assert cli.returncode == 2
     assert cli.stderr.strip() == f"aquatof: error: {info.value}"
     assert not (tmp_path / "calib.json").exists()
+
+
+def test_calibrate_gives_the_cli_file(tmp_path):
+    # Oracle: the CLI's calib.json, byte for byte, for the same boards (the shipped in-air views,
+    # noise-free) and options: one job behind both.
+    boards = tmp_path / "boards"
+    r = run_cli("render", os.path.join(SOURCE_DIR, "scenes", "board_air.yaml"), "--out", boards,
+                "--ideal", "--threads", 2)
+    assert r.returncode == 0, r.stderr
+    cli = run_cli("calibrate", boards, "--model", "pinhole", "--out", tmp_path / "cli.json")
+    assert cli.returncode == 0, cli.stderr
+    result = aquatof.calibrate(boards, model="pinhole", out=tmp_path / "py.json")
+    assert (tmp_path / "py.json").read_bytes() == (tmp_path / "cli.json").read_bytes()
+    assert result["summary"]["converged"]
