@@ -352,13 +352,6 @@ StagedDirectory::~StagedDirectory() {
 void StagedDirectory::Commit() {
   if (committed_) throw RuntimeError("StagedDirectory::Commit called twice for " + final_.string());
   std::error_code ec;
-  // The owner record is not part of the output. (A kill between here and the rename leaves a
-  // staging directory without a record, which is kept: only a provably abandoned one goes.)
-  fs::remove(staging_ / kStagingOwnerFile, ec);
-  if (ec) {
-    throw RuntimeError("cannot remove " + (staging_ / kStagingOwnerFile).string() + ": " +
-                       ec.message());
-  }
   fs::path trash;
   if (fs::exists(fs::symlink_status(final_, ec))) {
     // Someone may have created it since the constructor checked.
@@ -377,10 +370,13 @@ void StagedDirectory::Commit() {
                        ec.message());
   }
   committed_ = true;
-  if (!trash.empty()) {
-    std::error_code ignored;  // the new directory is in place; a leftover trash is harmless
-    fs::remove_all(trash, ignored);
-  }
+  // The owner record is not part of the output: removed once the directory is in place, so that
+  // until then a killed process leaves a staging directory that the next run can prove
+  // abandoned. (A kill in the instant after the rename leaves the record, a hidden file, in the
+  // complete result; nothing reads it there.)
+  std::error_code ignored;
+  fs::remove(final_ / kStagingOwnerFile, ignored);
+  if (!trash.empty()) fs::remove_all(trash, ignored);  // a leftover trash is harmless
 }
 
 }  // namespace aquatof

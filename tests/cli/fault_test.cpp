@@ -126,6 +126,17 @@ std::vector<std::string> WorkInProgress(const fs::path& dir) {
   return out;
 }
 
+// True once `dir` holds a staging directory with its owner record: the writer is at work. (In
+// the instant between creating the directory and renaming its record in, a kill leaves an empty
+// directory that no run can prove abandoned: fs.h.)
+bool Writing(const fs::path& dir) {
+  if (!fs::exists(dir)) return false;
+  for (const std::string& name : WorkInProgress(dir))
+    if (name.find(".staging-") != std::string::npos && fs::exists(dir / name / kStagingOwnerFile))
+      return true;
+  return false;
+}
+
 // A command run with `mount_dir` replaced by a fresh tmpfs (`options`, e.g. "size=64k" or
 // "ro") in a private mount namespace; after it, `listing` holds what is left in the tmpfs.
 struct ConfinedRun {
@@ -227,10 +238,10 @@ class Faults : public ::testing::Test {
 
 TEST_F(Faults, AReconstructionKilledAtAnyPointShowsNothingAndTheNextRunCompletes) {
   const fs::path data = Dataset(), out = dir() / "rec";
-  // Kill points: as soon as its staging directory exists (frames being read), and later, in
+  // Kill points: as soon as its staging directory is there (frames being read), and later, in
   // the fusion, after a third of a second of CPU time.
-  const std::vector<std::function<bool(pid_t)>> points = {
-      Once([&] { return !WorkInProgress(dir()).empty(); }), AfterCpu(sysconf(_SC_CLK_TCK) / 3)};
+  const std::vector<std::function<bool(pid_t)>> points = {Once([&] { return Writing(dir()); }),
+                                                          AfterCpu(sysconf(_SC_CLK_TCK) / 3)};
   for (std::size_t i = 0; i < points.size(); ++i) {
     const pid_t pid = SpawnAquatof({"reconstruct", data.string(), "--pipeline", "exact", "--out",
                                     out.string(), "--threads", "1"});
@@ -269,12 +280,8 @@ TEST_F(Faults, ASweepKilledMidCellLosesOnlyItsRunningCellsAndResumesToTheSameSum
     const pid_t pid = SpawnAquatof(
         {"sweep", (dir() / "exp.yaml").string(), "--jobs", "1", "--out", killed.string()});
     ASSERT_GT(pid, 0);
-    // (A staging directory with its owner record: fs.h leaves one without a record alone.)
     const auto writing = [&] {
-      if (!fs::exists(cells / "cell_0000" / "cell.json") || !fs::exists(cells / "cell_0001"))
-        return false;
-      const std::vector<std::string> staging = WorkInProgress(cells / "cell_0001");
-      return !staging.empty() && fs::exists(cells / "cell_0001" / staging[0] / kStagingOwnerFile);
+      return fs::exists(cells / "cell_0000" / "cell.json") && Writing(cells / "cell_0001");
     };
     ASSERT_TRUE(KillWhen(pid, Once(writing), group)) << "the sweep finished first";
     // The running cell's pid, from its staging directory's name (.dataset.staging-PID-N).
