@@ -64,3 +64,10 @@ add_test(NAME install/PackageConfig
                  -DPYTHON_DIR=${AQUATOF_PYTHON_INSTALL_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.cmake)
 set_tests_properties(install/PackageConfig PROPERTIES TIMEOUT 600)
+
+# Not a test: the multiple-scattering study behind docs/physics.md section 5's table
+# (tests/tools/backscatter_study.cpp says how to run it).
+add_executable(backscatter_study EXCLUDE_FROM_ALL tools/backscatter_study.cpp)
+target_link_libraries(backscatter_study PRIVATE aquatof_sim aquatof_core TBB::tbb)
+target_include_directories(backscatter_study PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+aquatof_target_warnings(backscatter_study)
