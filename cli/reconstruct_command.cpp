@@ -17,6 +17,9 @@ class ReconstructCommand : public Command {
         ->required();
     sub->add_option("--out", out_, "output directory")->required();
     sub->add_option("--calib", calib_, "calibration JSON (aquatof calibrate)");
+    sub->add_option("--backscatter", backscatter_,
+                    "reference dataset (open water, same sensor, housing and water; both "
+                    "rendered with --raw): its near-field phasor is subtracted before decoding");
     sub->add_option("--set", job_.overrides, "override a stage parameter: key.path=value");
     AddThreadsOption(sub, threads);
     sub->add_flag("--force", job_.force, "replace an existing output directory");
@@ -26,6 +29,7 @@ class ReconstructCommand : public Command {
     job_.dataset = dataset_;
     job_.out = out_;
     job_.calib = calib_;
+    job_.backscatter = backscatter_;
     const ReconstructSummary s = Reconstruct(job_, ProgressPrinter("reconstruct"));
     std::printf("aquatof reconstruct: %s, pipeline %s\n", dataset_.c_str(), job_.pipeline.c_str());
     std::printf("  frames:   %d (%.2f s, %.1f frames/s), %s\n", s.frames, s.seconds,
@@ -38,7 +42,7 @@ class ReconstructCommand : public Command {
 
  private:
   ReconstructJob job_;
-  std::string dataset_, out_, calib_;
+  std::string dataset_, out_, calib_, backscatter_;
 };
 
 }  // namespace

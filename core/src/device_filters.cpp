@@ -166,4 +166,41 @@ std::vector<std::uint8_t> EdgeAwareFilter(int width, int height, const std::vect
   return removed;
 }
 
+void DecodeImage(const DemodulatedImage& in, const std::vector<std::uint8_t>& measured,
+                 const std::vector<double>& z_per_path, const Decoder& decoder,
+                 const DeviceFilterOptions& options, double gain_e_per_dn, DecodedImage* out) {
+  DemodulatedImage filtered;
+  std::vector<std::uint8_t> edge_ok;
+  const DemodulatedImage* source = &in;
+  if (options.bilateral) {
+    BilateralFilter(in, options, gain_e_per_dn, &filtered, &edge_ok);
+    source = &filtered;
+  }
+  const std::size_t n = in.px.size();
+  out->z_m.assign(n, 0.0);
+  out->reason.assign(n, InvalidReason::kNoReturn);
+  std::vector<double> amplitude_sum(n, 0.0);
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, in.height, 8), [&](const tbb::blocked_range<int>& rows) {
+        for (int v = rows.begin(); v < rows.end(); ++v)
+          for (int u = 0; u < in.width; ++u) {
+            const std::size_t i = in.index(u, v);
+            if (!measured[i]) continue;
+            const DecodedPixel d = decoder(source->px[i], z_per_path[i]);
+            out->reason[i] = d.reason;
+            if (d.reason == InvalidReason::kValid) out->z_m[i] = d.z_m;
+            amplitude_sum[i] = d.amplitude_dn[0] + d.amplitude_dn[1] + d.amplitude_dn[2];
+          }
+      });
+  if (!options.edge) return;
+  const std::vector<std::uint8_t> removed =
+      EdgeAwareFilter(in.width, in.height, out->z_m, amplitude_sum,
+                      options.bilateral ? &edge_ok : nullptr, options);
+  for (std::size_t i = 0; i < n; ++i)
+    if (measured[i] && removed[i]) {
+      out->reason[i] = InvalidReason::kEdgeFilter;
+      out->z_m[i] = 0.0;
+    }
+}
+
 }  // namespace aquatof

@@ -17,6 +17,7 @@
 #include "aquatof/core/refractive_camera.h"
 #include "aquatof/core/version.h"
 #include "aquatof/recon/corrections.h"
+#include "aquatof/recon/descatter.h"
 #include "aquatof/recon/fusion.h"
 #include "aquatof/recon/median_filter.h"
 #include "aquatof/recon/pipelines.h"
@@ -156,6 +157,37 @@ std::vector<const DatasetFrame*> SelectFrames(const Dataset& dataset, const Reco
   return frames;
 }
 
+// Step 4b: where the reported Z comes from: the dataset's depth images, or with --backscatter its
+// raw correlations minus the reference's near field, decoded as the device does (descatter.h).
+struct DepthSource {
+  std::unique_ptr<RawDecoding> decoding;
+  std::unique_ptr<BackscatterReference> reference;
+  std::unique_ptr<RawDepthDecoder> decoder;
+
+  ImageU16 Read(const Dataset& dataset, const DatasetFrame& f) const {
+    if (!decoder) return ReadDepthFrame(dataset, f);
+    const ExrImage raw = ReadRawFrame(decoding->raw_frames.at(static_cast<std::size_t>(f.index)),
+                                      dataset.intrinsics.width_px, dataset.intrinsics.height_px);
+    return (*decoder)(raw, dataset.depth_scale);
+  }
+};
+
+DepthSource MakeDepthSource(const ReconstructJob& job, const Dataset& dataset) {
+  DepthSource s;
+  if (job.backscatter.empty()) return s;
+  s.decoding = std::make_unique<RawDecoding>(ReadRawDecoding(job.dataset));
+  s.reference = std::make_unique<BackscatterReference>(
+      ReadBackscatterReference(job.dataset, job.backscatter));
+  const RefractiveCamera camera(dataset.intrinsics, FlatPort(dataset.housing));
+  std::vector<double> z_per_path(static_cast<std::size_t>(camera.width()) * camera.height());
+  for (int v = 0; v < camera.height(); ++v)
+    for (int u = 0; u < camera.width(); ++u)
+      z_per_path[static_cast<std::size_t>(v) * camera.width() + u] = camera.Pixel(u, v).z_per_path;
+  s.decoder = std::make_unique<RawDepthDecoder>(*s.decoding, std::move(z_per_path), camera.width(),
+                                                camera.height(), s.reference.get());
+  return s;
+}
+
 // Milliseconds per stage, summed over the frames (stats.json's ms_per_frame).
 struct StageTimes {
   double read = 0, median = 0, correct = 0, fusion = 0;
@@ -184,9 +216,10 @@ struct CorrectedFrame {
 
 CorrectedFrame CorrectFrame(const PipelineSpec& spec, const ReconstructOptions& opt,
                             const Dataset& dataset, const DatasetFrame& f,
-                            const CameraModel& camera, StageTimes* times) {
+                            const CameraModel& camera, const DepthSource& source,
+                            StageTimes* times) {
   auto t0 = std::chrono::steady_clock::now();
-  ImageU16 png = ReadDepthFrame(dataset, f);
+  ImageU16 png = source.Read(dataset, f);
   times->read += Ms(t0);
   t0 = std::chrono::steady_clock::now();
   if (spec.median) png = MedianFilter(png, opt.median);
@@ -286,13 +319,13 @@ struct FrameRecords {
 // Step 5: every frame corrected and fused, in order.
 FrameRecords FuseFrames(const PipelineSpec& spec, const ReconstructOptions& opt,
                         const Dataset& dataset, const std::vector<const DatasetFrame*>& frames,
-                        const CameraModel& camera, KinectFusion* fusion,
+                        const CameraModel& camera, const DepthSource& source, KinectFusion* fusion,
                         const std::filesystem::path& root,
                         const std::function<void(int, int)>& progress) {
   FrameRecords records;
   for (std::size_t n = 0; n < frames.size(); ++n) {
     const DatasetFrame& f = *frames[n];
-    const CorrectedFrame c = CorrectFrame(spec, opt, dataset, f, camera, &records.times);
+    const CorrectedFrame c = CorrectFrame(spec, opt, dataset, f, camera, source, &records.times);
     WriteCorrectedFrame(root, f, c, opt);
     const auto t0 = std::chrono::steady_clock::now();
     const FrameStats s = fusion->ProcessFrame(c.distances, f.index, f.world_from_camera);
@@ -318,6 +351,7 @@ json ConfigJson(const ReconstructJob& job, const PipelineSpec& spec, const Recon
   config["pipeline"] = spec.name;
   config["calib"] = job.calib.string();
   config["overrides"] = job.overrides;
+  if (!job.backscatter.empty()) config["backscatter"] = job.backscatter.string();
   config["generator"] = GeneratorJson();
   config["stages"] = {{"median", spec.median},
                       {"thesis_tof", spec.thesis},
@@ -325,6 +359,7 @@ json ConfigJson(const ReconstructJob& job, const PipelineSpec& spec, const Recon
                       {"pinhole_tof", spec.pinhole_tof},
                       {"exact_inverse", spec.refractive},
                       {"model", spec.refractive ? "refractive" : "pinhole"}};
+  if (!job.backscatter.empty()) config["stages"]["descatter_raw"] = true;
   return config;
 }
 
@@ -348,13 +383,15 @@ ReconstructSummary Reconstruct(const ReconstructJob& job,
   const std::optional<Calibration> calib = PipelineCalibrationOf(job, spec, dataset);
   const CameraModel camera = MakeCameraModel(spec, dataset, calib);
   const std::vector<const DatasetFrame*> frames = SelectFrames(dataset, opt, job);
+  const DepthSource source = MakeDepthSource(job, dataset);
 
   StagedDirectory dir(job.out, job.force);
   const std::filesystem::path& root = dir.staging();
   KinectFusion fusion(*camera.model, opt.fusion,
                       frames.front()->world_from_camera.value_or(Rigid3{}));
   const auto t_start = std::chrono::steady_clock::now();
-  FrameRecords records = FuseFrames(spec, opt, dataset, frames, camera, &fusion, root, progress);
+  FrameRecords records =
+      FuseFrames(spec, opt, dataset, frames, camera, source, &fusion, root, progress);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   const TriangleMesh mesh = fusion.volume().ExtractMesh();

@@ -411,6 +411,38 @@ TEST_F(Cli, RawAddsTheCorrelationSamples) {
   EXPECT_EQ(j.at("frames").at(0).at("raw"), "raw/000000.exr");
 }
 
+// The descattering's bad input (recon/descatter.h): a backscatter reference from other water,
+// or one without raw correlations, is exit 2 with one line naming the reference's dataset.json
+// and the key, and no output directory. (--ideal renders: the check reads dataset.json only.)
+TEST_F(Cli, BackscatterReferenceFromOtherWaterOrWithoutRawIsBadInput) {
+  const fs::path scene = WriteScene(kWallScene);
+  const fs::path data = dir() / "data", other = dir() / "other", no_raw = dir() / "no_raw";
+  auto render = [&](const fs::path& to, const std::string& more) {
+    const RunResult r = Aquatof("render '" + scene.string() + "' --out '" + to.string() +
+                                "' --frames 1 --ideal " + more);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  };
+  render(data, "--raw");
+  render(other, "--raw --set medium.scattering_per_m=0.3");
+  render(no_raw, "");
+  auto reconstruct = [&](const fs::path& reference) {
+    return Aquatof("reconstruct '" + data.string() + "' --pipeline exact --backscatter '" +
+                   reference.string() + "' --out '" + out().string() + "'");
+  };
+  const RunResult r1 = reconstruct(other);
+  ExpectBadInput(r1);
+  EXPECT_EQ(Line(r1).rfind("aquatof: error: " + (other / "dataset.json").string() +
+                               ": medium.scattering_per_m: differs from ",
+                           0),
+            0u)
+      << r1.err;
+  const RunResult r2 = reconstruct(no_raw);
+  ExpectBadInput(r2);
+  EXPECT_NE(Line(r2).find((no_raw / "dataset.json").string() + ": frames.0.raw: "),
+            std::string::npos)
+      << r2.err;
+}
+
 TEST_F(Cli, ThreadCountDoesNotChangeTheOutput) {
   // Oracle: conventions.md section 5, counter-based randomness; with noise on, two runs with
   // different thread counts must produce byte-identical datasets.

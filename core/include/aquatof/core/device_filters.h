@@ -35,4 +35,16 @@ std::vector<std::uint8_t> EdgeAwareFilter(int width, int height, const std::vect
                                           const std::vector<std::uint8_t>* edge_ok,
                                           const DeviceFilterOptions& options);
 
+// A frame as the device decodes it: the bilateral filter (when options.bilateral), the decoder,
+// then the edge-aware filter (when options.edge), over the pixels `measured` marks (others stay
+// kNoReturn). z_per_path per pixel as the decoder takes it; `z_m` is the reported Z, unrounded,
+// 0 where invalid; removed pixels get kEdgeFilter.
+struct DecodedImage {
+  std::vector<double> z_m;
+  std::vector<InvalidReason> reason;
+};
+void DecodeImage(const DemodulatedImage& in, const std::vector<std::uint8_t>& measured,
+                 const std::vector<double>& z_per_path, const Decoder& decoder,
+                 const DeviceFilterOptions& options, double gain_e_per_dn, DecodedImage* out);
+
 }  // namespace aquatof

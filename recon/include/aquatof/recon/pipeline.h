@@ -14,6 +14,10 @@ struct ReconstructJob {
   std::string pipeline = "exact";
   std::filesystem::path out;
   std::filesystem::path calib;  // optional
+  // Optional: a reference capture of the same sensor, housing and water (open water), both
+  // rendered with --raw; its mean near-field phasor is subtracted from every frame's raw
+  // correlations before the decode (descatter.h).
+  std::filesystem::path backscatter;
   std::vector<std::string> overrides;
   bool force = false;
 };
