@@ -81,6 +81,7 @@ bench: bench-deps build
 	cmake --build $(BUILD) -j $(JOBS) --target aquatof_benchmarks
 	$(BUILD)/bench/sim_bench
 	$(BUILD)/bench/recon_bench
+	$(BUILD)/bench/descatter_bench
 	$(BUILD)/bench/tsdf_bench
 	$(BUILD)/bench/fusion_bench
 	$(BUILD)/bench/calibration_bench
