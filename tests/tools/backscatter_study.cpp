@@ -4,10 +4,13 @@
 // missing orders would do to the reported depth of a wall (the renderer's noiseless raw
 // correlations of the wall, with and without the multiply scattered phasor added, decoded).
 // Not a test: `cmake --build build --target backscatter_study && build/tests/backscatter_study`
-// (about a minute on 2 cores); prints a Markdown table.
+// (about 4 minutes on 2 cores); prints Markdown tables. `backscatter_study PATHS`: the centre pixel
+// only, the wall at 0.5 m, with PATHS paths (1000000: about 5 minutes).
 #include <tbb/global_control.h>
 
+#include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -42,8 +45,10 @@ Phasor RenderedPhasor(const RenderedFrame& frame, int u, int v, int f, double ga
 }
 
 void Study(double forward_g, const std::vector<double>& bs, const std::vector<double>& walls,
-           std::uint64_t paths) {
-  const int pixels[3][2] = {{96, 208}, {256, 208}, {416, 208}};
+           std::uint64_t paths, bool centre_only = false) {
+  const std::vector<std::array<int, 2>> pixels =
+      centre_only ? std::vector<std::array<int, 2>>{{256, 208}}
+                  : std::vector<std::array<int, 2>>{{96, 208}, {256, 208}, {416, 208}};
   std::printf(
       "\nforward_g %.2f, %llu paths per pixel\n\n"
       "| b (1/m) | wall (m) | pixel | single-scattering DC (e-) | multiple / single, DC | multiple "
@@ -96,7 +101,11 @@ void Study(double forward_g, const std::vector<double>& bs, const std::vector<do
   }
 }
 
-int Main() {
+int Main(int argc, char** argv) {
+  if (argc > 1) {  // PATHS: the centre pixel only, wall at 0.5 m, with PATHS paths
+    Study(0.92, {0.25, 0.5, 1.0, 2.0}, {0.5}, std::strtoull(argv[1], nullptr, 10), true);
+    return 0;
+  }
   Study(0.92, {0.25, 0.5, 1.0, 1.5, 2.0}, {0.4, 0.5, 0.6}, 100000);
   // The forward lobe's sensitivity (the renderer does not define it): b = 1 /m, wall at 0.5 m.
   Study(0.85, {1.0}, {0.5}, 100000);
@@ -107,6 +116,6 @@ int Main() {
 }  // namespace
 }  // namespace aquatof
 
-int main() {
-  return aquatof::Main();
+int main(int argc, char** argv) {
+  return aquatof::Main(argc, argv);
 }
