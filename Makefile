@@ -9,8 +9,9 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config git clang-format \
   libgtest-dev libgmock-dev libbenchmark-dev libtinygltf-dev libtbb-dev libyaml-cpp-dev \
   libcli11-dev nlohmann-json3-dev python3-numpy python3-matplotlib python3-pil \
   python3-openimageio python3-dev pybind11-dev python3-pytest \
-  cloudcompare slurm-wlm munge
-# The benchmarks' peer (Open3D 0.16), installed by `make bench` only.
+  python3-open3d cloudcompare slurm-wlm munge
+# The benchmarks' peer (Open3D 0.16; also in DEB_PACKAGES: tests/python/test_open3d_client.py
+# reads rendered datasets with it, and skips itself, reported as skipped, where it is missing).
 BENCH_PACKAGES := python3-open3d
 
 # The sanitizer and fuzzing builds (README.md, "Reliability"): clang, its sanitizer and libFuzzer

@@ -8,6 +8,8 @@
 // first in the same run: sample_over_raw_ray = (cost of a sample) / (cost of a raw ray) and
 // physics_over_raw_ray = that minus one. Targets: --ideal >= 30 frames/s; the physics
 // costs at most 2x the raw ray per sample. Use --benchmark_repetitions=3 on a shared machine.
+// The colour camera: depth + registered colour frames/s at the defaults (target >= 4), the
+// colour's own cost per pixel and its ratio to the raw ray (--benchmark_filter='Raw|Colour').
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
@@ -15,6 +17,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "aquatof/sim/colour_renderer.h"
 #include "aquatof/sim/renderer.h"
 #include "aquatof/sim/scene.h"
 #include "aquatof/sim/scene_meshes.h"
@@ -138,6 +141,40 @@ void RenderBenchmark(benchmark::State& state, bool ideal, const std::vector<std:
   }
 }
 
+// The colour camera (colour_renderer.h) at the defaults: `what` 0 = a depth frame and its
+// registered colour (rgb/, what `render` writes per frame by default), 1 = the registered colour
+// alone (its cost over the depth frame), 2 = the full-resolution colour image (colour/, opt-in).
+void ColourBenchmark(benchmark::State& state, int what) {
+  const Scene scene = ParseScene(kScene, "bench", ".", {});
+  const std::vector<TriangleMesh> meshes = LoadSceneMeshes(scene);
+  const Renderer renderer(scene, meshes, RenderSettings{});
+  const ColourRenderer colour(scene, meshes, false);
+  RenderedFrame frame;
+  renderer.Render(0, Rigid3{}, &frame);
+  int i = 0;
+  double pixels = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    ++i;
+    if (what == 0) renderer.Render(i, Rigid3{}, &frame);
+    if (what <= 1) {
+      const RgbImage img = colour.RenderRegistered(i, Rigid3{}, frame);
+      benchmark::DoNotOptimize(img.pixels.data());
+      pixels += static_cast<double>(img.width) * img.height;
+    } else {
+      const RgbImage img = colour.RenderFull(i, Rigid3{});
+      benchmark::DoNotOptimize(img.pixels.data());
+      pixels += static_cast<double>(img.width) * img.height;
+    }
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  state.counters["frames_per_s"] = static_cast<double>(state.iterations()) / seconds;
+  state.counters["ns_per_colour_pixel"] = 1e9 * seconds / pixels;
+  if (g_raw_ns_per_ray > 0)
+    state.counters["colour_pixel_over_raw_ray"] = 1e9 * seconds / pixels / g_raw_ns_per_ray;
+}
+
 }  // namespace
 }  // namespace aquatof
 
@@ -148,6 +185,23 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("RawEmbreePrimaryRays", BM_RawEmbreePrimaryRays)
       ->Unit(benchmark::kMillisecond)
       ->MinTime(2.0)
+      ->UseRealTime();
+  // Depth + colour at the defaults (target >= 4 frames/s), the colour's own cost, and the opt-in
+  // full-resolution colour image.
+  benchmark::RegisterBenchmark("DepthPlusRegisteredColour_defaults",
+                               [](benchmark::State& s) { ColourBenchmark(s, 0); })
+      ->Unit(benchmark::kMillisecond)
+      ->MinTime(3.0)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("RegisteredColourOnly_512x424",
+                               [](benchmark::State& s) { ColourBenchmark(s, 1); })
+      ->Unit(benchmark::kMillisecond)
+      ->MinTime(3.0)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("FullColour_1920x1080",
+                               [](benchmark::State& s) { ColourBenchmark(s, 2); })
+      ->Unit(benchmark::kMillisecond)
+      ->MinTime(3.0)
       ->UseRealTime();
   benchmark::RegisterBenchmark("RenderIdeal_1spp",
                                [](benchmark::State& s) { RenderBenchmark(s, true, {}); })

@@ -25,7 +25,7 @@ endfunction()
 
 aquatof_add_test_module(core aquatof_core opencv_core opencv_calib3d yaml-cpp)
 aquatof_add_test_module(sim aquatof_sim aquatof_core embree TBB::tbb nlohmann_json::nlohmann_json
-                        opencv_core opencv_calib3d)
+                        opencv_core opencv_calib3d opencv_imgproc)
 aquatof_add_test_module(recon aquatof_recon aquatof_calibration aquatof_sim aquatof_core TBB::tbb opencv_core opencv_imgproc
                         nlohmann_json::nlohmann_json)
 if(TARGET aquatof_score)
@@ -47,9 +47,12 @@ if(AQUATOF_PYTHON)
   foreach(test IN LISTS python_tests)
     get_filename_component(name ${test} NAME_WE)
     add_test(NAME python/${name}
-             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test})
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider ${test})
     set_tests_properties(python/${name} PROPERTIES TIMEOUT 600 ENVIRONMENT
       "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${CMAKE_BINARY_DIR}/python:${CMAKE_SOURCE_DIR}/python;AQUATOF_BINARY=$<TARGET_FILE:aquatof>;AQUATOF_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+    # A file that needs an optional package skips itself with "... is not installed" (printed by
+    # -rs); ctest then reports the test as skipped, not passed.
+    set_tests_properties(python/${name} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED .* is not installed")
   endforeach()
 endif()
 

@@ -1,5 +1,6 @@
 #include "aquatof/core/media.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <sstream>
@@ -144,6 +145,93 @@ MediumOptics PmmaOpticsRelativeToAir(double wavelength_m, double temperature_c) 
   m.n_phase = PmmaPhaseIndex(wavelength_m) / AirPhaseIndex(wavelength_m, temperature_c);
   m.n_group = PmmaGroupIndex(wavelength_m) / AirGroupIndex(wavelength_m, temperature_c);
   return m;
+}
+
+namespace {
+// Pope & Fry (1997), their table of a_w, 400-700 nm in 2.5 nm steps, m^-1.
+constexpr double kPopeFryStart_nm = 400.0, kPopeFryStep_nm = 2.5;
+constexpr double kPopeFry1997[] = {
+    0.00663, 0.00579, 0.0053,  0.00503, 0.00473, 0.00452, 0.00444, 0.00442, 0.00454, 0.00474,
+    0.00478, 0.00482, 0.00495, 0.00504, 0.0053,  0.0058,  0.00635, 0.00696, 0.00751, 0.0083,
+    0.00922, 0.00969, 0.00962, 0.00957, 0.00979, 0.01005, 0.01011, 0.0102,  0.0106,  0.0109,
+    0.0114,  0.0121,  0.0127,  0.0131,  0.0136,  0.0144,  0.015,   0.0162,  0.0173,  0.0191,
+    0.0204,  0.0228,  0.0256,  0.028,   0.0325,  0.0372,  0.0396,  0.0399,  0.0409,  0.0416,
+    0.0417,  0.0428,  0.0434,  0.0447,  0.0452,  0.0466,  0.0474,  0.0489,  0.0511,  0.0537,
+    0.0565,  0.0593,  0.0596,  0.0606,  0.0619,  0.064,   0.0642,  0.0672,  0.0695,  0.0733,
+    0.0772,  0.0836,  0.0896,  0.0989,  0.11,    0.122,   0.1351,  0.1516,  0.1672,  0.1925,
+    0.2224,  0.247,   0.2577,  0.2629,  0.2644,  0.2665,  0.2678,  0.2707,  0.2755,  0.281,
+    0.2834,  0.2904,  0.2916,  0.2995,  0.3012,  0.3077,  0.3108,  0.322,   0.325,   0.335,
+    0.34,    0.358,   0.371,   0.393,   0.41,    0.424,   0.429,   0.436,   0.439,   0.448,
+    0.448,   0.461,   0.465,   0.478,   0.486,   0.502,   0.516,   0.538,   0.559,   0.592,
+    0.624};
+constexpr std::size_t kPopeFryRows = sizeof(kPopeFry1997) / sizeof(kPopeFry1997[0]);
+static_assert(kPopeFryRows == 121, "400-700 nm in 2.5 nm steps");
+
+// Jerlov (1976) Table XXVII, K_d in m^-1 at 400, 425, ..., 700 nm.
+constexpr int kJerlovColumns = 13;
+constexpr double kJerlovStart_nm = 400.0, kJerlovStep_nm = 25.0;
+constexpr double kJerlov1976[10][kJerlovColumns] = {
+    {0.027, 0.022, 0.019, 0.018, 0.027, 0.043, 0.063, 0.089, 0.235, 0.305, 0.36, 0.42, 0.56},
+    {0.038, 0.031, 0.026, 0.025, 0.032, 0.048, 0.067, 0.094, 0.24, 0.31, 0.37, 0.43, 0.57},
+    {0.051, 0.042, 0.036, 0.033, 0.042, 0.054, 0.072, 0.099, 0.245, 0.315, 0.375, 0.435, 0.58},
+    {0.096, 0.081, 0.068, 0.062, 0.07, 0.076, 0.089, 0.115, 0.26, 0.335, 0.4, 0.465, 0.61},
+    {0.185, 0.16, 0.135, 0.116, 0.115, 0.116, 0.12, 0.148, 0.295, 0.375, 0.445, 0.52, 0.66},
+    {0.51, 0.36, 0.25, 0.17, 0.14, 0.13, 0.12, 0.15, 0.3, 0.37, 0.45, 0.51, 0.65},
+    {0.78, 0.54, 0.39, 0.29, 0.22, 0.2, 0.19, 0.21, 0.33, 0.4, 0.46, 0.56, 0.71},
+    {1.1, 0.78, 0.56, 0.43, 0.36, 0.31, 0.3, 0.33, 0.4, 0.48, 0.54, 0.65, 0.8},
+    {1.6, 1.2, 0.89, 0.71, 0.58, 0.49, 0.46, 0.46, 0.48, 0.54, 0.63, 0.78, 0.92},
+    {2.4, 1.9, 1.6, 1.23, 0.99, 0.78, 0.63, 0.58, 0.6, 0.65, 0.76, 0.92, 1.1}};
+constexpr const char* kJerlovNames[10] = {"I",  "IA", "IB", "II", "III",
+                                          "1C", "3C", "5C", "7C", "9C"};
+
+// Linear interpolation in a table of `rows` values starting at start_nm with step_nm.
+double InterpolateUniform(const double* table, std::size_t rows, double start_nm, double step_nm,
+                          double nm) {
+  const double x = (nm - start_nm) / step_nm;
+  std::size_t i = static_cast<std::size_t>(std::floor(x));
+  if (i >= rows - 1) i = rows - 2;
+  const double f = x - static_cast<double>(i);
+  return table[i] + f * (table[i + 1] - table[i]);
+}
+
+void RequireVisible(double wavelength_m, const char* what) {
+  const double nm = wavelength_m * 1e9;
+  if (!(nm >= 400.0 - 1e-9 && nm <= 700.0 + 1e-9)) {
+    std::ostringstream msg;
+    msg << "wavelength " << nm << " nm is outside the tabulated " << what << " (400-700 nm)";
+    throw InputError(msg.str());
+  }
+}
+}  // namespace
+
+double PopeFryWaterAbsorption_per_m(double wavelength_m) {
+  RequireVisible(wavelength_m, "pure-water absorption");
+  return InterpolateUniform(kPopeFry1997, kPopeFryRows, kPopeFryStart_nm, kPopeFryStep_nm,
+                            std::clamp(wavelength_m * 1e9, 400.0, 700.0));
+}
+
+double MolecularScatteringSeawater_per_m(double wavelength_m) {
+  return 0.0076 * std::pow(400e-9 / wavelength_m, 4.32);
+}
+
+const char* ToString(JerlovType type) {
+  return kJerlovNames[static_cast<int>(type)];
+}
+
+bool JerlovTypeFromString(const std::string& name, JerlovType* type) {
+  for (int i = 0; i < 10; ++i) {
+    if (name == kJerlovNames[i]) {
+      *type = static_cast<JerlovType>(i);
+      return true;
+    }
+  }
+  return false;
+}
+
+double JerlovDiffuseAttenuation_per_m(JerlovType type, double wavelength_m) {
+  RequireVisible(wavelength_m, "Jerlov attenuation");
+  return InterpolateUniform(kJerlov1976[static_cast<int>(type)], kJerlovColumns, kJerlovStart_nm,
+                            kJerlovStep_nm, std::clamp(wavelength_m * 1e9, 400.0, 700.0));
 }
 
 const ThesisIndices kThesisIndices = {1.00, 1.49, 1.33};

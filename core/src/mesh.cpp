@@ -30,6 +30,15 @@ void TriangleMesh::Append(const TriangleMesh& other, const Rigid3& dst_from_othe
   for (const Eigen::Vector3d& p_in_other : other.vertices) {
     vertices.push_back(dst_from_other * p_in_other);
   }
+  if (!base_colour.empty() || !other.base_colour.empty()) {
+    for (std::size_t t = base_colour.size(); t < triangles.size() && t < nir_albedo.size(); ++t)
+      base_colour.push_back(Eigen::Vector3f::Constant(nir_albedo[t]));
+    for (std::size_t t = 0; t < other.triangles.size(); ++t)
+      base_colour.push_back(other.base_colour.empty() && t < other.nir_albedo.size()
+                                ? Eigen::Vector3f::Constant(other.nir_albedo[t])
+                            : other.base_colour.empty() ? Eigen::Vector3f::Constant(0.5f)
+                                                        : other.base_colour[t]);
+  }
   triangles.reserve(triangles.size() + other.triangles.size());
   for (const Eigen::Vector3i& triangle : other.triangles) {
     triangles.push_back(triangle + Eigen::Vector3i::Constant(index_offset));
@@ -43,6 +52,10 @@ void TriangleMesh::Transform(const Rigid3& dst_from_src) {
 
 void TriangleMesh::SetUniformAlbedo(float albedo) {
   nir_albedo.assign(triangles.size(), albedo);
+}
+
+void TriangleMesh::SetUniformColour(const Eigen::Vector3f& colour) {
+  base_colour.assign(triangles.size(), colour);
 }
 
 Eigen::AlignedBox3d TriangleMesh::Bounds() const {
@@ -82,6 +95,16 @@ void TriangleMesh::Check(const std::string& what) const {
     if (!(nir_albedo[t] >= 0.0f && nir_albedo[t] <= 1.0f)) {
       throw fail("triangle " + std::to_string(t) + " has nir_albedo " +
                  std::to_string(nir_albedo[t]) + ", outside [0, 1]");
+    }
+  }
+  if (!base_colour.empty() && base_colour.size() != triangles.size()) {
+    throw fail(std::to_string(base_colour.size()) + " base colours for " +
+               std::to_string(triangles.size()) + " triangles");
+  }
+  for (std::size_t t = 0; t < base_colour.size(); ++t) {
+    const Eigen::Vector3f& c = base_colour[t];
+    if (!(c.minCoeff() >= 0.0f && c.maxCoeff() <= 1.0f)) {
+      throw fail("triangle " + std::to_string(t) + " has a base colour outside [0, 1]");
     }
   }
   for (std::size_t v = 0; v < vertices.size(); ++v) {

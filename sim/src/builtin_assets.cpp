@@ -313,6 +313,22 @@ void SplitSphereByPlane(TriangleMesh& mesh, int axis, double value, double radiu
   mesh.triangles = std::move(result);
 }
 
+// Base colours (linear RGB diffuse reflectance, scenes/README.md "Built-in assets"): triangles
+// from `first` on get `colour`; earlier ones without a colour get their NIR albedo as grey.
+void PaintFrom(TriangleMesh& mesh, std::size_t first, const Eigen::Vector3f& colour) {
+  for (std::size_t t = mesh.base_colour.size(); t < first; ++t)
+    mesh.base_colour.push_back(Eigen::Vector3f::Constant(mesh.nir_albedo[t]));
+  mesh.base_colour.resize(first);
+  mesh.base_colour.resize(mesh.triangles.size(), colour);
+}
+// Each triangle's colour by its NIR albedo (assets whose parts differ in albedo).
+void PaintByAlbedo(TriangleMesh& mesh, float albedo, const Eigen::Vector3f& colour,
+                   const Eigen::Vector3f& otherwise) {
+  mesh.base_colour.clear();
+  for (const float a : mesh.nir_albedo)
+    mesh.base_colour.push_back(a == albedo ? colour : otherwise);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The assets. Dimensions are documented in scenes/README.md; keep the two in step.
 
@@ -332,9 +348,13 @@ TriangleMesh MakePoolWall() {
     b.push_back(0.5 * length);
     return b;
   };
-  return MakePlanarGrid(breakpoints(kWidth), breakpoints(kHeight), [](int ix, int iy) {
+  TriangleMesh mesh = MakePlanarGrid(breakpoints(kWidth), breakpoints(kHeight), [](int ix, int iy) {
     return (ix % 3 == 1 && iy % 3 == 1) ? kTile : kGroutAlbedo;
   });
+  // Pale blue pool tiles, light grey grout.
+  PaintByAlbedo(mesh, kTile, Eigen::Vector3f(0.30f, 0.52f, 0.62f),
+                Eigen::Vector3f(0.50f, 0.50f, 0.46f));
+  return mesh;
 }
 
 TriangleMesh MakeBasketball() {
@@ -352,6 +372,8 @@ TriangleMesh MakeBasketball() {
     const bool seam = (centroid.cwiseAbs().array() < kSeamHalfWidth).any();
     mesh.nir_albedo.push_back(seam ? kSeam : kRubber);
   }
+  PaintByAlbedo(mesh, kSeam, Eigen::Vector3f(0.03f, 0.03f, 0.03f),
+                Eigen::Vector3f(0.60f, 0.18f, 0.04f));  // orange rubber, black seams
   return mesh;
 }
 
@@ -387,13 +409,18 @@ TriangleMesh MakeHouse() {
     const std::vector<int> ring(gable[e].begin(), gable[e].end());
     AddPolygonFacing(mesh, ring, face_out(ring), kPaint);
   }
+  const Eigen::Vector3f cream(0.72f, 0.62f, 0.45f), roof(0.45f, 0.12f, 0.07f);
+  PaintFrom(mesh, 0, cream);
   for (int k = 0; k < 5; ++k) {
     const std::vector<int> ring = {gable[0][k], gable[0][(k + 1) % 5], gable[1][(k + 1) % 5],
                                    gable[1][k]};
+    const std::size_t first = mesh.triangles.size();
     AddPolygonFacing(mesh, ring, face_out(ring), kPaint);
+    PaintFrom(mesh, first, k == 2 || k == 3 ? roof : cream);  // profile edges 2, 3: the roof
   }
 
   const double window_y = ground - kWindowCentreHeight, w = 0.5 * kWindow;
+  const std::size_t windows = mesh.triangles.size();
   for (const double x : {-kFrontWindowX, kFrontWindowX}) {
     AddAlignedBox(mesh, Vector3d(x - w, window_y - w, front - kProud),
                   Vector3d(x + w, window_y + w, front + kEmbed_m), kDetail);
@@ -402,8 +429,11 @@ TriangleMesh MakeHouse() {
                 Vector3d(-hx + kEmbed_m, window_y + w, mid_z + w), kDetail);
   AddAlignedBox(mesh, Vector3d(hx - kEmbed_m, window_y - w, mid_z - w),
                 Vector3d(hx + kProud, window_y + w, mid_z + w), kDetail);
+  PaintFrom(mesh, windows, Eigen::Vector3f(0.10f, 0.20f, 0.32f));  // blue-grey glass
+  const std::size_t door = mesh.triangles.size();
   AddAlignedBox(mesh, Vector3d(-0.5 * kDoorWidth, ground - kDoorHeight, front - kProud),
                 Vector3d(0.5 * kDoorWidth, ground, front + kEmbed_m), kDetail);
+  PaintFrom(mesh, door, Eigen::Vector3f(0.30f, 0.15f, 0.06f));  // brown door
   return mesh;
 }
 
@@ -412,6 +442,12 @@ TriangleMesh MakeRubiksCube() {
   constexpr float kBody = 0.6f, kSticker = 0.7f;
   TriangleMesh mesh;
   AddAlignedBox(mesh, Vector3d::Constant(-kHalfEdge), Vector3d::Constant(kHalfEdge), kBody);
+  PaintFrom(mesh, 0, Eigen::Vector3f(0.02f, 0.02f, 0.02f));  // black body
+  // Sticker colours per face: [axis][sign < 0, sign > 0]; -y is up, -z faces the camera.
+  const Eigen::Vector3f faces[3][2] = {
+      {{0.75f, 0.25f, 0.02f}, {0.50f, 0.03f, 0.03f}},   // x: orange (left), red (right)
+      {{0.80f, 0.80f, 0.80f}, {0.75f, 0.65f, 0.03f}},   // y: white (top), yellow (bottom)
+      {{0.04f, 0.40f, 0.08f}, {0.02f, 0.08f, 0.45f}}};  // z: green (front), blue (back)
   for (int axis = 0; axis < 3; ++axis) {
     const int u = (axis + 1) % 3, w = (axis + 2) % 3;
     for (const double sign : {-1.0, 1.0}) {
@@ -425,7 +461,9 @@ TriangleMesh MakeRubiksCube() {
           const double inner = sign * (kHalfEdge - kEmbed_m), outer = sign * (kHalfEdge + kProud);
           lo[axis] = std::min(inner, outer);
           hi[axis] = std::max(inner, outer);
+          const std::size_t first = mesh.triangles.size();
           AddAlignedBox(mesh, lo, hi, kSticker);
+          PaintFrom(mesh, first, faces[axis][sign > 0 ? 1 : 0]);
         }
       }
     }
@@ -639,12 +677,14 @@ TriangleMesh MakeCheckerboard() {
   for (int k = 0; k <= kCheckerboardSquaresY + 2; ++k) {
     ys.push_back(CheckerboardLine(k, kCheckerboardSquaresY));
   }
-  return MakePlanarGrid(xs, ys, [](int ix, int iy) {
+  TriangleMesh mesh = MakePlanarGrid(xs, ys, [](int ix, int iy) {
     const int i = ix - 1, j = iy - 1;  // square index; the margin is outside 0..squares-1
     const bool in_pattern =
         i >= 0 && i < kCheckerboardSquaresX && j >= 0 && j < kCheckerboardSquaresY;
     return (in_pattern && (i + j) % 2 == 0) ? kBlack : kWhite;
   });
+  PaintByAlbedo(mesh, kBlack, Eigen::Vector3f::Constant(0.03f), Eigen::Vector3f::Constant(0.80f));
+  return mesh;
 }
 
 struct AssetEntry {

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -12,6 +13,7 @@
 #include "aquatof/core/image_io.h"
 #include "aquatof/core/mesh.h"
 #include "aquatof/core/version.h"
+#include "aquatof/sim/colour_renderer.h"
 #include "aquatof/sim/scene_meshes.h"
 #include "aquatof/sim/trajectory.h"
 
@@ -72,8 +74,79 @@ json PoseJson(const Rigid3& p) {
           {"rotation_xyzw", json::array({q.x(), q.y(), q.z(), q.w()})}};
 }
 
-json DatasetJson(const Scene& scene, const Renderer& renderer, const RenderJob& job,
-                 std::uint64_t seed, const std::vector<TimedPose>& poses) {
+json Rgb(const Eigen::Vector3d& v) {
+  return json::array({v.x(), v.y(), v.z()});
+}
+
+// The colour camera, its housing, the water in its bands and the light (colour_renderer.h).
+json ColourJson(const Scene& scene, const ColourRenderer& colour, const RenderJob& job) {
+  const ColourDescription& c = scene.colour;
+  const ColourWater& w = colour.water();
+  return {{"width", c.intrinsics.width_px},
+          {"height", c.intrinsics.height_px},
+          {"intrinsics", IntrinsicsToJson(c.intrinsics)},
+          {"ir_from_colour", PoseJson(c.ir_from_colour)},
+          {"wavelength_nm", c.wavelength_m * 1e9},
+          {"housing", HousingToJson(colour.housing())},
+          {"bands_nm", {{600, 700}, {500, 600}, {400, 500}}},
+          {"water",
+           {{"preset", c.water},
+            {"absorption_per_m", Rgb(w.absorption_per_m)},
+            {"scattering_per_m", Rgb(w.scattering_per_m)},
+            {"attenuation_per_m", Rgb(w.attenuation_per_m)},
+            {"daylight_attenuation_per_m", Rgb(w.daylight_attenuation_per_m)},
+            {"source", w.source}}},
+          {"daylight",
+           {{"irradiance", Rgb(c.daylight.irradiance)},
+            {"zenith_deg", c.daylight.zenith_rad / kDegToRad},
+            {"azimuth_deg", c.daylight.azimuth_rad / kDegToRad},
+            {"surface_y_m", c.daylight.surface_y_m},
+            {"ambient_fraction", c.daylight.ambient_fraction}}},
+          {"lamp",
+           {{"intensity", Rgb(c.lamp.intensity)},
+            {"offset_m", Vec(c.lamp.offset_m)},
+            {"half_power_deg", c.lamp.half_power_rad / kDegToRad}}},
+          {"exposure_ev", c.exposure_ev},
+          {"noise", c.noise && !job.ideal},
+          {"full_well_e", c.full_well_e},
+          {"read_noise_e", c.read_noise_e},
+          {"encoding", "sRGB (IEC 61966-2-1), 8 bits per channel"}};
+}
+
+json StreamsJson(const Scene& scene, const RenderJob& job) {
+  char depth_unit[96];
+  std::snprintf(depth_unit, sizeof(depth_unit), "uint16 reported Z, %g per metre, 0 = invalid",
+                scene.depth_scale);
+  json s = {{"depth",
+             {{"list", "depth.txt"},
+              {"directory", "depth"},
+              {"format", depth_unit},
+              {"depth_scale", scene.depth_scale}}},
+            {"ir", {{"directory", "ir"}, {"format", "uint16 IR amplitude, DN"}}},
+            {"exr", {{"directory", "exr"}, {"format", "float channels, see design.md"}}},
+            {"groundtruth",
+             {{"list", "groundtruth.txt"},
+              {"format", "TUM: timestamp tx ty tz qx qy qz qw (world_from_camera)"}}}};
+  if (job.raw) s["raw"] = {{"directory", "raw"}, {"format", "float correlation samples, DN"}};
+  if (scene.colour.enabled) {
+    s["rgb"] = {{"list", "rgb.txt"},
+                {"directory", "rgb"},
+                {"format",
+                 "sRGB 8-bit PNG at the depth camera's size and intrinsics: the colour "
+                 "camera's view of each depth pixel's ground-truth point, black where "
+                 "the colour camera does not see it"},
+                {"associations", "associations.txt (t_rgb rgb/F.png t_depth depth/F.png)"}};
+    if (scene.colour.full_resolution)
+      s["colour"] = {
+          {"list", "colour.txt"},
+          {"directory", "colour"},
+          {"format", "sRGB 8-bit PNG, the colour camera's own image (colour.intrinsics)"}};
+  }
+  return s;
+}
+
+json DatasetJson(const Scene& scene, const Renderer& renderer, const ColourRenderer* colour,
+                 const RenderJob& job, std::uint64_t seed, const std::vector<TimedPose>& poses) {
   const Intrinsics& k = scene.sensor.intrinsics;
   const ResolvedOptics& o = renderer.optics();
   const FlatPort& port = renderer.camera().port();
@@ -81,8 +154,12 @@ json DatasetJson(const Scene& scene, const Renderer& renderer, const RenderJob& 
   j["format"] = kDatasetFormat;
   j["generator"] = GeneratorJson();
   j["seed"] = seed;
-  j["depth_scale"] = kDepthScale;
-  j["depth_unit"] = "reported Z in millimetres, 0 = invalid";
+  j["depth_scale"] = scene.depth_scale;
+  j["depth_unit"] = scene.depth_scale == kDepthScale
+                        ? "reported Z in millimetres, 0 = invalid"
+                        : "reported Z in units of 1/depth_scale metre, 0 = invalid";
+  j["streams"] = StreamsJson(scene, job);
+  if (colour) j["colour"] = ColourJson(scene, *colour, job);
   j["index_reference"] =
       "indices n_phase/n_group are relative to air (the device is calibrated in air); "
       "*_vacuum values are relative to vacuum";
@@ -172,6 +249,8 @@ json DatasetJson(const Scene& scene, const Renderer& renderer, const RenderJob& 
               {"exr", "exr/" + name + ".exr"},
               {"world_from_camera", PoseJson(poses[i].world_from_camera)}};
     if (job.raw) f["raw"] = "raw/" + name + ".exr";
+    if (colour) f["rgb"] = "rgb/" + name + ".png";
+    if (colour && scene.colour.full_resolution) f["colour"] = "colour/" + name + ".png";
     frames.push_back(f);
   }
   j["frames"] = frames;
@@ -219,21 +298,30 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
   settings.ideal = job.ideal;
   settings.raw = job.raw;
   const Renderer renderer(scene, meshes, settings);
+  std::unique_ptr<ColourRenderer> colour;
+  if (scene.colour.enabled) colour = std::make_unique<ColourRenderer>(scene, meshes, job.ideal);
   std::vector<std::string> warnings = SceneWarnings(scene, meshes, poses);
 
   StagedDirectory dir(job.out, job.force);
   const std::filesystem::path& root = dir.staging();
   for (const char* sub : {"depth", "ir", "exr"}) std::filesystem::create_directories(root / sub);
   if (job.raw) std::filesystem::create_directories(root / "raw");
+  if (colour) std::filesystem::create_directories(root / "rgb");
+  if (colour && scene.colour.full_resolution) std::filesystem::create_directories(root / "colour");
 
   RenderSummary summary;
   summary.out = job.out;
   summary.frames = frames;
-  std::ostringstream groundtruth, depth_list;
+  std::ostringstream groundtruth, depth_list, rgb_list, colour_list, associations;
   groundtruth << "# ground truth trajectory (world_from_camera)\n"
               << "# timestamp tx ty tz qx qy qz qw\n";
-  depth_list << "# depth maps (uint16 PNG, reported Z, depth_scale 1000 per metre)\n"
+  depth_list << "# depth maps (uint16 PNG, reported Z, depth_scale " << scene.depth_scale
+             << " per metre)\n"
              << "# timestamp filename\n";
+  rgb_list << "# colour images (sRGB 8-bit PNG, registered to the depth camera)\n"
+           << "# timestamp filename\n";
+  colour_list << "# colour images (sRGB 8-bit PNG, the colour camera's own image)\n"
+              << "# timestamp filename\n";
   const int w = renderer.camera().width(), h = renderer.camera().height();
   for (int i = 0; i < frames; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -243,7 +331,7 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
     summary.seconds_rendering +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::string name = FrameName(i);
-    WritePng16(root / "depth" / (name + ".png"), QuantiseToU16(f.depth_m, w, h, kDepthScale));
+    WritePng16(root / "depth" / (name + ".png"), QuantiseToU16(f.depth_m, w, h, scene.depth_scale));
     WritePng16(root / "ir" / (name + ".png"), QuantiseToU16(f.amplitude_dn, w, h, 1.0));
     ExrImage exr;
     exr.width = w;
@@ -268,6 +356,19 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
     char ts[32];
     std::snprintf(ts, sizeof(ts), "%.6f", poses[static_cast<std::size_t>(i)].timestamp_s);
     depth_list << ts << " depth/" << name << ".png\n";
+    if (colour) {
+      const auto c0 = std::chrono::steady_clock::now();
+      const Rigid3& pose = poses[static_cast<std::size_t>(i)].world_from_camera;
+      WritePngRgb8(root / "rgb" / (name + ".png"), colour->RenderRegistered(i, pose, f), false);
+      if (scene.colour.full_resolution) {
+        WritePngRgb8(root / "colour" / (name + ".png"), colour->RenderFull(i, pose), false);
+        colour_list << ts << " colour/" << name << ".png\n";
+      }
+      summary.seconds_colour +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+      rgb_list << ts << " rgb/" << name << ".png\n";
+      associations << ts << " rgb/" << name << ".png " << ts << " depth/" << name << ".png\n";
+    }
 
     FrameSummary fs;
     fs.index = i;
@@ -285,11 +386,18 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
   }
   WriteFileAtomic(root / "groundtruth.txt", groundtruth.str(), false);
   WriteFileAtomic(root / "depth.txt", depth_list.str(), false);
+  if (colour) {
+    WriteFileAtomic(root / "rgb.txt", rgb_list.str(), false);
+    WriteFileAtomic(root / "associations.txt", associations.str(), false);
+    if (scene.colour.full_resolution)
+      WriteFileAtomic(root / "colour.txt", colour_list.str(), false);
+  }
   WriteFileAtomic(root / "scene.yaml", scene.effective_yaml, false);
   WritePlyBinary(root / "truth.ply", truth);
-  WriteFileAtomic(root / "dataset.json",
-                  DatasetJson(scene, renderer, job, scene.render.seed, poses).dump(2) + "\n",
-                  false);
+  WriteFileAtomic(
+      root / "dataset.json",
+      DatasetJson(scene, renderer, colour.get(), job, scene.render.seed, poses).dump(2) + "\n",
+      false);
   dir.Commit();
   const std::vector<std::string> validity = ValidityWarnings(summary.pixels_by_reason, scene);
   warnings.insert(warnings.end(), validity.begin(), validity.end());

@@ -493,6 +493,26 @@ float MaterialAlbedo(const tinygltf::Model& model, int material_index, float def
   return static_cast<float>(albedo);
 }
 
+// The material's pbrMetallicRoughness.baseColorFactor (linear RGB, the glTF default white), or
+// the NIR albedo as grey for a primitive without a material.
+Eigen::Vector3f MaterialBaseColour(const tinygltf::Model& model, int material_index, float albedo,
+                                   const fs::path& file) {
+  if (material_index < 0) return Eigen::Vector3f::Constant(albedo);
+  const std::vector<double>& f = model.materials[static_cast<std::size_t>(material_index)]
+                                     .pbrMetallicRoughness.baseColorFactor;
+  if (f.size() < 3) return Eigen::Vector3f::Ones();
+  for (int c = 0; c < 3; ++c) {
+    if (!(f[c] >= 0.0 && f[c] <= 1.0)) {
+      Fail(file,
+           Key("materials", static_cast<std::size_t>(material_index),
+               "pbrMetallicRoughness.baseColorFactor"),
+           "components must be numbers in [0, 1]");
+    }
+  }
+  return Eigen::Vector3f(static_cast<float>(f[0]), static_cast<float>(f[1]),
+                         static_cast<float>(f[2]));
+}
+
 // Corner list of a primitive -> triangles, per the glTF 2.0 topology definitions.
 std::vector<Eigen::Vector3i> Triangulate(const std::vector<std::uint32_t>& corners, int mode,
                                          const fs::path& file, const std::string& key) {
@@ -557,6 +577,7 @@ void AppendMesh(const tinygltf::Model& model, int mesh_index,
     }
     const float albedo =
         MaterialAlbedo(model, primitive.material, default_albedo, file, key + ".material");
+    const Eigen::Vector3f colour = MaterialBaseColour(model, primitive.material, albedo, file);
     const std::vector<Eigen::Vector3i> triangles = Triangulate(corners, primitive.mode, file, key);
 
     const std::size_t base = out->vertices.size();
@@ -578,6 +599,7 @@ void AppendMesh(const tinygltf::Model& model, int mesh_index,
           (flip_winding ? Eigen::Vector3i(triangle[0], triangle[2], triangle[1]) : triangle) +
           offset);
       out->nir_albedo.push_back(albedo);
+      out->base_colour.push_back(colour);
     }
   }
 }

@@ -14,6 +14,8 @@ inline constexpr std::uint64_t kSensorNoise = 2;
 inline constexpr std::uint64_t kParticles = 3;
 inline constexpr std::uint64_t kInterreflection = 4;
 inline constexpr std::uint64_t kMultipathNode = 5;
+inline constexpr std::uint64_t kColourNoise = 6;
+inline constexpr std::uint64_t kRegisteredColourNoise = 7;
 
 // One counter per pixel (u < 65536).
 constexpr std::uint64_t PixelKey(int u, int v) {
@@ -45,6 +47,15 @@ inline RandomStream Interreflection(std::uint64_t seed, std::uint64_t pixel_key,
 // The multipath directions of grid node (i, j) (sim/src/multipath.h): the same in every frame.
 inline RandomStream MultipathNode(std::uint64_t seed, int i, int j) {
   return RandomStream(seed, kMultipathNode, PixelKey(i, j));
+}
+
+// The colour camera's noise of a pixel in a frame (channel c at Normal(c)): the full-resolution
+// image and the registered one (its own pixels, the IR camera's) have their own streams.
+inline RandomStream ColourNoise(std::uint64_t seed, int frame, std::uint64_t pixel_key) {
+  return RandomStream(seed, kColourNoise, static_cast<std::uint64_t>(frame), pixel_key);
+}
+inline RandomStream RegisteredColourNoise(std::uint64_t seed, int frame, std::uint64_t pixel_key) {
+  return RandomStream(seed, kRegisteredColourNoise, static_cast<std::uint64_t>(frame), pixel_key);
 }
 
 }  // namespace aquatof::render_streams

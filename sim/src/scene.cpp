@@ -302,6 +302,75 @@ void ParseRender(const ConfigNode& n, RenderDescription* r) {
   }
 }
 
+Eigen::Vector3d GetColour(const ConfigNode& n, const std::string& key,
+                          const Eigen::Vector3d& fallback, double hi) {
+  const Eigen::Vector3d c = n.GetVector3(key, fallback);
+  if (!(c.minCoeff() >= 0 && c.maxCoeff() <= hi)) {
+    std::ostringstream msg;
+    msg << "components must be in [0, " << hi << "]";
+    n.Child(key).Fail(msg.str());
+  }
+  return c;
+}
+
+void ParseColour(const ConfigNode& n, ColourDescription* c) {
+  c->enabled = n.GetBool("enabled", c->enabled);
+  c->full_resolution = n.GetBool("full_resolution", c->full_resolution);
+  if (auto k = n.Optional("intrinsics")) {
+    Intrinsics& in = c->intrinsics;
+    in.width_px = static_cast<int>(k->GetIntIn("width", in.width_px, 16, 8192));
+    in.height_px = static_cast<int>(k->GetIntIn("height", in.height_px, 16, 8192));
+    in.fx_px = k->GetDoubleIn("fx", in.fx_px, 1, 1e5);
+    in.fy_px = k->GetDoubleIn("fy", in.fy_px, 1, 1e5);
+    in.cx_px = k->GetDoubleIn("cx", in.cx_px, -1e4, 1e4);
+    in.cy_px = k->GetDoubleIn("cy", in.cy_px, -1e4, 1e4);
+    in.k1 = k->GetDoubleIn("k1", in.k1, -100, 100);
+    in.k2 = k->GetDoubleIn("k2", in.k2, -100, 100);
+    in.p1 = k->GetDoubleIn("p1", in.p1, -10, 10);
+    in.p2 = k->GetDoubleIn("p2", in.p2, -10, 10);
+    in.k3 = k->GetDoubleIn("k3", in.k3, -100, 100);
+  }
+  if (auto p = n.Optional("ir_from_colour")) {
+    c->ir_from_colour = ParsePose(*p);
+    if (c->ir_from_colour.translation.norm() > 0.5)
+      p->Child("translation_m").Fail("a colour camera more than 0.5 m from the IR lens");
+  }
+  c->wavelength_m = n.GetDoubleIn("wavelength_nm", c->wavelength_m * 1e9, 400, 700) * 1e-9;
+  c->water = n.GetString("water", c->water);
+  JerlovType type;
+  const bool jerlov =
+      c->water.rfind("jerlov_", 0) == 0 && JerlovTypeFromString(c->water.substr(7), &type);
+  if (!(c->water == "pure" || c->water == "custom" || jerlov))
+    n.Child("water").Fail(
+        "must be pure, custom or jerlov_TYPE (TYPE: I IA IB II III 1C 3C 5C 7C 9C)");
+  if (n.Has("absorption_per_m"))
+    c->absorption_per_m = GetColour(n, "absorption_per_m", Eigen::Vector3d::Zero(), 100);
+  if (n.Has("scattering_per_m"))
+    c->scattering_per_m = GetColour(n, "scattering_per_m", Eigen::Vector3d::Zero(), 100);
+  if (c->water == "custom" && !c->absorption_per_m)
+    n.Child("water").Fail("custom water needs absorption_per_m: [r, g, b]");
+  if (auto d = n.Optional("daylight")) {
+    DaylightDescription& l = c->daylight;
+    l.irradiance = GetColour(*d, "irradiance", l.irradiance, 1e6);
+    l.zenith_rad = d->GetDoubleIn("zenith_deg", l.zenith_rad / kDegToRad, 0, 89) * kDegToRad;
+    l.azimuth_rad = d->GetDoubleIn("azimuth_deg", l.azimuth_rad / kDegToRad, -360, 360) * kDegToRad;
+    l.surface_y_m = d->GetDoubleIn("surface_y_m", l.surface_y_m, -1e4, 1e4);
+    l.ambient_fraction = d->GetDoubleIn("ambient_fraction", l.ambient_fraction, 0, 100);
+  }
+  if (auto d = n.Optional("lamp")) {
+    LampDescription& l = c->lamp;
+    l.intensity = GetColour(*d, "intensity", l.intensity, 1e6);
+    l.offset_m = d->GetVector3("offset_m", l.offset_m);
+    if (l.offset_m.norm() > 1.0) d->Child("offset_m").Fail("a lamp more than 1 m from the camera");
+    l.half_power_rad =
+        d->GetDoubleIn("half_power_deg", l.half_power_rad / kDegToRad, 1, 89) * kDegToRad;
+  }
+  c->exposure_ev = n.GetDoubleIn("exposure_ev", c->exposure_ev, -20, 20);
+  c->noise = n.GetBool("noise", c->noise);
+  c->full_well_e = n.GetDoubleIn("full_well_e", c->full_well_e, 1, 1e9);
+  c->read_noise_e = n.GetDoubleIn("read_noise_e", c->read_noise_e, 0, 1e6);
+}
+
 // The housing's indices and the outside medium's attenuation: media.h's at the sensor's
 // wavelength and the medium's temperature and salinity, unless the scene gives them.
 void ResolveHousing(Scene* scene) {
@@ -386,11 +455,21 @@ Scene ParseDocument(ConfigDocument& doc, const std::filesystem::path& file,
     }
     if (auto p = o.Optional("pose")) d.world_from_object = ParsePose(*p);
     if (o.Has("nir_albedo")) d.nir_albedo = o.GetDoubleIn("nir_albedo", 0.5, 0, 1);
+    if (o.Has("base_colour"))
+      d.base_colour = GetColour(o, "base_colour", Eigen::Vector3d::Zero(), 1);
     scene.objects.push_back(d);
   }
   // No objects is open water: a backscatter reference (the housing pointed into the water).
   if (auto c = root.Optional("camera")) ParseCamera(*c, &scene.camera, scene);
-  if (auto r = root.Optional("render")) ParseRender(*r, &scene.render);
+  if (auto r = root.Optional("render")) {
+    ParseRender(*r, &scene.render);
+    if (r->Has("depth_scale")) {
+      scene.depth_scale = r->GetDouble("depth_scale", 1000);
+      if (scene.depth_scale != 1000 && scene.depth_scale != 5000)
+        r->Child("depth_scale").Fail("must be 1000 (Kinect, mm) or 5000 (TUM RGB-D)");
+    }
+  }
+  if (auto c = root.Optional("colour")) ParseColour(*c, &scene.colour);
   // The nine exposures lie within one frame period (a file trajectory has no fixed period).
   if (scene.camera.trajectory != TrajectoryKind::kFile && scene.sensor.timing.enabled) {
     const SensorTimingOptions& t = scene.sensor.timing;

@@ -32,6 +32,7 @@ std::vector<TriangleMesh> LoadSceneMeshes(const Scene& scene) {
       throw InputError(o.where, 0, key, e.what());
     }
     if (o.nir_albedo) mesh.SetUniformAlbedo(static_cast<float>(*o.nir_albedo));
+    if (o.base_colour) mesh.SetUniformColour(o.base_colour->cast<float>());
     mesh.Transform(o.world_from_object);
     mesh.Check(o.asset);
     meshes.push_back(std::move(mesh));

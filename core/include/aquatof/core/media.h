@@ -4,6 +4,8 @@
 // otherwise; the optics model itself works with indices relative to air (the device is calibrated
 // in air), see OpticalConstants below. Wavelengths are in metres, temperatures in degrees Celsius.
 
+#include <string>
+
 namespace aquatof {
 
 // Density of air-free fresh water at 1 atm, Kell (1975), J. Chem. Eng. Data 20:97, valid 0-150 C.
@@ -44,6 +46,55 @@ double PureWaterAbsorption_per_m(
     double temperature_coeff_per_m_per_k = kWaterAbsorptionTemperatureCoeffDefault_per_m_per_k);
 inline constexpr double kKouTableMinWavelength_m = 700e-9;
 inline constexpr double kKouTableMaxWavelength_m = 1000e-9;
+
+// ---- Visible light (the colour camera) ----
+// Absorption coefficient of pure water, m^-1, 400-700 nm, linearly interpolated in the table of
+// Pope & Fry (1997), "Absorption spectrum (380-700 nm) of pure water. II. Integrating cavity
+// measurements", Appl. Opt. 36:8710 (2.5 nm steps, measured at 22 C). Throws InputError outside
+// 400-700 nm.
+double PopeFryWaterAbsorption_per_m(double wavelength_m);
+inline constexpr double kPopeFryMinWavelength_m = 400e-9;
+inline constexpr double kPopeFryMaxWavelength_m = 700e-9;
+// Molecular scattering coefficient of pure sea water, m^-1: Morel (1974) as tabulated by Smith &
+// Baker (1981), 0.0076 (400 nm / lambda)^4.32 (fresh water scatters about 30 % less; both are
+// below 0.01 m^-1 in the visible, negligible beside absorption at the ranges of a Kinect).
+double MolecularScatteringSeawater_per_m(double wavelength_m);
+
+// Jerlov's optical water types: the diffuse attenuation coefficient K_d of downwelling irradiance,
+// m^-1, tabulated at 400, 425, ..., 700 nm (Jerlov 1976, Marine Optics, 2nd ed., Table XXVII),
+// linearly interpolated. Ocean types I, IA, IB, II, III and coastal types 1, 3, 5, 7, 9.
+enum class JerlovType {
+  kI,
+  kIA,
+  kIB,
+  kII,
+  kIII,
+  kCoastal1,
+  kCoastal3,
+  kCoastal5,
+  kCoastal7,
+  kCoastal9
+};
+// The names accepted in a scene file: "I", "IA", "IB", "II", "III", "1C", "3C", "5C", "7C", "9C".
+const char* ToString(JerlovType type);
+bool JerlovTypeFromString(const std::string& name, JerlovType* type);
+double JerlovDiffuseAttenuation_per_m(JerlovType type, double wavelength_m);
+
+// The colour camera's three bands as rectangles, [lo, hi) in metres: blue 400-500 nm, green
+// 500-600 nm, red 600-700 nm (a documented simplification of the Bayer filters' curves), and the
+// mean of a spectral function over one (trapezoidal, 1 nm steps). Channel order R, G, B.
+struct ColourBand {
+  double lo_m, hi_m;
+};
+inline constexpr ColourBand kColourBands[3] = {
+    {600e-9, 700e-9}, {500e-9, 600e-9}, {400e-9, 500e-9}};
+template <typename SpectralFn>
+double BandAverage(SpectralFn&& f, const ColourBand& band) {
+  const int steps = static_cast<int>((band.hi_m - band.lo_m) / 1e-9 + 0.5);
+  double sum = 0.5 * (f(band.lo_m) + f(band.hi_m));
+  for (int i = 1; i < steps; ++i) sum += f(band.lo_m + (band.hi_m - band.lo_m) * i / steps);
+  return sum / steps;
+}
 
 // Group index of any phase-index function n(lambda): n - lambda dn/dlambda by a central
 // difference with a 0.1 nm step (truncation error ~1e-11 for the smooth fits used here).

@@ -14,10 +14,20 @@ struct TriangleMesh {
   std::vector<Eigen::Vector3d> vertices;   // metres, in the mesh's frame
   std::vector<Eigen::Vector3i> triangles;  // vertex indices, counter-clockwise seen from outside
   std::vector<float> nir_albedo;           // one per triangle, in [0, 1]
+  // Visible-light diffuse reflectance (linear RGB, each in [0, 1]) per triangle, for the colour
+  // camera; empty: every triangle is grey with its NIR albedo. Not stored in PLY files.
+  std::vector<Eigen::Vector3f> base_colour;
+
+  // Triangle t's base colour (its NIR albedo as grey when the mesh has none).
+  Eigen::Vector3f BaseColour(std::size_t t) const {
+    return base_colour.empty() ? Eigen::Vector3f::Constant(nir_albedo[t]) : base_colour[t];
+  }
+  void SetUniformColour(const Eigen::Vector3f& colour);
 
   std::size_t num_triangles() const { return triangles.size(); }
   // Appends `other` transformed by dst_from_other (this mesh's frame <- other's frame).
-  // Appends nir_albedo as it is: an albedo count that does not match shows up in Check().
+  // Appends nir_albedo as it is: an albedo count that does not match shows up in Check(). Base
+  // colours are kept where either mesh has them (the other's are its BaseColour()).
   void Append(const TriangleMesh& other, const Rigid3& dst_from_other = Rigid3{});
   void Transform(const Rigid3& dst_from_src);
   // One albedo per current triangle.
@@ -26,7 +36,8 @@ struct TriangleMesh {
   Eigen::AlignedBox3d Bounds() const;
   double SurfaceArea() const;  // square metres
   // Throws RuntimeError if indices are out of range, the albedo count differs from the triangle
-  // count, an albedo is outside [0, 1], or a vertex is not finite. `what` names the mesh.
+  // count, an albedo is outside [0, 1], a base-colour count is neither 0 nor the triangle count or
+  // a component is outside [0, 1], or a vertex is not finite. `what` names the mesh.
   void Check(const std::string& what) const;
 };
 

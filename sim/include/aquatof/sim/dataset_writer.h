@@ -15,7 +15,7 @@
 
 namespace aquatof {
 
-inline constexpr double kDepthScale = 1000.0;  // PNG depth units per metre
+inline constexpr double kDepthScale = 1000.0;  // PNG depth units per metre (render.depth_scale)
 
 // A float image as the dataset's 16-bit PNGs hold it (depth/ with kDepthScale, ir/ with 1):
 // round(value * scale), clamped to [0, 65535].
@@ -44,7 +44,8 @@ struct FrameSummary {
 struct RenderSummary {
   std::filesystem::path out;
   int frames = 0;
-  double seconds_rendering = 0;
+  double seconds_rendering = 0;  // depth and IR
+  double seconds_colour = 0;     // the colour streams (rgb/, colour/)
   std::vector<FrameSummary> per_frame;
   ReasonCounts pixels_by_reason{};  // every frame's pixels by InvalidReason code (0: valid)
   // render_checks.h: implausible object sizes or distances, almost no valid pixels. One line

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "aquatof/core/camera.h"
+#include "aquatof/core/colour_camera.h"
 #include "aquatof/core/constants.h"
 #include "aquatof/core/housing.h"
 #include "aquatof/core/radiometry.h"
@@ -69,12 +70,44 @@ enum class AssetFrame {
   kCamera,  // already aquatof's camera convention (+x right, +y down, +z forward): used as is
 };
 
+// The colour camera and the visible light it sees (scenes/README.md, "colour"). Colours are
+// linear RGB per channel (R, G, B bands of media.h's kColourBands); light in relative units: a
+// white Lambertian surface under irradiance 1 gives pixel value 1 at exposure_ev 0.
+struct DaylightDescription {
+  Eigen::Vector3d irradiance = Eigen::Vector3d(1.0, 1.0, 1.0);  // just below the surface
+  double zenith_rad = 30.0 * kDegToRad;  // of the sun's direction in the water (refracted)
+  double azimuth_rad = 0.0;              // 0: the sun behind the camera (its light travels +z)
+  double surface_y_m = -1.5;             // world y of the water surface (world +y is down)
+  double ambient_fraction = 0.3;         // diffuse sky light, a fraction of `irradiance`
+};
+struct LampDescription {
+  Eigen::Vector3d intensity = Eigen::Vector3d(0.15, 0.15, 0.15);  // irradiance on axis at 1 m
+  Eigen::Vector3d offset_m = Eigen::Vector3d(0.0, -0.06, 0.0);    // IR camera frame, in the water
+  double half_power_rad = 40.0 * kDegToRad;                       // about the camera's +z
+};
+struct ColourDescription {
+  bool enabled = true;           // rgb/ (registered to the IR camera) and its lists
+  bool full_resolution = false;  // also colour/ at the colour camera's own resolution
+  Intrinsics intrinsics = KinectV2ColourIntrinsics();
+  Rigid3 ir_from_colour = KinectV2IrFromColour();
+  double wavelength_m = 550e-9;  // the port's and the water's refractive indices for colour
+  std::string water = "pure";    // pure | jerlov_I .. jerlov_9C | custom
+  std::optional<Eigen::Vector3d> absorption_per_m, scattering_per_m;  // custom (or overrides)
+  DaylightDescription daylight;
+  LampDescription lamp;
+  double exposure_ev = 0.0;
+  bool noise = true;
+  double full_well_e = 10000.0;  // electrons at pixel value 1
+  double read_noise_e = 5.0;
+};
+
 struct ObjectDescription {
   std::string asset;                     // "builtin:NAME" or a glTF path relative to the scene file
   AssetFrame frame = AssetFrame::kGltf;  // glTF files only; builtin assets are in camera convention
   Rigid3 world_from_object;
-  std::optional<double> nir_albedo;  // overrides the asset's own albedo when given
-  std::string where;                 // "FILE:LINE" of the entry, for error messages
+  std::optional<double> nir_albedo;            // overrides the asset's own albedo when given
+  std::optional<Eigen::Vector3d> base_colour;  // overrides the asset's colours when given
+  std::string where;                           // "FILE:LINE" of the entry, for error messages
 };
 
 enum class TrajectoryKind { kStatic, kLinear, kOrbit, kHandheld, kFile };
@@ -137,7 +170,9 @@ struct Scene {
   std::vector<ObjectDescription> objects;
   CameraDescription camera;
   RenderDescription render;
-  std::string effective_yaml;  // the document after --set overrides
+  ColourDescription colour;
+  double depth_scale = 1000.0;  // depth/ PNG units per metre (render.depth_scale: 1000 | 5000)
+  std::string effective_yaml;   // the document after --set overrides
 };
 
 // Parses a scene file with --set overrides. Throws InputError naming file, line and key for
