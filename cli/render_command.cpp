@@ -49,6 +49,9 @@ void PrintRenderSummary(const RenderSummary& s) {
       "  files:             %s/ (depth/, ir/, exr/, groundtruth.txt, depth.txt, "
       "truth.ply, dataset.json, scene.yaml)\n",
       s.out.string().c_str());
+  if (s.colour)
+    std::printf("  colour:            %.2f s (rgb/, rgb.txt, associations.txt%s)\n",
+                s.seconds_colour, s.full_colour ? ", colour/, colour.txt" : "");
 }
 
 class RenderCommand : public Command {

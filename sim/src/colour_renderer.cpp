@@ -25,7 +25,7 @@ using embree::Occluded;
 
 // Rays leave a surface this far along its normal (Embree traces in float).
 constexpr double kSurfaceOffset_m = 1e-5;
-// A point is seen by the colour camera if its ray's first hit is no nearer than this before it.
+// A point is seen by the colour camera if its ray's first hit is within this of it.
 constexpr double kVisibilityTolerance_m = 1e-3;
 
 std::uint8_t* Pixel(RgbImage* img, int u, int v) {
@@ -210,16 +210,6 @@ struct ColourRenderer::Impl {
     }
   }
 
-  // What the colour camera sees of the world point x from the exit point exit_w: the hit of the
-  // ray exit_w -> x if it is x (not something in front of it).
-  bool SeenHit(const Eigen::Vector3d& exit_w, const Eigen::Vector3d& x, Hit* hit) const {
-    const Eigen::Vector3d d = x - exit_w;
-    const double dist = d.norm();
-    *hit =
-        Intersect(scene, exit_w, d / dist, 0.0f, static_cast<float>(dist + kVisibilityTolerance_m));
-    return hit->hit && static_cast<double>(hit->t) >= dist - kVisibilityTolerance_m;
-  }
-
   Eigen::Vector3d ShadeHit(const Hit& hit, const Eigen::Vector3d& x, const Eigen::Vector3d& dir,
                            double s, const Eigen::Vector3d& cam_w,
                            const Rigid3& world_from_ir) const {
@@ -296,14 +286,20 @@ ColourRenderer::PointColour ColourRenderer::ColourOfIrPoint(const Rigid3& world_
   const Eigen::Vector3d p_c = m.desc.ir_from_colour.Inverse() * p_in_ir;
   const PortCamera::Projection proj = m.camera->Project(p_c);
   if (proj.status != RayStatus::kOk) return out;
-  const Eigen::Vector3d exit_w = world_from_colour * proj.exit_point;
-  const Eigen::Vector3d x = world_from_ir * p_in_ir;
-  Hit hit;
-  if (!m.SeenHit(exit_w, x, &hit)) return out;
+  // The colour camera's own ray at that (continuous) pixel position, through its port: what the
+  // colour image holds there. It reaches the point unless something lies in front of it.
+  const FlatPort::Trace tr = m.camera->Ray(proj.pixel.x(), proj.pixel.y());
+  if (tr.status != RayStatus::kOk) return out;
+  const Eigen::Vector3d org = world_from_colour * tr.exit_point;
+  const Eigen::Vector3d dir = world_from_colour.rotation * tr.direction_out;
+  const Hit hit = Intersect(m.scene, org, dir, 0.0f, kMaxRayDistance_m);
+  if (!hit.hit ||
+      std::abs(static_cast<double>(hit.t) - proj.outside_length_m) > kVisibilityTolerance_m)
+    return out;
   out.seen = true;
   out.colour_pixel = proj.pixel;
-  out.value = m.ShadeHit(hit, x, (x - exit_w).normalized(), proj.outside_length_m,
-                         world_from_colour.translation, world_from_ir);
+  const double s = static_cast<double>(hit.t);
+  out.value = m.ShadeHit(hit, org + s * dir, dir, s, world_from_colour.translation, world_from_ir);
   return out;
 }
 

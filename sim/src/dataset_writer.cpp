@@ -312,6 +312,8 @@ RenderSummary RenderDataset(const Scene& scene_in, const RenderJob& job,
   RenderSummary summary;
   summary.out = job.out;
   summary.frames = frames;
+  summary.colour = colour != nullptr;
+  summary.full_colour = summary.colour && scene.colour.full_resolution;
   std::ostringstream groundtruth, depth_list, rgb_list, colour_list, associations;
   groundtruth << "# ground truth trajectory (world_from_camera)\n"
               << "# timestamp tx ty tz qx qy qz qw\n";

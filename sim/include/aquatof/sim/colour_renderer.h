@@ -54,10 +54,12 @@ class ColourRenderer {
   ColourRenderer(const ColourRenderer&) = delete;
   ColourRenderer& operator=(const ColourRenderer&) = delete;
 
-  // Colour registered to the IR camera: each IR pixel shows the colour camera's view of the point
-  // its pixel-centre ray hits (`ir.true_x/y/z`, the renderer's truth), at the IR camera's size;
-  // black where the colour camera does not see that point (occluded, outside its image, blocked
-  // by the housing) or the IR ray hits nothing.
+  // Colour registered to the IR camera: each IR pixel shows what the colour camera records where
+  // the point its pixel-centre ray hits (`ir.true_x/y/z`, the renderer's truth) projects through
+  // the colour camera's port (PortCamera::Project; the colour camera's ray at that continuous
+  // pixel position is traced and shaded), at the IR camera's size; black where the colour camera
+  // does not see that point (occluded, outside its image, blocked by the housing) or the IR ray
+  // hits nothing.
   RgbImage RenderRegistered(int frame_index, const Rigid3& world_from_ir,
                             const RenderedFrame& ir) const;
   // The colour camera's own image (pixel-centre rays), colour.intrinsics' size.

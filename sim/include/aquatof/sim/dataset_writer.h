@@ -44,8 +44,9 @@ struct FrameSummary {
 struct RenderSummary {
   std::filesystem::path out;
   int frames = 0;
-  double seconds_rendering = 0;  // depth and IR
-  double seconds_colour = 0;     // the colour streams (rgb/, colour/)
+  double seconds_rendering = 0;              // depth and IR
+  double seconds_colour = 0;                 // the colour streams (rgb/, colour/)
+  bool colour = false, full_colour = false;  // rgb/ (and colour/) were written
   std::vector<FrameSummary> per_frame;
   ReasonCounts pixels_by_reason{};  // every frame's pixels by InvalidReason code (0: valid)
   // render_checks.h: implausible object sizes or distances, almost no valid pixels. One line
