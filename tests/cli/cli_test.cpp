@@ -273,7 +273,12 @@ TEST_F(Cli, RenderWritesTheDocumentedLayout) {
                                           "groundtruth.txt",
                                           "depth.txt",
                                           "truth.ply",
-                                          "scene.yaml"};
+                                          "scene.yaml",
+                                          "rgb",
+                                          "rgb/000000.png",
+                                          "rgb/000001.png",
+                                          "rgb.txt",
+                                          "associations.txt"};
   EXPECT_EQ(Listing(out()), expected);
   for (const auto& entry : fs::directory_iterator(dir()))
     EXPECT_NE(entry.path().filename().string().rfind(".out.", 0), 0u) << entry.path();

@@ -7,11 +7,16 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
+#include "aquatof/core/dataset.h"
 #include "aquatof/core/error.h"
+#include "aquatof/core/fs.h"
+#include "aquatof/core/image_io.h"
 #include "aquatof/core/media.h"
 #include "aquatof/sim/builtin_assets.h"
 #include "aquatof/sim/colour_renderer.h"
+#include "aquatof/sim/dataset_writer.h"
 #include "aquatof/sim/scene_meshes.h"
+#include "common/test_util.h"
 #include "sim_test_util.h"
 
 namespace aquatof {
@@ -250,6 +255,49 @@ TEST(ColourNoise, SeededAndRepeatable) {
   const RgbImage ic = c.colour->RenderRegistered(0, Rigid3{}, frame);
   EXPECT_EQ(ia.pixels, ib.pixels);
   EXPECT_NE(ia.pixels, ic.pixels);
+}
+
+// Oracle: the TUM RGB-D layout (rgb.txt, depth.txt, associations.txt with equal timestamps
+// and existing files; rgb/ at the depth camera's size) and the depth scale: with
+// render.depth_scale 5000 every depth PNG value is round(5000 Z) of the EXR's quantised Z, and the
+// reader takes the scale from dataset.json.
+TEST(ColourDataset, TumStreamsAndDepthScale) {
+  const testing::TempDir tmp;
+  const Scene scene = ParseScene(WhiteWall(0.8, "water", "{full_resolution: true}"), "wall.yaml",
+                                 tmp.path(), {"render.depth_scale=5000"});
+  RenderJob job;
+  job.scene_file = "wall.yaml";
+  job.out = tmp.path() / "data";
+  job.frames = 2;
+  job.ideal = true;
+  const RenderSummary summary = RenderDataset(scene, job);
+  EXPECT_TRUE(summary.colour && summary.full_colour);
+  const Dataset d = ReadDataset(job.out);
+  EXPECT_EQ(d.depth_scale, 5000.0);
+  const std::string assoc = ReadFile(job.out / "associations.txt");
+  EXPECT_EQ(assoc,
+            "0.000000 rgb/000000.png 0.000000 depth/000000.png\n"
+            "0.033333 rgb/000001.png 0.033333 depth/000001.png\n");
+  EXPECT_NE(ReadFile(job.out / "rgb.txt").find("0.033333 rgb/000001.png\n"), std::string::npos);
+  EXPECT_NE(ReadFile(job.out / "depth.txt").find("depth_scale 5000 per metre"), std::string::npos);
+  const RgbImage rgb = ReadPngRgb8(job.out / "rgb" / "000001.png");
+  EXPECT_EQ(rgb.width, 512);
+  EXPECT_EQ(rgb.height, 424);
+  const RgbImage full = ReadPngRgb8(job.out / "colour" / "000000.png");
+  EXPECT_EQ(full.width, 1920);
+  EXPECT_EQ(full.height, 1080);
+  const ImageU16 depth = ReadPng16(job.out / "depth" / "000000.png");
+  const ExrImage exr = ReadExr(job.out / "exr" / "000000.exr");
+  const ExrChannel* z = exr.Find("depth");
+  ASSERT_NE(z, nullptr);
+  int checked = 0;
+  for (std::size_t i = 0; i < depth.pixels.size(); ++i) {
+    if (!(z->pixels[i] > 0)) continue;
+    ASSERT_EQ(depth.pixels[i],
+              static_cast<std::uint16_t>(std::lround(5000.0 * static_cast<double>(z->pixels[i]))));
+    ++checked;
+  }
+  EXPECT_GT(checked, 100000);
 }
 
 // Oracle: strict scene keys, InputError naming the key.
