@@ -13,6 +13,7 @@
 #include "aquatof/core/media.h"
 #include "embree_errors.h"
 #include "embree_rays.h"
+#include "embree_scene.h"
 #include "random_streams.h"
 
 namespace aquatof {
@@ -133,11 +134,6 @@ struct ColourRenderer::Impl {
     if (scene) rtcReleaseScene(scene);
     if (device) rtcReleaseDevice(device);
   }
-  void ThrowIfDeviceError() {
-    std::lock_guard<std::mutex> lock(errors.mutex);
-    if (!errors.first.empty()) throw RuntimeError(errors.first);
-  }
-
   // The light arriving at depth y (world) per band: sun (on a plane facing it) and sky.
   void LightAt(double y, Eigen::Vector3d* sun, Eigen::Vector3d* sky, double* sun_path_m) const {
     const double depth = std::max(0.0, y - desc.daylight.surface_y_m);
@@ -240,30 +236,13 @@ ColourRenderer::ColourRenderer(const Scene& scene, const std::vector<TriangleMes
   m.device = rtcNewDevice(nullptr);
   if (!m.device) throw RuntimeError("cannot create the Embree device");
   rtcSetDeviceErrorFunction(m.device, embree::ErrorCallback, &m.errors);
-  m.scene = rtcNewScene(m.device);
-  rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
-  for (const TriangleMesh& mesh : meshes) {
-    if (mesh.triangles.empty()) continue;
-    RTCGeometry g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
-        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertices.size()));
-    auto* ib = static_cast<unsigned*>(
-        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-                                mesh.triangles.size()));
-    m.ThrowIfDeviceError();
-    for (std::size_t k = 0; k < mesh.vertices.size(); ++k)
-      for (int c = 0; c < 3; ++c) vb[3 * k + c] = static_cast<float>(mesh.vertices[k][c]);
-    for (std::size_t k = 0; k < mesh.triangles.size(); ++k)
-      for (int c = 0; c < 3; ++c) ib[3 * k + c] = static_cast<unsigned>(mesh.triangles[k][c]);
-    rtcCommitGeometry(g);
-    const unsigned id = rtcAttachGeometry(m.scene, g);
-    rtcReleaseGeometry(g);
-    if (m.colour.size() <= id) m.colour.resize(id + 1);
-    std::vector<Eigen::Vector3f>& colours = m.colour[id];
-    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) colours.push_back(mesh.BaseColour(t));
-  }
-  rtcCommitScene(m.scene);
-  m.ThrowIfDeviceError();
+  m.scene = embree::BuildTriangleScene(m.device, m.errors, meshes,
+                                       [&](unsigned id, const TriangleMesh& mesh) {
+                                         if (m.colour.size() <= id) m.colour.resize(id + 1);
+                                         std::vector<Eigen::Vector3f>& colours = m.colour[id];
+                                         for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+                                           colours.push_back(mesh.BaseColour(t));
+                                       });
 }
 
 ColourRenderer::~ColourRenderer() = default;

@@ -17,14 +17,12 @@
 #include "aquatof/core/rng.h"
 #include "embree_errors.h"
 #include "embree_rays.h"
+#include "embree_scene.h"
 #include "multipath.h"
 #include "random_streams.h"
 
 namespace aquatof {
 namespace {
-
-// Above this many triangles the scene's BVH is built compact (the note where it is built).
-constexpr std::size_t kCompactBvhTriangles = 2'000'000;
 
 double RadicalInverse2(std::uint32_t i) {
   i = (i << 16) | (i >> 16);
@@ -238,37 +236,11 @@ Renderer::Renderer(const Scene& scene, std::vector<TriangleMesh> meshes,
   m.device = rtcNewDevice(nullptr);
   if (!m.device) throw RuntimeError("cannot create the Embree device");
   rtcSetDeviceErrorFunction(m.device, ErrorCallback, &m.errors);
-  m.scene = rtcNewScene(m.device);
-  rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
-  // Scenes of millions of triangles: Embree's compact acceleration structure. Measured on a
-  // 10-million-triangle surface: the build's peak 330 MB above the geometry instead of 940 MB,
-  // built in 6.8 s instead of 10.8 s. Smaller scenes keep the faster full structure (and their
-  // bytes: the hits are the same up to ties between triangles at the same distance).
-  std::size_t scene_triangles = 0;
-  for (const TriangleMesh& mesh : meshes) scene_triangles += mesh.triangles.size();
-  if (scene_triangles > kCompactBvhTriangles) rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_COMPACT);
-  for (std::size_t i = 0; i < meshes.size(); ++i) {
-    const TriangleMesh& mesh = meshes[i];
-    if (mesh.triangles.empty()) continue;
-    RTCGeometry g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
-        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertices.size()));
-    auto* ib = static_cast<unsigned*>(
-        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-                                mesh.triangles.size()));
-    m.ThrowIfDeviceError();
-    for (std::size_t k = 0; k < mesh.vertices.size(); ++k)
-      for (int c = 0; c < 3; ++c) vb[3 * k + c] = static_cast<float>(mesh.vertices[k][c]);
-    for (std::size_t k = 0; k < mesh.triangles.size(); ++k)
-      for (int c = 0; c < 3; ++c) ib[3 * k + c] = static_cast<unsigned>(mesh.triangles[k][c]);
-    rtcCommitGeometry(g);
-    const unsigned id = rtcAttachGeometry(m.scene, g);
-    rtcReleaseGeometry(g);
-    if (m.albedo.size() <= id) m.albedo.resize(id + 1);
-    m.albedo[id] = mesh.nir_albedo;
-  }
-  rtcCommitScene(m.scene);
-  m.ThrowIfDeviceError();
+  m.scene = embree::BuildTriangleScene(m.device, m.errors, meshes,
+                                       [&](unsigned id, const TriangleMesh& mesh) {
+                                         if (m.albedo.size() <= id) m.albedo.resize(id + 1);
+                                         m.albedo[id] = mesh.nir_albedo;
+                                       });
   if (m.with_multipath) {
     m.multipath = std::make_unique<MultipathField>(scene.render.multipath_estimator, m.seed,
                                                    m.scene, &m.albedo, m.camera.get(),
