@@ -76,6 +76,26 @@ Housing ReadHousingV1(const JsonNode& h, const std::map<std::string, double>& to
   return out;
 }
 
+// A 9 x 9 covariance: finite, symmetric (to rounding), a non-negative diagonal.
+Eigen::Matrix<double, kIntrinsicsBlockSize, kIntrinsicsBlockSize> ReadIntrinsicsCovariance(
+    const JsonNode& node) {
+  Eigen::Matrix<double, kIntrinsicsBlockSize, kIntrinsicsBlockSize> m;
+  const std::vector<JsonNode> rows = node.Elements();
+  if (rows.size() != kIntrinsicsBlockSize)
+    node.Fail("expected 9 rows (fx, fy, cx, cy, k1, k2, p1, p2, k3)");
+  for (int i = 0; i < kIntrinsicsBlockSize; ++i) {
+    const std::vector<double> row = rows[static_cast<std::size_t>(i)].Numbers(kIntrinsicsBlockSize);
+    for (int j = 0; j < kIntrinsicsBlockSize; ++j) m(i, j) = row[static_cast<std::size_t>(j)];
+  }
+  for (int i = 0; i < kIntrinsicsBlockSize; ++i) {
+    if (!(m(i, i) >= 0)) rows[static_cast<std::size_t>(i)].Fail("a negative variance");
+    for (int j = 0; j < i; ++j)
+      if (std::abs(m(i, j) - m(j, i)) > 1e-9 * std::sqrt(m(i, i) * m(j, j)) + 1e-300)
+        rows[static_cast<std::size_t>(i)].Fail("the covariance is not symmetric");
+  }
+  return m;
+}
+
 }  // namespace
 
 std::map<std::string, double> CalibrationStd(const Calibration& c) {
@@ -132,6 +152,8 @@ Calibration ReadCalibration(const std::filesystem::path& path, int expected_widt
   if (c.model == "refractive")
     c.housing =
         v1 ? ReadHousingV1(root.At("housing"), top_std) : HousingFromJson(root.At("housing"));
+  if (const std::optional<JsonNode> cov = root.Optional("intrinsics_covariance"))
+    c.intrinsics_covariance = ReadIntrinsicsCovariance(*cov);
   c.rms_px = root.Number("rms_px", 0.0);
   if (const std::optional<JsonNode> images = root.Optional("images"))
     for (const JsonNode& im : images->Elements()) {
@@ -144,6 +166,7 @@ Calibration ReadCalibration(const std::filesystem::path& path, int expected_widt
       };
       r.outliers = count("outliers");
       r.unprojected = count("unprojected");
+      r.masked = im.Has("masked") ? static_cast<int>(im.At("masked").IntegerIn(0, 1 << 30)) : 0;
       if (r.outliers + r.unprojected > r.corners)
         im.Fail("outliers + unprojected exceed the corners");
       c.images.push_back(r);
@@ -162,14 +185,26 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c, b
   j["intrinsics"] = IntrinsicsToJson(c.intrinsics);
   if (c.housing) j["housing"] = HousingToJson(*c.housing);
   j["std"] = CalibrationStd(c);
+  if (c.intrinsics_covariance) {
+    json rows = json::array();
+    for (int i = 0; i < kIntrinsicsBlockSize; ++i) {
+      json row = json::array();
+      for (int k = 0; k < kIntrinsicsBlockSize; ++k)
+        row.push_back((*c.intrinsics_covariance)(i, k));
+      rows.push_back(row);
+    }
+    j["intrinsics_covariance"] = rows;
+  }
   j["rms_px"] = c.rms_px;
   json images = json::array();
-  for (const CalibrationImageReport& im : c.images)
+  for (const CalibrationImageReport& im : c.images) {
     images.push_back({{"name", im.name},
                       {"rms_px", im.rms_px},
                       {"corners", im.corners},
                       {"outliers", im.outliers},
                       {"unprojected", im.unprojected}});
+    if (im.masked > 0) images.back()["masked"] = im.masked;
+  }
   j["images"] = images;
   j["failed_images"] = c.failed_images;
   WriteFileAtomic(path, j.dump(2) + "\n", force);

@@ -312,6 +312,44 @@ TEST(Formats, CalibrationImagesCountTheCornersLeftOut) {
                 ": images.1.unprojected: expected an integer, got string");
 }
 
+TEST(Formats, CalibrationIntrinsicsCovarianceAndMaskedCornersRoundTrip) {
+  // Oracle: the values written (bit for bit through JSON's shortest round-trip doubles); a file
+  // without the keys (the golden /2 file) reads neither; a malformed matrix names the key path.
+  const testing::TempDir tmp;
+  Calibration c = ReadCalibration(Golden("calib_v2_refractive.json"), 512, 424);
+  EXPECT_FALSE(c.intrinsics_covariance.has_value());
+  for (const CalibrationImageReport& im : c.images) EXPECT_EQ(im.masked, 0);
+  Eigen::Matrix<double, kIntrinsicsBlockSize, kIntrinsicsBlockSize> m;
+  for (int i = 0; i < kIntrinsicsBlockSize; ++i)
+    for (int k = 0; k < kIntrinsicsBlockSize; ++k)
+      m(i, k) = i == k ? 0.1 * (i + 1) : 0.001 * (i + k) / 3.0;
+  c.intrinsics_covariance = m;
+  c.images[1].masked = 5;
+  WriteCalibration(tmp.path() / "c.json", c, false);
+  const json j = ReadJson(tmp.path() / "c.json");
+  EXPECT_EQ(j.at("intrinsics_covariance").size(), 9u);
+  EXPECT_FALSE(j.at("images")[0].contains("masked"));  // written only when nonzero
+  EXPECT_EQ(j.at("images")[1].at("masked"), 5);
+  const Calibration back = ReadCalibration(tmp.path() / "c.json");
+  ASSERT_TRUE(back.intrinsics_covariance.has_value());
+  EXPECT_EQ(*back.intrinsics_covariance, m);
+  EXPECT_EQ(back.images[1].masked, 5);
+  EXPECT_EQ(back.images[0].masked, 0);
+
+  json bad = j;
+  bad["intrinsics_covariance"][2][5] = 1.0;  // [5][2] stays 0.007 / 3
+  testing::WriteText(tmp.path() / "bad.json", bad.dump());
+  EXPECT_EQ(ErrorOf([&] { ReadCalibration(tmp.path() / "bad.json"); }),
+            (tmp.path() / "bad.json").string() +
+                ": intrinsics_covariance.5: the covariance is not symmetric");
+  bad = j;
+  bad["intrinsics_covariance"].erase(8);
+  testing::WriteText(tmp.path() / "bad.json", bad.dump());
+  EXPECT_EQ(ErrorOf([&] { ReadCalibration(tmp.path() / "bad.json"); }),
+            (tmp.path() / "bad.json").string() +
+                ": intrinsics_covariance: expected 9 rows (fx, fy, cx, cy, k1, k2, p1, p2, k3)");
+}
+
 TEST(Formats, MistypedCalibrationValuesNameTheFileAndTheKeyPath) {
   const testing::TempDir tmp;
   const Calibration c = ReadCalibration(Golden("calib_v1_refractive.json"));

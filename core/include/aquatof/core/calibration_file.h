@@ -10,9 +10,15 @@
 //                        "std" of each estimated field
 //    "std": {the intrinsics' keys where estimated; and of the housing's estimates "air_gap_m",
 //            "tilt_x_deg", "tilt_y_deg", "normal_deg", "thickness_m", "n_water"},
+//    "intrinsics_covariance": [9 rows of 9]  (optional) the covariance of the estimated
+//            intrinsics, rows and columns in the order fx, fy, cx, cy, k1, k2, p1, p2, k3
+//            (px^2, px, 1), on the scale of "std" (its diagonal is std^2): what a later
+//            calibration needs to use this one as a prior (--air-intrinsics),
 //    "rms_px": .., "images": [{"name", "rms_px", "corners", "outliers", "unprojected"}],
 //    "failed_images": [names]}
-// rms_px (overall and per image) is over the corners the fit used: not the outliers (corners
+// An image's optional "masked" counts the corners detected but not used (at the housing window's
+// edge or the image's border); absent = 0. rms_px (overall and per image) is over the corners
+// the fit used: not the outliers (corners
 // rejected as misdetections) nor the unprojected ones (not projecting at the estimate). A /2
 // file without "outliers" or "unprojected" in an image reads them as 0.
 // aquatof-calibration/1 (still read) had "housing": {"air_gap_m", "thickness_m",
@@ -38,6 +44,9 @@ struct CalibrationImageReport {
   int corners = 0;      // detected
   int outliers = 0;     // of those, rejected as misdetections (left out of the fit)
   int unprojected = 0;  // of the others, not projecting at the estimate
+  // Detected but masked (at the housing window's edge or the image's border), not in
+  // `corners`; written only when nonzero.
+  int masked = 0;
 };
 
 struct Calibration {
@@ -45,6 +54,9 @@ struct Calibration {
   Intrinsics intrinsics;
   std::optional<Housing> housing;     // refractive only; its sigma holds the housing's std
   std::map<std::string, double> std;  // standard deviations of the intrinsics (fx ... k3)
+  // Their full covariance (kIntrinsicNames order) when the calibration estimated all nine.
+  std::optional<Eigen::Matrix<double, kIntrinsicsBlockSize, kIntrinsicsBlockSize>>
+      intrinsics_covariance;
   double rms_px = 0;
   std::vector<CalibrationImageReport> images;
   std::vector<std::string> failed_images;
