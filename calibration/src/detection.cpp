@@ -74,6 +74,19 @@ void DetectionOptions::Check() const {
     fail("refine_half_window_px", refine_half_window_px, "0 (adaptive) or 2..20");
   if (detector_upscale < 1 || detector_upscale > 4)
     fail("detector_upscale", detector_upscale, "1..4");
+  if (!(void_relative_amplitude >= 0 && void_relative_amplitude < 0.5))
+    fail("void_relative_amplitude", void_relative_amplitude, "[0, 0.5)");
+  if (!(mask_margin_px >= 0 && mask_margin_px <= 50))
+    fail("mask_margin_px", mask_margin_px, "[0, 50]");
+  if (partial != "visible" && partial != "reject")
+    throw InputError("", 0, "detection.partial",
+                     "expected visible or reject, got '" + partial + "'");
+  if (!(min_visible_fraction > 0 && min_visible_fraction <= 1))
+    fail("min_visible_fraction", min_visible_fraction, "(0, 1]");
+}
+
+int BoardDetection::masked_count() const {
+  return static_cast<int>(std::count(masked.begin(), masked.end(), 1));
 }
 
 namespace {
@@ -99,6 +112,39 @@ cv::Mat LinearImage(const ImageU16& image, double white_quantile, double* white)
     for (int u = 0; u < image.width; ++u)
       linear.at<float>(v, u) = std::min(1.0f, static_cast<float>(image.at(u, v)) * scale);
   return linear;
+}
+
+// The dark border: pixels of the linear image below `threshold` in 4-connected regions touching
+// the image's edge (a flood fill from every dark edge pixel). 4-connected: a board's dark
+// squares meet only at their corners, so a cut square does not join the others to the border.
+cv::Mat DarkBorder(const cv::Mat& linear, double threshold) {
+  cv::Mat dark = linear < threshold;  // 255 where dark
+  cv::Mat border(linear.size(), CV_8U, cv::Scalar(0));
+  const int w = linear.cols, h = linear.rows;
+  std::vector<cv::Point> stack;
+  auto seed = [&](int u, int v) {
+    if (dark.at<std::uint8_t>(v, u) && !border.at<std::uint8_t>(v, u)) {
+      border.at<std::uint8_t>(v, u) = 255;
+      stack.emplace_back(u, v);
+    }
+  };
+  for (int u = 0; u < w; ++u) {
+    seed(u, 0);
+    seed(u, h - 1);
+  }
+  for (int v = 0; v < h; ++v) {
+    seed(0, v);
+    seed(w - 1, v);
+  }
+  while (!stack.empty()) {
+    const cv::Point p = stack.back();
+    stack.pop_back();
+    for (const auto& [du, dv] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+      const int u = p.x + du, v = p.y + dv;
+      if (u >= 0 && v >= 0 && u < w && v < h) seed(u, v);
+    }
+  }
+  return border;
 }
 
 double Cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
@@ -179,6 +225,21 @@ BoardDetection DetectBoard(const ImageU16& image, const BoardSpec& board,
   std::vector<Eigen::Vector2d> c(found.size());
   for (std::size_t i = 0; i < found.size(); ++i)
     c[i] = Eigen::Vector2d(static_cast<double>(found[i].x), static_cast<double>(found[i].y));
+  // The half window of each corner's refinement: options', or 0.3 x the distance to its nearest
+  // grid neighbour.
+  std::vector<int> half_window(c.size(), options.refine_half_window_px);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const std::size_t k = static_cast<std::size_t>(j * nx + i);
+      if (half_window[k] != 0) continue;
+      double spacing = 1e9;
+      for (const auto& [di, dj] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+        if (i + di < 0 || i + di >= nx || j + dj < 0 || j + dj >= ny) continue;
+        spacing =
+            std::min(spacing, (c[k] - c[static_cast<std::size_t>((j + dj) * nx + i + di)]).norm());
+      }
+      half_window[k] = std::clamp(static_cast<int>(std::lround(0.3 * spacing)), 3, 10);
+    }
   if (options.refine != "none") {
     // Flat field: the amplitude divided by a smooth estimate of the local white level (the
     // grey-level dilation over 1.5 squares, smoothed over half a square), so that the
@@ -209,20 +270,29 @@ BoardDetection DetectBoard(const ImageU16& image, const BoardSpec& board,
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i) {
         const std::size_t k = static_cast<std::size_t>(j * nx + i);
-        int hw = options.refine_half_window_px;
-        if (hw == 0) {
-          double spacing = 1e9;
-          for (const auto& [di, dj] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
-            if (i + di < 0 || i + di >= nx || j + dj < 0 || j + dj >= ny) continue;
-            spacing = std::min(spacing,
-                               (c[k] - c[static_cast<std::size_t>((j + dj) * nx + i + di)]).norm());
-          }
-          hw = std::clamp(static_cast<int>(std::lround(0.3 * spacing)), 3, 10);
-        }
+        const int hw = half_window[k];
         std::vector<cv::Point2f> one = {found[k]};
         cv::cornerSubPix(smooth, one, cv::Size(hw, hw), cv::Size(-1, -1), stop);
         c[k] = Eigen::Vector2d(static_cast<double>(one[0].x), static_cast<double>(one[0].y));
       }
+  }
+  // The mask: a corner whose refinement support reaches the dark border or the image's edge.
+  // Reordered with the corners below.
+  out.masked.assign(c.size(), 0);
+  if (options.void_relative_amplitude > 0) {
+    const cv::Mat border = DarkBorder(linear, options.void_relative_amplitude);
+    const double blur = options.refine != "none" ? options.refine_blur_sigma_px : 0.0;
+    for (std::size_t k = 0; k < c.size(); ++k) {
+      const double radius = half_window[k] + 2.0 * blur + options.mask_margin_px;
+      const int r = static_cast<int>(std::ceil(radius));
+      const int u0 = static_cast<int>(std::lround(c[k].x())),
+                v0 = static_cast<int>(std::lround(c[k].y()));
+      bool hit = u0 - r < 0 || v0 - r < 0 || u0 + r >= image.width || v0 + r >= image.height;
+      for (int dv = -r; dv <= r && !hit; ++dv)
+        for (int du = -r; du <= r && !hit; ++du)
+          hit = du * du + dv * dv <= radius * radius && border.at<std::uint8_t>(v0 + dv, u0 + du);
+      out.masked[k] = hit;
+    }
   }
   auto at = [&](int i, int j) -> Eigen::Vector2d& {
     return c[static_cast<std::size_t>(j * nx + i)];
@@ -234,7 +304,10 @@ BoardDetection DetectBoard(const ImageU16& image, const BoardSpec& board,
     for (int i = 0; i + 1 < nx; ++i)
       handed += Cross2(at(i + 1, j) - at(i, j), at(i, j + 1) - at(i, j));
   if (handed < 0)
-    for (int j = 0; j < ny; ++j) std::reverse(c.begin() + j * nx, c.begin() + (j + 1) * nx);
+    for (int j = 0; j < ny; ++j) {
+      std::reverse(c.begin() + j * nx, c.begin() + (j + 1) * nx);
+      std::reverse(out.masked.begin() + j * nx, out.masked.begin() + (j + 1) * nx);
+    }
   // Half-turn ambiguity: the cell between corners (i, j) and (i + 1, j + 1) is square
   // (i + 1, j + 1), dark when i + j is even. Compare the mean amplitude of the cells this
   // ordering calls dark with those it calls light; reverse if it has them the wrong way round.
@@ -257,8 +330,25 @@ BoardDetection DetectBoard(const ImageU16& image, const BoardSpec& board,
           ++n_light;
         }
       }
-    if (n_dark > 0 && n_light > 0 && dark / n_dark > light / n_light)
+    if (n_dark > 0 && n_light > 0 && dark / n_dark > light / n_light) {
       std::reverse(c.begin(), c.end());
+      std::reverse(out.masked.begin(), out.masked.end());
+    }
+  }
+  const int masked = out.masked_count(), total = static_cast<int>(c.size());
+  if (masked > 0) {
+    const int visible = total - masked;
+    std::ostringstream msg;
+    msg << "board partly hidden: " << masked << " of " << total
+        << " corners at the window's edge or the image's dark border";
+    if (options.partial == "reject") {
+      out.message = msg.str() + " (partial boards rejected)";
+      return out;
+    }
+    if (visible < options.min_visible_fraction * total || visible < 6) {
+      out.message = msg.str() + ", too few visible";
+      return out;
+    }
   }
   out.found = true;
   out.corners_px = std::move(c);

@@ -108,6 +108,57 @@ TEST(Detection, ExactPinholeImagesGiveCornersToAFewHundredthsOfAPixel) {
   }
 }
 
+TEST(Detection, CornersAtTheWindowsEdgeAreMaskedNotUsed) {
+  // An exactly integrated board with the housing frame (zero signal) cutting the image at a row
+  // just below the board's last row of inner corners, through its outer squares: the corners
+  // whose refinement window reaches the cut are masked, the others keep the exact image's
+  // accuracy (0.04 px RMS, the test above). Oracle: the cut's geometry (a corner is masked iff
+  // the frame is within its support: half window + 2 blur sigmas + the margin) and the truth.
+  Rigid3 pose;
+  pose.rotation = Eigen::Quaterniond(RotationFromXyzFixed(Eigen::Vector3d(6, 12, 3) * kDegToRad));
+  pose.translation = Eigen::Vector3d(0.0, 0.0, 0.45);
+  SyntheticImage s = PinholeBoardImage(pose);
+  double last_row_v = 0;
+  for (int i = 0; i < 6; ++i) last_row_v = std::max(last_row_v, s.corners_px[36 + i].y());
+  const int cut = static_cast<int>(std::ceil(last_row_v)) + 6;  // the frame from this row down
+  for (int v = cut; v < s.image.height; ++v)
+    for (int u = 0; u < s.image.width; ++u) s.image.at(u, v) = 0;
+  const BoardDetection d = DetectBoard(s.image, BoardSpec{}, DetectionOptions{});
+  ASSERT_TRUE(d.found) << d.message;
+  ASSERT_EQ(d.masked.size(), d.corners_px.size());
+  int masked = 0;
+  double ss = 0;
+  int used = 0;
+  for (std::size_t k = 0; k < d.corners_px.size(); ++k) {
+    const bool near_cut = cut - s.corners_px[k].y() < 7.0;  // within the smallest support, 7.4 px
+    if (d.masked[k]) {
+      ++masked;
+      EXPECT_LT(cut - s.corners_px[k].y(), 3 + 2.4 + 2 + 10 + 1) << k;  // not far from the cut
+    } else {
+      EXPECT_FALSE(near_cut) << "corner " << k << " at " << cut - s.corners_px[k].y()
+                             << " px from the frame used";
+      ss += (d.corners_px[k] - s.corners_px[k]).squaredNorm();
+      ++used;
+    }
+  }
+  EXPECT_GE(masked, 1);
+  EXPECT_LE(masked, 7);
+  EXPECT_EQ(d.masked_count(), masked);
+  EXPECT_LT(std::sqrt(ss / used), 0.04);
+  std::printf("frame %d px below the last corner row: %d corners masked, the others %.4f px RMS\n",
+              cut - static_cast<int>(last_row_v), masked, std::sqrt(ss / used));
+  // Rejecting partial boards instead: not found, the reason says why.
+  DetectionOptions reject;
+  reject.partial = "reject";
+  const BoardDetection r = DetectBoard(s.image, BoardSpec{}, reject);
+  EXPECT_FALSE(r.found);
+  EXPECT_NE(r.message.find("board partly hidden"), std::string::npos) << r.message;
+  // No masking (void_relative_amplitude 0): every corner, the cut ones too.
+  DetectionOptions off;
+  off.void_relative_amplitude = 0;
+  EXPECT_EQ(DetectBoard(s.image, BoardSpec{}, off).masked_count(), 0);
+}
+
 TEST(Detection, ImagesWithoutABoardAreReportedNotThrown) {
   ImageU16 black;
   black.width = 64;

@@ -60,6 +60,18 @@ struct DetectionOptions {
   int detector_upscale = 1;
   // cv::CALIB_CB_EXHAUSTIVE for the SB fallback: slower, finds more boards in hard images.
   bool exhaustive = true;
+  // The dark border: pixels below `void_relative_amplitude` of the white level in a region
+  // 4-connected to the image's edge (the housing frame outside the port window returns nothing;
+  // the board's dark squares return about 5 % of their light neighbours, and a dark square cut
+  // by the frame does not join its diagonal neighbours). A corner whose
+  // refinement support (the cornerSubPix window plus 2 blur sigmas and `mask_margin_px`) reaches
+  // it, or the image's edge, is masked: its position is pulled by the cut. 0 = no masking.
+  double void_relative_amplitude = 0.005;  // [0, 0.5)
+  double mask_margin_px = 2.0;             // [0, 50]
+  // A board with masked corners: "visible" uses the others (at least `min_visible_fraction` of
+  // the board's), "reject" drops the image.
+  std::string partial = "visible";
+  double min_visible_fraction = 0.5;  // (0, 1]
   void Check() const;
 };
 
@@ -71,6 +83,10 @@ struct BoardDetection {
   // direction) and, when the pattern is not symmetric under a half turn (squares_x + squares_y
   // odd, like 7 x 8), oriented so that square (0, 0) is the dark one.
   std::vector<Eigen::Vector2d> corners_px;
+  // Per corner (same order), 1 if masked (DetectionOptions: near the dark border or the image's
+  // edge): not a measurement; a found board's usable corners are the others.
+  std::vector<char> masked;
+  int masked_count() const;
 };
 
 // Detects the board in a 16-bit amplitude (or 8-bit scaled to 16) image. Never throws for an
