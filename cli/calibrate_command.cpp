@@ -24,8 +24,16 @@ class CalibrateCommand : public Command {
     sub->add_option("--model", job_.model, "pinhole | refractive")->required();
     sub->add_option("--out", out_, "calibration JSON to write")->required();
     sub->add_option("--board", job_.board, "SQUARESxSQUARES:SQUARE_M (default 7x8:0.030)");
-    sub->add_option("--air-intrinsics", air_, "in-air pinhole calibration (aquatof calibrate)");
+    sub->add_option("--air-intrinsics", air_,
+                    "in-air pinhole calibration (aquatof calibrate), refractive: a prior on the "
+                    "intrinsics (its covariance)");
+    sub->add_option("--air", air_input_,
+                    "refractive: in-air board images (dataset or folder, the camera without its "
+                    "housing) calibrated jointly with INPUT");
     sub->add_flag("--use-depth", job_.use_depth, "add ToF range residuals of the board plane");
+    sub->add_option("--partial-boards", job_.detection.partial,
+                    "a board with corners at the housing window's edge: visible (use the "
+                    "others, default) | reject (drop the image)");
     sub->add_option("--max-iterations", job_.refractive.max_iterations,
                     "refractive model: Ceres iterations per solve (default 200); a fit that does "
                     "not converge within them writes nothing and exits 1");
@@ -57,9 +65,13 @@ class CalibrateCommand : public Command {
     if (job_.refractive.max_iterations < 1)
       throw InputError("", 0, "--max-iterations",
                        "is " + std::to_string(job_.refractive.max_iterations) + ", allowed >= 1");
+    if (job_.detection.partial != "visible" && job_.detection.partial != "reject")
+      throw InputError("", 0, "--partial-boards",
+                       "expected visible or reject, got '" + job_.detection.partial + "'");
     job_.input = input_;
     job_.out = out_;
     job_.air_intrinsics = air_;
+    job_.air_input = air_input_;
     job_.threads = threads_ ? *threads_ : 0;
     NominalHousingOptions& n = job_.nominal;
     if (medium_opt_->count()) n.medium = medium_;
@@ -77,10 +89,11 @@ class CalibrateCommand : public Command {
     for (const CalibrateImageResult& im : s.images) {
       if (im.found) {
         std::printf("    %-24s %2d corners  %.3f px", im.name.c_str(), im.corners, im.rms_px);
+        if (im.masked > 0) std::printf("  (%d masked at the window's edge)", im.masked);
         if (im.depth_samples > 0) std::printf("  %5d ToF samples", im.depth_samples);
         std::printf("\n");
       } else {
-        std::printf("    %-24s failed: %s\n", im.name.c_str(), im.message.c_str());
+        std::printf("    %-24s dropped: %s\n", im.name.c_str(), im.message.c_str());
       }
     }
     const Calibration& c = s.calibration;
@@ -122,7 +135,8 @@ class CalibrateCommand : public Command {
       const Housing& h = *c.housing;
       const Eigen::Vector3d normal = PortNormal(h.tilt_rad);
       std::printf("  housing (normal [%.5f %.5f %.5f]):\n", normal.x(), normal.y(), normal.z());
-      param("air gap", "air_gap_m", h.air_gap_m, 1e3, "mm", 4, "(nominal)");
+      param("air gap", "air_gap_m", h.air_gap_m, 1e3, "mm", 4,
+            s.refractive.air_gap_at_bound ? "(held at its bound 0)" : "(nominal)");
       param("tilt x", "tilt_x_deg", h.tilt_rad.x() / kDegToRad, 1, "deg", 4, "(nominal)");
       param("tilt y", "tilt_y_deg", h.tilt_rad.y() / kDegToRad, 1, "deg", 4, "(nominal)");
       param("normal", "normal_deg", std::acos(std::min(1.0, normal.z())) / kDegToRad, 1, "deg", 4,
@@ -130,8 +144,9 @@ class CalibrateCommand : public Command {
       param("thickness", "thickness_m", h.thickness_m, 1e3, "mm", 4, "(nominal)");
       param("n_water", "n_water", h.outside.n_phase, 1, "", 5, "(nominal)");
       const RefractiveCalibrationResult& r = s.refractive;
-      std::printf("  fit:      RMS %.3f px (corner sigma %.3f px, %d outlier corners)", c.rms_px,
-                  r.corner_sigma_px, r.outlier_corners);
+      std::printf("  fit:      RMS %.3f px (corner sigma %.3f px", c.rms_px, r.corner_sigma_px);
+      if (r.air_corner_sigma_px > 0) std::printf(", in air %.3f px", r.air_corner_sigma_px);
+      std::printf(", %d outlier corners)", r.outlier_corners);
       if (r.depth_samples > 0)
         std::printf(", ToF %d samples, RMS %.2f mm", r.depth_samples, 1e3 * r.depth_rms_m);
       std::printf(", %.2f s\n", s.seconds_solve);
@@ -154,7 +169,7 @@ class CalibrateCommand : public Command {
 
  private:
   CalibrateJob job_;
-  std::string input_, out_, air_;
+  std::string input_, out_, air_, air_input_;
   std::string medium_;
   double temperature_c_ = 0, salinity_psu_ = 0, wavelength_nm_ = 0, port_thickness_m_ = 0;
   double port_n_phase_ = 0, port_n_group_ = 0;

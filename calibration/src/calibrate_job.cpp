@@ -140,6 +140,12 @@ struct Run {
   Housing folder_nominal;
   std::string folder_nominal_source;
   std::optional<Calibration> air;  // --air-intrinsics
+  // --air: the in-air image set of the joint calibration, its boards and its pinhole start.
+  std::optional<Dataset> air_dataset;
+  std::vector<InputImage> air_inputs;
+  std::vector<BoardDetection> air_detections;
+  std::vector<ImageU16> air_amplitudes;
+  std::vector<BoardView> air_views;
   std::optional<Dataset> dataset;
   std::vector<InputImage> inputs;
   std::vector<BoardDetection> detections;  // per input
@@ -182,6 +188,19 @@ void CheckJob(Run* run) {
                      "of images");
   if (job.model == "refractive" && !run->input_is_dataset)
     run->folder_nominal = NominalFromOptions(job.nominal, &run->folder_nominal_source);
+  if (!job.air_input.empty()) {
+    if (job.model != "refractive")
+      throw InputError("", 0, "--air",
+                       "the joint in-air + under-water calibration is for the "
+                       "refractive model (--model pinhole: calibrate each set)");
+    if (!job.air_intrinsics.empty())
+      throw InputError("", 0, "--air",
+                       "give the in-air images (--air) or an in-air calibration "
+                       "(--air-intrinsics), not both");
+    if (!fs::is_directory(job.air_input))
+      throw InputError(job.air_input.string(), 0, "--air",
+                       "not a directory (an in-air dataset or image folder)");
+  }
   if (!job.air_intrinsics.empty()) {
     run->air = ReadCalibration(job.air_intrinsics);
     if (run->air->model != "pinhole")
@@ -190,70 +209,117 @@ void CheckJob(Run* run) {
   }
 }
 
-// The images: a dataset's IR frames (with their depth), or a folder's PNGs in name order.
-void ListInputs(Run* run) {
-  const CalibrateJob& job = run->job;
-  if (run->input_is_dataset) {
-    run->dataset = ReadDataset(job.input);
-    for (const DatasetFrame& f : run->dataset->frames) {
-      const fs::path ir = run->dataset->directory / "ir" / f.depth_png.filename();
+// The images of an input: a dataset's IR frames (with their depth), or a folder's PNGs in name
+// order.
+std::vector<InputImage> ListImages(const fs::path& input, bool is_dataset,
+                                   std::optional<Dataset>* dataset) {
+  std::vector<InputImage> inputs;
+  if (is_dataset) {
+    *dataset = ReadDataset(input);
+    for (const DatasetFrame& f : (*dataset)->frames) {
+      const fs::path ir = (*dataset)->directory / "ir" / f.depth_png.filename();
       if (!fs::exists(ir)) throw InputError(ir.string(), 0, "", "IR image missing");
-      run->inputs.push_back({f.depth_png.filename().string(), ir, f.depth_png});
+      inputs.push_back({f.depth_png.filename().string(), ir, f.depth_png});
     }
   } else {
-    if (job.use_depth)
-      throw InputError(job.input.string(), 0, "--use-depth",
-                       "needs a dataset directory (depth images and the device's intrinsics), "
-                       "not an image folder");
     std::vector<fs::path> files;
-    for (const fs::directory_entry& e : fs::directory_iterator(job.input)) {
+    for (const fs::directory_entry& e : fs::directory_iterator(input)) {
       std::string ext = e.path().extension().string();
       std::transform(ext.begin(), ext.end(), ext.begin(),
                      [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
       if (e.is_regular_file() && ext == ".png") files.push_back(e.path());
     }
     std::sort(files.begin(), files.end());
-    for (const fs::path& f : files) run->inputs.push_back({f.filename().string(), f, {}});
+    for (const fs::path& f : files) inputs.push_back({f.filename().string(), f, {}});
   }
-  if (run->inputs.empty()) throw InputError(job.input.string(), 0, "", "no PNG images");
+  if (inputs.empty()) throw InputError(input.string(), 0, "", "no PNG images");
+  return inputs;
 }
 
-// Detection, in parallel over the images (each is independent: the output does not depend on
-// the thread count); every image the size of the first (and of the dataset's sensor).
+void ListInputs(Run* run) {
+  const CalibrateJob& job = run->job;
+  if (!run->input_is_dataset && job.use_depth)
+    throw InputError(job.input.string(), 0, "--use-depth",
+                     "needs a dataset directory (depth images and the device's intrinsics), "
+                     "not an image folder");
+  run->inputs = ListImages(job.input, run->input_is_dataset, &run->dataset);
+  if (!job.air_input.empty()) {
+    const bool air_is_dataset =
+        fs::exists(job.air_input / "dataset.json") || fs::exists(job.air_input / "sequence.json");
+    run->air_inputs = ListImages(job.air_input, air_is_dataset, &run->air_dataset);
+    if (run->air_dataset && run->air_dataset->housing.present)
+      throw InputError((job.air_input / "dataset.json").string(), 0, "housing",
+                       "--air takes the camera without its housing (in air); this dataset has a "
+                       "housing");
+  }
+}
+
+// Reads and detects every image, in parallel (each is independent: the output does not depend
+// on the thread count); a read error is bad input.
+void DetectAll(const std::vector<InputImage>& inputs, const BoardSpec& board,
+               const DetectionOptions& options, int threads, std::vector<ImageU16>* amplitudes,
+               std::vector<BoardDetection>* detections) {
+  amplitudes->resize(inputs.size());
+  detections->resize(inputs.size());
+  std::vector<std::string> errors(inputs.size());
+  auto detect = [&](std::size_t i) {
+    try {
+      (*amplitudes)[i] = ReadAmplitude(inputs[i].ir);
+      (*detections)[i] = DetectBoard((*amplitudes)[i], board, options);
+    } catch (const InputError& e) {
+      errors[i] = e.what();
+    }
+  };
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  arena.execute(
+      [&] { tbb::parallel_for(std::size_t{0}, inputs.size(), [&](std::size_t i) { detect(i); }); });
+  for (const std::string& e : errors)
+    if (!e.empty()) throw InputError(e);
+}
+
+void CheckSize(const ImageU16& image, const fs::path& path, int width, int height) {
+  if (image.width != width || image.height != height) {
+    std::ostringstream msg;
+    msg << "is " << image.width << "x" << image.height << ", the first image " << width << "x"
+        << height;
+    throw InputError(path.string(), 0, "", msg.str());
+  }
+}
+
+// Detection of both sets; every image the size of the first (and of the dataset's sensor). The
+// in-air images are reported after the others, named "air/NAME".
 void DetectBoards(Run* run) {
   const std::vector<InputImage>& inputs = run->inputs;
   CalibrateSummary& summary = run->summary;
   const auto t_detect = std::chrono::steady_clock::now();
   summary.images.resize(inputs.size());
-  run->detections.resize(inputs.size());
-  run->amplitudes.resize(inputs.size());
-  std::vector<std::string> errors(inputs.size());
-  auto detect = [&](std::size_t i) {
-    try {
-      run->amplitudes[i] = ReadAmplitude(inputs[i].ir);
-      run->detections[i] = DetectBoard(run->amplitudes[i], run->board, run->job.detection);
-    } catch (const InputError& e) {
-      errors[i] = e.what();
-    }
-  };
-  tbb::task_arena arena(run->job.threads > 0 ? run->job.threads : tbb::task_arena::automatic);
-  arena.execute(
-      [&] { tbb::parallel_for(std::size_t{0}, inputs.size(), [&](std::size_t i) { detect(i); }); });
-  for (const std::string& e : errors)
-    if (!e.empty()) throw InputError(e);
+  DetectAll(inputs, run->board, run->job.detection, run->job.threads, &run->amplitudes,
+            &run->detections);
+  DetectAll(run->air_inputs, run->board, run->job.detection, run->job.threads, &run->air_amplitudes,
+            &run->air_detections);
   const int width = run->amplitudes.front().width, height = run->amplitudes.front().height;
   for (std::size_t i = 0; i < inputs.size(); ++i) {
-    if (run->amplitudes[i].width != width || run->amplitudes[i].height != height) {
-      std::ostringstream msg;
-      msg << "is " << run->amplitudes[i].width << "x" << run->amplitudes[i].height
-          << ", the first image " << width << "x" << height;
-      throw InputError(inputs[i].ir.string(), 0, "", msg.str());
-    }
+    CheckSize(run->amplitudes[i], inputs[i].ir, width, height);
     CalibrateImageResult& r = summary.images[i];
     r.name = inputs[i].name;
     r.found = run->detections[i].found;
     r.message = run->detections[i].message;
-    r.corners = r.found ? run->board.corner_count() : 0;
+    r.corners = r.found ? static_cast<int>(run->detections[i].corners_px.size()) -
+                              run->detections[i].masked_count()
+                        : 0;
+    r.masked = r.found ? run->detections[i].masked_count() : 0;
+  }
+  for (std::size_t i = 0; i < run->air_inputs.size(); ++i) {
+    CheckSize(run->air_amplitudes[i], run->air_inputs[i].ir, width, height);
+    CalibrateImageResult r;
+    r.name = "air/" + run->air_inputs[i].name;
+    r.found = run->air_detections[i].found;
+    r.message = run->air_detections[i].message;
+    r.corners = r.found ? static_cast<int>(run->air_detections[i].corners_px.size()) -
+                              run->air_detections[i].masked_count()
+                        : 0;
+    r.masked = r.found ? run->air_detections[i].masked_count() : 0;
+    summary.images.push_back(r);
   }
   const std::optional<Dataset>& dataset = run->dataset;
   if (dataset && (dataset->intrinsics.width_px != width || dataset->intrinsics.height_px != height))
@@ -264,13 +330,24 @@ void DetectBoards(Run* run) {
   summary.seconds_detection = Seconds(t_detect);
 }
 
+// A detected board's usable corners (not masked at the window's edge or the image's border).
+BoardView UsableCorners(const std::string& name, const BoardSpec& board, const BoardDetection& d) {
+  BoardView view{name, {}, {}};
+  const std::vector<Eigen::Vector3d> object = board.InnerCorners();
+  for (std::size_t k = 0; k < d.corners_px.size(); ++k)
+    if (d.masked.empty() || !d.masked[k]) {
+      view.object_points.push_back(object[k]);
+      view.image_points.push_back(d.corners_px[k]);
+    }
+  return view;
+}
+
 // The detected boards as views; too few is bad input listing why the others failed.
 void CollectViews(Run* run) {
   const BoardSpec& board = run->board;
   for (std::size_t i = 0; i < run->inputs.size(); ++i) {
     if (!run->detections[i].found) continue;
-    run->views.push_back(
-        {run->inputs[i].name, board.InnerCorners(), run->detections[i].corners_px});
+    run->views.push_back(UsableCorners(run->inputs[i].name, board, run->detections[i]));
     run->view_image.push_back(i);
   }
   CalibrateSummary& summary = run->summary;
@@ -284,6 +361,16 @@ void CollectViews(Run* run) {
     if (summary.boards < static_cast<int>(run->inputs.size()))
       msg << " (" << ListFailures(summary.images, 3) << ")";
     throw InputError(run->job.input.string(), 0, "", msg.str());
+  }
+  for (std::size_t i = 0; i < run->air_inputs.size(); ++i)
+    if (run->air_detections[i].found)
+      run->air_views.push_back(
+          UsableCorners("air/" + run->air_inputs[i].name, board, run->air_detections[i]));
+  if (!run->air_inputs.empty() && static_cast<int>(run->air_views.size()) < run->job.min_boards) {
+    std::ostringstream msg;
+    msg << "too few in-air boards: " << run->air_views.size() << " of " << run->air_inputs.size()
+        << " images have a detected board, need at least " << run->job.min_boards;
+    throw InputError(run->job.air_input.string(), 0, "--air", msg.str());
   }
 }
 
@@ -347,9 +434,32 @@ void SolveRefractive(Run* run) {
   in.views = run->views;
   in.nominal = run->nominal;
   RefractiveCalibrationOptions options = job.refractive;
-  if (air) {
+  if (!run->air_views.empty()) {
+    // The joint calibration: the in-air views' pinhole solution is the start of the intrinsics,
+    // which both sets then determine together.
+    in.air_views = run->air_views;
+    in.air_intrinsics = CalibratePinhole(run->air_views, run->width, run->height, {}).intrinsics;
+    options.refine_intrinsics = true;
+    summary.intrinsics_source =
+        "estimated jointly with the in-air views of --air " + job.air_input.string();
+  } else if (air) {
     in.air_intrinsics = air->intrinsics;
     summary.intrinsics_source = "--air-intrinsics " + job.air_intrinsics.string();
+    // The in-air estimate as a Gaussian prior (its covariance, or without one its standard
+    // deviations); a file with neither holds the intrinsics fixed.
+    bool all_std = true;
+    for (const char* key : kIntrinsicNames) all_std &= air->std.count(key) && air->std.at(key) > 0;
+    if (air->intrinsics_covariance) {
+      options.refine_intrinsics = true;
+      options.intrinsics_prior_covariance = air->intrinsics_covariance;
+      summary.intrinsics_source += ", its covariance as a prior";
+    } else if (all_std) {
+      options.refine_intrinsics = true;
+      options.intrinsics_prior_sigma = air->std;
+      summary.intrinsics_source += ", its std as a prior";
+    } else {
+      summary.intrinsics_source += ", fixed (it records no std)";
+    }
   } else if (dataset) {
     in.air_intrinsics = dataset->intrinsics;
     summary.intrinsics_source = "the dataset's (dataset.json)";
@@ -365,8 +475,10 @@ void SolveRefractive(Run* run) {
     for (std::size_t k = 0; k < run->views.size(); ++k) {
       const std::size_t i = run->view_image[k];
       const ImageU16 depth = ReadDepthFrame(*dataset, dataset->frames[i]);
+      // The polygon of the whole detected grid (masked corners too: the samples are pixels with a
+      // valid range on the board, which the cut leaves without one).
       in.depth.push_back(BoardDepthSamples(depth, dataset->depth_scale, run->amplitudes[i],
-                                           run->views[k].image_points, run->board.inner_x(),
+                                           run->detections[i].corners_px, run->board.inner_x(),
                                            run->board.inner_y(), job.depth_stride_px));
       summary.images[i].depth_samples = static_cast<int>(in.depth.back().size());
     }
@@ -394,9 +506,17 @@ void Finish(Run* run) {
     if (!im.found) c.failed_images.push_back(im.name);
   std::map<std::string, double> rms;
   for (const CalibrationImageReport& r : c.images) rms[r.name] = r.rms_px;
-  for (CalibrateImageResult& im : summary.images)
+  std::map<std::string, int> masked;
+  for (CalibrateImageResult& im : summary.images) {
     if (rms.count(im.name)) im.rms_px = rms[im.name];
+    masked[im.name] = im.masked;
+  }
+  for (CalibrationImageReport& r : c.images) r.masked = masked[r.name];
   summary.warnings = CalibrationWarnings(c, run->views);
+  if (summary.refractive.air_gap_at_bound)
+    summary.warnings.push_back(
+        "the air gap is at its bound 0 (held there, no std): the views do not determine it; add "
+        "--use-depth, in-air views (--air) or more under-water views");
   if (summary.converged) WriteCalibration(run->job.out, c, run->job.force);
 }
 

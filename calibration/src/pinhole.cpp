@@ -215,21 +215,22 @@ ceres::Solver::Summary Solve(ceres::Problem* problem, PinholeState& s) {
   return summary;
 }
 
-// Standard deviations of the intrinsics: the covariance of the least-squares estimate with the
-// poses marginalised, scaled by the residual variance sum(r^2) / (2 N - p) of the N corners and
-// p free parameters (Hartley & Zisserman, 2004, section 5.1.3). Fixed coefficients get 0; none
-// if the Jacobian is rank-deficient.
-std::map<std::string, double> IntrinsicsStd(ceres::Problem* problem, const PinholeState& s,
-                                            double sum_squares, std::size_t corners,
-                                            const PinholeCalibrationOptions& options) {
+// The intrinsics' covariance of the least-squares estimate with the poses marginalised, scaled by
+// the residual variance sum(r^2) / (2 N - p) of the N corners and p free parameters (Hartley &
+// Zisserman, 2004, section 5.1.3), into the standard deviations (fixed coefficients get 0) and,
+// when all nine are free, the full matrix; nothing if the Jacobian is rank-deficient.
+void IntrinsicsUncertainty(ceres::Problem* problem, const PinholeState& s, double sum_squares,
+                           std::size_t corners, const PinholeCalibrationOptions& options,
+                           Calibration* out) {
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
   co.num_threads = 1;
   ceres::Covariance covariance(co);
   const std::vector<std::pair<const double*, const double*>> block = {
       {s.intrinsics.data(), s.intrinsics.data()}};
-  std::map<std::string, double> sd;
-  if (!covariance.Compute(block, problem)) return sd;
+  out->std.clear();
+  out->intrinsics_covariance.reset();
+  if (!covariance.Compute(block, problem)) return;
   std::array<double, kIntrinsicsBlockSize * kIntrinsicsBlockSize> c{};
   covariance.GetCovarianceBlock(s.intrinsics.data(), s.intrinsics.data(), c.data());
   const int fixed = (options.zero_tangential ? 2 : 0) + (options.fix_k3 ? 1 : 0);
@@ -237,9 +238,14 @@ std::map<std::string, double> IntrinsicsStd(ceres::Problem* problem, const Pinho
       kIntrinsicsBlockSize - fixed + kPoseBlockSize * static_cast<double>(s.poses.size());
   const double sigma2 = sum_squares / (2.0 * static_cast<double>(corners) - free_parameters);
   for (int i = 0; i < kIntrinsicsBlockSize; ++i)
-    sd[kIntrinsicNames[i]] = std::sqrt(
+    out->std[kIntrinsicNames[i]] = std::sqrt(
         std::max(0.0, c[static_cast<std::size_t>(i * kIntrinsicsBlockSize + i)]) * sigma2);
-  return sd;
+  if (fixed > 0) return;
+  Eigen::Matrix<double, kIntrinsicsBlockSize, kIntrinsicsBlockSize> m;
+  for (int i = 0; i < kIntrinsicsBlockSize; ++i)
+    for (int j = 0; j < kIntrinsicsBlockSize; ++j)
+      m(i, j) = c[static_cast<std::size_t>(i * kIntrinsicsBlockSize + j)] * sigma2;
+  out->intrinsics_covariance = m;
 }
 
 }  // namespace
@@ -293,7 +299,7 @@ Calibration CalibratePinhole(const std::vector<BoardView>& input_views, int widt
     }
   }
   report.WriteTo(&c);
-  c.std = IntrinsicsStd(&problem, s, report.sum_squares_px2(), report.used_corners(), options);
+  IntrinsicsUncertainty(&problem, s, report.sum_squares_px2(), report.used_corners(), options, &c);
   return c;
 }
 

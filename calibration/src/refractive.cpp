@@ -1,5 +1,6 @@
 #include "aquatof/calibration/refractive.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
 #include <cassert>
@@ -74,6 +75,7 @@ struct State {
   std::array<double, kIntrinsicsBlockSize> intrinsics{};
   Housing housing;
   std::vector<std::array<double, kPoseBlockSize>> poses;
+  std::vector<std::array<double, kPoseBlockSize>> air_poses;  // of the in-air views
 };
 
 }  // namespace
@@ -98,6 +100,15 @@ void RefractiveCalibrationOptions::Check() const {
     FailOption("initial_tilt_rad", initial_tilt_rad.norm(), "each below 0.9 rad");
   if (!(corner_sigma_px >= 0))
     FailOption("corner_sigma_px", corner_sigma_px, ">= 0 (0 = estimate)");
+  if (!(air_corner_sigma_px >= 0))
+    FailOption("air_corner_sigma_px", air_corner_sigma_px, ">= 0 (0 = estimate)");
+  if (intrinsics_prior_covariance) {
+    const Eigen::LLT<Eigen::Matrix<double, kIntrinsicsBlockSize, kIntrinsicsBlockSize>> llt(
+        *intrinsics_prior_covariance);
+    if (!intrinsics_prior_covariance->allFinite() || llt.info() != Eigen::Success)
+      throw InputError("", 0, "refractive.intrinsics_prior_covariance",
+                       "is not a positive definite covariance");
+  }
   if (!(depth_sigma_m >= 0)) FailOption("depth_sigma_m", depth_sigma_m, ">= 0 (0 = estimate)");
   if (loss != "huber" && loss != "cauchy" && loss != "none")
     throw InputError("", 0, "refractive.loss",
@@ -272,9 +283,12 @@ class RefractiveAdjuster {
   void AddPriors(Stage stage, ceres::Problem* problem);
   void BuildProblem(Stage stage, ceres::Problem* problem);
   void Solve(Stage stage);
+  void SolveOnce(Stage stage);
   // Between the stages.
   bool CornerResidualPx(std::size_t v, std::size_t i, double r[2]) const;
   void GrossCornerResidualPx(std::size_t v, std::size_t i, double r[2]) const;
+  bool AirCornerResidualPx(std::size_t v, std::size_t i, double r[2]) const;
+  void GrossAirCornerResidualPx(std::size_t v, std::size_t i, double r[2]) const;
   std::vector<double> DepthResidualsM(std::size_t v) const;
   void EstimateNoiseLevels();
   int RejectOutliers();
@@ -285,8 +299,11 @@ class RefractiveAdjuster {
   const RefractiveCalibrationInput& input_;
   const RefractiveCalibrationOptions& options_;
   const std::vector<BoardView>& views_;
+  const std::vector<BoardView>& air_views_;
   const Housing& nominal_;
   const bool with_depth_;
+  // The intrinsics are estimated: by the options, or because in-air views share them.
+  const bool refine_intrinsics_;
   RefractiveInverseConstants inverse_;
   State s_;
   // The shared blocks, in increasing address order (State and Housing declare them so): Ceres
@@ -296,9 +313,15 @@ class RefractiveAdjuster {
   // The whitening: one corner sigma, one depth sigma per view (the range noise grows steeply
   // with distance and obliquity under water: 2-7 mm between views of one set).
   double corner_sigma_ = 0;
+  double air_corner_sigma_ = 0;
   std::vector<double> depth_sigma_;
-  // Corners rejected as misdetections, per view: left out of the later fits.
+  // Corners rejected as misdetections, per view and per air view: left out of the later fits.
   std::vector<std::vector<char>> outlier_;
+  std::vector<std::vector<char>> air_outlier_;
+  // The air gap held at its bound 0 in the current stage: its solve did not converge with the
+  // gap there (the views put the unconstrained optimum at a negative gap, and the bounded trust
+  // region crawls along the bound). A later stage (with ranges) frees it again.
+  bool gap_at_bound_ = false;
   ceres::Solver::Summary summary_;  // of the last solve
   RefractiveCalibrationResult result_;
 };
@@ -308,8 +331,10 @@ RefractiveAdjuster::RefractiveAdjuster(const RefractiveCalibrationInput& input,
     : input_(input),
       options_(options),
       views_(input.views),
+      air_views_(input.air_views),
       nominal_(input.nominal),
       with_depth_(!input.depth.empty()),
+      refine_intrinsics_(options.refine_intrinsics || !input.air_views.empty()),
       shared_{s_.intrinsics.data(), s_.housing.tilt_rad.data(), &s_.housing.air_gap_m,
               &s_.housing.thickness_m, &s_.housing.outside.n_phase} {
   assert(std::is_sorted(std::begin(shared_), std::end(shared_), std::less<double*>()));
@@ -323,11 +348,16 @@ RefractiveAdjuster::RefractiveAdjuster(const RefractiveCalibrationInput& input,
 void RefractiveAdjuster::CheckInput() const {
   options_.Check();
   input_.air_intrinsics.Check();
-  for (const BoardView& v : views_)
-    if (v.image_points.size() != v.object_points.size() || v.image_points.size() < 6)
-      throw InputError(
-          "", 0, "",
-          "board view '" + v.name + "' has fewer than 6 corners or mismatched object points");
+  for (const std::vector<BoardView>* set : {&views_, &air_views_})
+    for (const BoardView& v : *set)
+      if (v.image_points.size() != v.object_points.size() || v.image_points.size() < 6)
+        throw InputError(
+            "", 0, "",
+            "board view '" + v.name + "' has fewer than 6 corners or mismatched object points");
+  if (!air_views_.empty() && static_cast<int>(air_views_.size()) < 3)
+    throw InputError("", 0, "",
+                     "too few in-air boards for the joint calibration: " +
+                         std::to_string(air_views_.size()) + " usable views, need at least 3");
   if (static_cast<int>(views_.size()) < options_.min_views)
     throw InputError(
         "", 0, "",
@@ -351,16 +381,29 @@ void RefractiveAdjuster::Start() {
   s_.housing.sigma = HousingSigma{};
   const std::vector<Rigid3> initial =
       InitialBoardPoses(views_, input_.air_intrinsics, nominal_.outside.n_phase);
+  // With in-air views the lens is determined by them (they must not all be parallel); the
+  // under-water views then need only the refraction's conditions.
   const std::string degenerate =
       DegeneratePoses(initial, options_.min_normal_spread_deg, options_.min_distance_spread,
-                      options_.refine_intrinsics);
+                      refine_intrinsics_ && air_views_.empty());
   if (!degenerate.empty()) throw InputError("", 0, "", degenerate);
   for (const Rigid3& p : initial) s_.poses.push_back(PoseBlock(p));
+  if (!air_views_.empty()) {
+    const std::vector<Rigid3> air = InitialBoardPoses(air_views_, input_.air_intrinsics, 1.0);
+    const std::string air_degenerate =
+        DegeneratePoses(air, options_.min_normal_spread_deg, options_.min_distance_spread, true);
+    if (!air_degenerate.empty()) throw InputError("", 0, "", "in air: " + air_degenerate);
+    for (const Rigid3& p : air) s_.air_poses.push_back(PoseBlock(p));
+  }
   corner_sigma_ = options_.corner_sigma_px > 0 ? options_.corner_sigma_px : 0.5;
+  air_corner_sigma_ = options_.air_corner_sigma_px > 0 ? options_.air_corner_sigma_px : 0.5;
   depth_sigma_.assign(views_.size(), options_.depth_sigma_m > 0 ? options_.depth_sigma_m : 0.003);
   outlier_.resize(views_.size());
   for (std::size_t v = 0; v < views_.size(); ++v)
     outlier_[v].assign(views_[v].image_points.size(), 0);
+  air_outlier_.resize(air_views_.size());
+  for (std::size_t v = 0; v < air_views_.size(); ++v)
+    air_outlier_[v].assign(air_views_[v].image_points.size(), 0);
 }
 
 // Per view its corners (but the outliers), then in the joint stage its depth samples: one robust
@@ -383,6 +426,16 @@ void RefractiveAdjuster::AddResiduals(Stage stage, ceres::Problem* problem) {
             RefractiveDepthCost::Create(d.u_px, d.v_px, d.reported_z_m, depth_sigma_[v], inverse_),
             depth_loss, b[0], b[1], b[2], b[3], b[4], s_.poses[v].data());
   }
+  // The in-air views: their own loss object, the same robust loss on their whitened residuals.
+  ceres::LossFunction* air_loss =
+      air_views_.empty() ? nullptr : MakeLoss(options_.loss, options_.loss_scale);
+  for (std::size_t v = 0; v < air_views_.size(); ++v)
+    for (std::size_t i = 0; i < air_views_[v].image_points.size(); ++i)
+      if (!air_outlier_[v][i])
+        problem->AddResidualBlock(
+            AirCornerCost::Create(air_views_[v].object_points[i], air_views_[v].image_points[i],
+                                  air_corner_sigma_),
+            air_loss, b[0], s_.air_poses[v].data());
 }
 
 // The poses stage holds every shared block; the others hold what the options fix. Bounds keep
@@ -390,11 +443,9 @@ void RefractiveAdjuster::AddResiduals(Stage stage, ceres::Problem* problem) {
 void RefractiveAdjuster::Parameterise(Stage stage, ceres::Problem* problem) {
   Housing& h = s_.housing;
   const bool all = stage != Stage::kPoses;
-  if (!all || !options_.refine_intrinsics) problem->SetParameterBlockConstant(shared_[0]);
-  if (!all) {
-    problem->SetParameterBlockConstant(shared_[1]);
-    problem->SetParameterBlockConstant(shared_[2]);
-  }
+  if (!all || !refine_intrinsics_) problem->SetParameterBlockConstant(shared_[0]);
+  if (!all) problem->SetParameterBlockConstant(shared_[1]);
+  if (!all || gap_at_bound_) problem->SetParameterBlockConstant(shared_[2]);
   if (!all || !options_.refine_thickness) problem->SetParameterBlockConstant(shared_[3]);
   if (!all || !options_.refine_water_index) problem->SetParameterBlockConstant(shared_[4]);
   problem->SetParameterLowerBound(&h.air_gap_m, 0, 0.0);
@@ -413,7 +464,16 @@ void RefractiveAdjuster::Parameterise(Stage stage, ceres::Problem* problem) {
 // (about the nominal ones), where the options give a sigma.
 void RefractiveAdjuster::AddPriors(Stage stage, ceres::Problem* problem) {
   if (stage == Stage::kPoses) return;
-  if (options_.refine_intrinsics) {
+  if (refine_intrinsics_ && options_.intrinsics_prior_covariance) {
+    const std::array<double, kIntrinsicsBlockSize> mean = IntrinsicsBlock(input_.air_intrinsics);
+    using Matrix = Eigen::Matrix<double, kIntrinsicsBlockSize, kIntrinsicsBlockSize>;
+    // C^-1 = L L^T; the residual L^T (x - mean) has |r|^2 = (x - mean)^T C^-1 (x - mean).
+    const Matrix information = options_.intrinsics_prior_covariance->inverse();
+    const Eigen::LLT<Matrix> llt(0.5 * (information + information.transpose()));
+    const Matrix w = llt.matrixL().transpose();
+    problem->AddResidualBlock(GaussianPriorFullCost<kIntrinsicsBlockSize>::Create(mean.data(), w),
+                              nullptr, shared_[0]);
+  } else if (refine_intrinsics_) {
     std::array<double, kIntrinsicsBlockSize> mean = IntrinsicsBlock(input_.air_intrinsics), sigma{};
     bool any = false;
     for (int i = 0; i < kIntrinsicsBlockSize; ++i) {
@@ -443,14 +503,27 @@ void RefractiveAdjuster::BuildProblem(Stage stage, ceres::Problem* problem) {
   AddPriors(stage, problem);
 }
 
-// Dense Schur with the poses eliminated first, on the options' threads.
+// A solve of the stage; if it crawled along the air gap's bound without converging, again with
+// the gap held there.
 void RefractiveAdjuster::Solve(Stage stage) {
+  gap_at_bound_ = false;
+  SolveOnce(stage);
+  if (stage != Stage::kPoses && s_.housing.air_gap_m <= 0.0 &&
+      summary_.termination_type == ceres::NO_CONVERGENCE) {
+    gap_at_bound_ = true;
+    SolveOnce(stage);
+  }
+}
+
+// Dense Schur with the poses eliminated first, on the options' threads.
+void RefractiveAdjuster::SolveOnce(Stage stage) {
   ceres::Problem problem;
   BuildProblem(stage, &problem);
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (auto& p : s_.poses) ordering->AddElementToGroup(p.data(), 0);
+  for (auto& p : s_.air_poses) ordering->AddElementToGroup(p.data(), 0);
   for (double* b : shared_) ordering->AddElementToGroup(b, 1);
   so.linear_solver_ordering = ordering;
   so.max_num_iterations = options_.max_iterations;
@@ -474,6 +547,15 @@ bool RefractiveAdjuster::CornerResidualPx(std::size_t v, std::size_t i, double r
 
 void RefractiveAdjuster::GrossCornerResidualPx(std::size_t v, std::size_t i, double r[2]) const {
   if (!CornerResidualPx(v, i, r)) r[0] = r[1] = kUnprojectedResidualPx;
+}
+
+bool RefractiveAdjuster::AirCornerResidualPx(std::size_t v, std::size_t i, double r[2]) const {
+  const AirCornerCost cost(air_views_[v].object_points[i], air_views_[v].image_points[i], 1.0);
+  return cost(s_.intrinsics.data(), s_.air_poses[v].data(), r);
+}
+
+void RefractiveAdjuster::GrossAirCornerResidualPx(std::size_t v, std::size_t i, double r[2]) const {
+  if (!AirCornerResidualPx(v, i, r)) r[0] = r[1] = kUnprojectedResidualPx;
 }
 
 // The plain residuals (m) of the depth samples of view v that project.
@@ -504,6 +586,17 @@ void RefractiveAdjuster::EstimateNoiseLevels() {
       }
     corner_sigma_ = std::max(RobustSigma(components), 1e-9);
   }
+  if (!air_views_.empty() && options_.air_corner_sigma_px <= 0) {
+    std::vector<double> components;
+    for (std::size_t v = 0; v < air_views_.size(); ++v)
+      for (std::size_t i = 0; i < air_views_[v].image_points.size(); ++i) {
+        double r[2] = {0, 0};
+        GrossAirCornerResidualPx(v, i, r);
+        components.push_back(r[0]);
+        components.push_back(r[1]);
+      }
+    air_corner_sigma_ = std::max(RobustSigma(components), 1e-9);
+  }
   if (with_depth_ && options_.depth_sigma_m <= 0)
     for (std::size_t v = 0; v < views_.size(); ++v) {
       const std::vector<double> r = DepthResidualsM(v);
@@ -522,6 +615,13 @@ int RefractiveAdjuster::RejectOutliers() {
       GrossCornerResidualPx(v, i, r);
       outlier_[v][i] = std::hypot(r[0], r[1]) > options_.outlier_sigmas * corner_sigma_;
       count += outlier_[v][i];
+    }
+  for (std::size_t v = 0; v < air_views_.size(); ++v)
+    for (std::size_t i = 0; i < air_views_[v].image_points.size(); ++i) {
+      double r[2] = {0, 0};
+      GrossAirCornerResidualPx(v, i, r);
+      air_outlier_[v][i] = std::hypot(r[0], r[1]) > options_.outlier_sigmas * air_corner_sigma_;
+      count += air_outlier_[v][i];
     }
   result_.outlier_corners = count;
   return count;
@@ -555,13 +655,18 @@ void RefractiveAdjuster::ComputeCovariance(Stage stage) {
   };
   sd.clear();
   hs = HousingSigma{};
-  if (!problem.IsParameterBlockConstant(shared_[0]))
-    for (int i = 0; i < kIntrinsicsBlockSize; ++i)
-      sd[kIntrinsicNames[i]] = std::sqrt(variance(shared_[0], kIntrinsicsBlockSize, i));
+  result_.calibration.intrinsics_covariance.reset();
+  if (!problem.IsParameterBlockConstant(shared_[0])) {
+    Eigen::Matrix<double, kIntrinsicsBlockSize, kIntrinsicsBlockSize, Eigen::RowMajor> c;
+    covariance.GetCovarianceBlock(shared_[0], shared_[0], c.data());
+    for (int i = 0; i < kIntrinsicsBlockSize; ++i) sd[kIntrinsicNames[i]] = std::sqrt(c(i, i));
+    result_.calibration.intrinsics_covariance = c;
+  }
   const double var_tx = variance(shared_[1], 2, 0), var_ty = variance(shared_[1], 2, 1);
   hs.tilt_rad = Eigen::Vector2d(std::sqrt(var_tx), std::sqrt(var_ty));
   hs.normal_rad = std::sqrt(var_tx + var_ty);
-  hs.air_gap_m = std::sqrt(variance(shared_[2], 1, 0));
+  if (!problem.IsParameterBlockConstant(shared_[2]))
+    hs.air_gap_m = std::sqrt(variance(shared_[2], 1, 0));
   if (!problem.IsParameterBlockConstant(shared_[3]))
     hs.thickness_m = std::sqrt(variance(shared_[3], 1, 0));
   if (!problem.IsParameterBlockConstant(shared_[4]))
@@ -573,6 +678,7 @@ void RefractiveAdjuster::ComputeCovariance(Stage stage) {
 void RefractiveAdjuster::Report() {
   RefractiveCalibrationResult& result = result_;
   result.corner_sigma_px = corner_sigma_;
+  result.air_corner_sigma_px = air_views_.empty() ? 0.0 : air_corner_sigma_;
   if (with_depth_) {
     double ss = 0;
     for (double sd : depth_sigma_) ss += sd * sd;
@@ -581,6 +687,7 @@ void RefractiveAdjuster::Report() {
   result.converged = summary_.termination_type == ceres::CONVERGENCE && summary_.IsSolutionUsable();
   result.solver_brief = summary_.BriefReport();
   result.solver_report = summary_.FullReport();
+  result.air_gap_at_bound = gap_at_bound_;
 
   Calibration& c = result.calibration;
   c.model = "refractive";
@@ -602,6 +709,19 @@ void RefractiveAdjuster::Report() {
         reprojection.AddUnprojected();
     }
   }
+  for (std::size_t v = 0; v < air_views_.size(); ++v) {
+    reprojection.BeginImage(air_views_[v].name,
+                            static_cast<int>(air_views_[v].image_points.size()));
+    for (std::size_t i = 0; i < air_views_[v].image_points.size(); ++i) {
+      double r[2] = {0, 0};
+      if (air_outlier_[v][i])
+        reprojection.AddOutlier();
+      else if (AirCornerResidualPx(v, i, r))
+        reprojection.AddResidual(r[0], r[1]);
+      else
+        reprojection.AddUnprojected();
+    }
+  }
   reprojection.WriteTo(&c);
   if (with_depth_) {
     double ss = 0;
@@ -614,6 +734,8 @@ void RefractiveAdjuster::Report() {
       result.depth_rms_m = std::sqrt(ss / static_cast<double>(result.depth_samples));
   }
   for (const auto& p : s_.poses) result.camera_from_board.push_back(PoseFromBlock(p.data()));
+  for (const auto& p : s_.air_poses)
+    result.air_camera_from_board.push_back(PoseFromBlock(p.data()));
 }
 
 // Poses, then the image fit; the noise levels and the outliers from it (the image fit again

@@ -64,8 +64,11 @@ struct BoardSceneOptions {
   bool housing = true;
   double air_gap_m = 0.002;
   double tilt_x_deg = 1.5, tilt_y_deg = -0.8;
-  int samples_per_pixel = 4;  // the renderer's default
-  bool noise = true;          // the renderer's default
+  double port_thickness_m = 0.003;
+  double temperature_c = 20;      // of the medium
+  bool unlimited_window = false;  // else the default housing window (scenes/README.md)
+  int samples_per_pixel = 4;      // the renderer's default
+  bool noise = true;              // the renderer's default
   std::uint64_t seed = 1;
 };
 
@@ -75,9 +78,11 @@ inline BoardRenderer MakeBoardRenderer(const BoardSceneOptions& o,
   yaml << "format: aquatof-scene/1\n";
   if (o.housing)
     yaml << "housing: {air_gap_m: " << o.air_gap_m
-         << ", port: {material: pmma, thickness_m: 0.003}, tilt_deg: [" << o.tilt_x_deg << ", "
-         << o.tilt_y_deg << "]}\n";
-  yaml << "medium: {kind: " << (o.water ? "water" : "air") << "}\n"
+         << ", port: {material: pmma, thickness_m: " << o.port_thickness_m << "}, tilt_deg: ["
+         << o.tilt_x_deg << ", " << o.tilt_y_deg << "]"
+         << (o.unlimited_window ? ", window_m: [0, 0]" : "") << "}\n";
+  yaml << "medium: {kind: " << (o.water ? "water" : "air") << ", temperature_c: " << o.temperature_c
+       << "}\n"
        << "objects:\n  - asset: builtin:checkerboard\n    pose: {translation_m: [0, 0, 0]}\n"
        << "render: {samples_per_pixel: " << o.samples_per_pixel
        << ", noise: " << (o.noise ? "true" : "false") << ", seed: " << o.seed << "}\n";

@@ -230,14 +230,23 @@ TEST_F(CalibrateCli, InAirPinholeThenImageOnlyRefractiveFromAnImageFolder) {
   const Json ja = ReadJson(air);
   EXPECT_NEAR(ja["intrinsics"]["fx"].get<double>(), 365.4, 1.0);
   EXPECT_NEAR(ja["intrinsics"]["cx"].get<double>(), 260.4, 1.0);
-  // Image-only refractive from the folder with those in-air intrinsics.
+  // The in-air calibration records its intrinsics' covariance, the prior of a later fit.
+  ASSERT_TRUE(ja.contains("intrinsics_covariance"));
+  EXPECT_DOUBLE_EQ(ja["intrinsics_covariance"][0][0].get<double>(),
+                   std::pow(ja["std"]["fx"].get<double>(), 2));
+  // Image-only refractive from the folder with those in-air intrinsics as a Gaussian prior:
+  // refined, not held (the under-water views add what they know), so within 3 of the in-air
+  // std of the prior's mean and never less certain than the prior alone.
   const fs::path refr = root() / "refractive_images.json";
   r = Aquatof("calibrate '" + Set("images").string() + "' --model refractive --air-intrinsics '" +
               air.string() + "' --out '" + refr.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("its covariance as a prior"), std::string::npos) << r.out;
   const Json jr = ReadJson(refr);
   EXPECT_EQ(jr["model"], "refractive");
-  EXPECT_DOUBLE_EQ(jr["intrinsics"]["fx"].get<double>(), ja["intrinsics"]["fx"].get<double>());
+  EXPECT_NEAR(jr["intrinsics"]["fx"].get<double>(), ja["intrinsics"]["fx"].get<double>(),
+              3.0 * ja["std"]["fx"].get<double>());
+  EXPECT_LE(jr["std"]["fx"].get<double>(), ja["std"]["fx"].get<double>() * (1 + 1e-9));
   std::printf(
       "CLI: under-water pinhole fx %.1f px (x%.3f), in-air fx %.2f cx %.2f cy %.2f px; "
       "image-only refractive air gap %.2f mm\n",
@@ -353,6 +362,51 @@ TEST_F(CalibrateCli, NonConvergenceExitsWith1AndTheSolverSummaryWritingNothing) 
                             "' --model refractive --out '" + out.string() + "'");
   EXPECT_EQ(ok.exit_code, 0) << ok.err;
   EXPECT_TRUE(fs::exists(out));
+}
+
+// The joint calibration: the under-water dataset and the in-air one (--air) in one problem.
+// Oracles: the scene's housing (depth-aided air gap within 0.5 mm and within 3 of its std, the
+// normal within 3 std), the device's fx within 3 std; the report lists the in-air views after
+// the others ("air/NAME") and records the intrinsics' covariance; --air with
+// --air-intrinsics or the pinhole model is bad input.
+TEST_F(CalibrateCli, JointInAirAndUnderwaterCalibration) {
+  const fs::path out = root() / "calib_joint.json";
+  const Result r = Aquatof("calibrate '" + Set("boards").string() + "' --model refractive --air '" +
+                           Set("air").string() + "' --use-depth --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("estimated jointly"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("air/000000.png"), std::string::npos) << r.out;
+  const Json j = ReadJson(out);
+  EXPECT_EQ(j["images"].size(), kUnderwater.size() + kInAir.size());
+  EXPECT_EQ(j["images"][kUnderwater.size()]["name"], "air/000000.png");
+  EXPECT_TRUE(j.contains("intrinsics_covariance"));
+  const double gap = j["housing"]["air_gap_m"].get<double>();
+  const double gap_std = j["std"]["air_gap_m"].get<double>();
+  EXPECT_NEAR(gap, 0.002, std::min(0.5e-3, 3.0 * gap_std));
+  const Eigen::Vector3d n(j["housing"]["normal_in_camera"][0].get<double>(),
+                          j["housing"]["normal_in_camera"][1].get<double>(),
+                          j["housing"]["normal_in_camera"][2].get<double>());
+  const Eigen::Vector3d truth(std::sin(-0.8 * kDegToRad) * std::cos(1.5 * kDegToRad),
+                              -std::sin(1.5 * kDegToRad),
+                              std::cos(-0.8 * kDegToRad) * std::cos(1.5 * kDegToRad));
+  const double normal_error_deg = std::atan2(n.cross(truth).norm(), n.dot(truth)) / kDegToRad;
+  EXPECT_LT(normal_error_deg, 3.0 * j["std"]["normal_deg"].get<double>());
+  EXPECT_NEAR(j["intrinsics"]["fx"].get<double>(), 365.4, 3.0 * j["std"]["fx"].get<double>());
+  std::printf(
+      "CLI joint: air gap %.3f mm (std %.3f), normal error %.3f deg (std %.3f), fx %.3f (std "
+      "%.3f), RMS %.3f px\n",
+      1e3 * gap, 1e3 * gap_std, normal_error_deg, j["std"]["normal_deg"].get<double>(),
+      j["intrinsics"]["fx"].get<double>(), j["std"]["fx"].get<double>(), j["rms_px"].get<double>());
+  const fs::path bad = root() / "bad_joint.json";
+  const Result both =
+      Aquatof("calibrate '" + Set("boards").string() + "' --model refractive --air '" +
+              Set("air").string() + "' --air-intrinsics '" + out.string() + "' --out '" +
+              bad.string() + "'");
+  ExpectBadInput(both, bad, "--air");
+  const Result pinhole =
+      Aquatof("calibrate '" + Set("boards").string() + "' --model pinhole --air '" +
+              Set("air").string() + "' --out '" + bad.string() + "'");
+  ExpectBadInput(pinhole, bad, "--air");
 }
 
 TEST_F(CalibrateCli, BadInputIsOneLineAndExitCode2) {

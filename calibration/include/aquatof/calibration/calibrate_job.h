@@ -5,10 +5,13 @@
 //   8-bit, scaled to 16), taken in name order.
 //   --model pinhole: OpenCV's pinhole + Brown-Conrady (the thesis's way; in air this is the
 //   in-air calibration that --air-intrinsics takes).
-//   --model refractive: the flat-port model in Ceres (refractive.h). In-air intrinsics from
-//   --air-intrinsics (a pinhole calib.json), else a dataset's own (the device's factory values),
-//   both kept fixed; for a folder without --air-intrinsics they start from the under-water
-//   pinhole solution and are refined. The nominal housing (port thickness, the indices and the
+//   --model refractive: the flat-port model in Ceres (refractive.h). The in-air intrinsics:
+//   with --air AIR (a dataset or folder of in-air board images of the camera without its
+//   housing) estimated jointly from both sets in one problem (started from AIR's pinhole
+//   solution); with --air-intrinsics (a pinhole calib.json) refined under a Gaussian prior of
+//   that file's covariance (or std; fixed if it has neither); else a dataset's own (the device's
+//   factory values), fixed; for a folder they start from the under-water pinhole solution and
+//   are refined. The nominal housing (port thickness, the indices and the
 //   conditions they were computed at) is the dataset's; for a folder it is built from
 //   NominalHousingOptions with media.h's indices, and the summary says which values were
 //   defaults.
@@ -48,6 +51,7 @@ struct CalibrateJob {
   std::string board = "7x8:0.030";       // --board
   std::string model = "refractive";      // --model: pinhole | refractive
   std::filesystem::path air_intrinsics;  // --air-intrinsics (empty: see above)
+  std::filesystem::path air_input;       // --air: in-air images (empty: none)
   bool use_depth = false;                // --use-depth
   std::filesystem::path out;             // --out calib.json
   bool force = false;                    // --force
@@ -60,11 +64,12 @@ struct CalibrateJob {
 };
 
 struct CalibrateImageResult {
-  std::string name;
+  std::string name;  // the in-air set's (--air) are "air/NAME", after the others
   bool found = false;
-  std::string message;  // why not, when not found
-  int corners = 0;
-  double rms_px = 0;  // reprojection RMS of this image in the final fit
+  std::string message;  // why not, when not found (detection.h's reasons)
+  int corners = 0;      // used: detected and not masked
+  int masked = 0;       // detected but at the window's edge or the image's border, not used
+  double rms_px = 0;    // reprojection RMS of this image in the final fit
   int depth_samples = 0;
 };
 

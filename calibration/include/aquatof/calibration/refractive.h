@@ -55,6 +55,10 @@ struct RefractiveCalibrationOptions {
   // unitless); <= 0 for a component leaves it unconstrained. Filled from the in-air calibration's
   // std by RunCalibration.
   std::map<std::string, double> intrinsics_prior_sigma;
+  // Or (taking precedence over the sigmas) the prior's full covariance, kIntrinsicNames order
+  // (an in-air calibration's intrinsics_covariance): positive definite, else InputError.
+  std::optional<Eigen::Matrix<double, kIntrinsicsBlockSize, kIntrinsicsBlockSize>>
+      intrinsics_prior_covariance;
   bool refine_thickness = false;         // else fixed at the nominal thickness
   double thickness_prior_sigma_m = 0.0;  // prior around the nominal when refined; 0 = none
   bool refine_water_index = false;       // else fixed at the nominal phase index
@@ -63,6 +67,7 @@ struct RefractiveCalibrationOptions {
   Eigen::Vector2d initial_tilt_rad = Eigen::Vector2d::Zero();
   // Noise levels that whiten the residuals; 0 = estimated from the residuals of a first fit.
   double corner_sigma_px = 0.0;
+  double air_corner_sigma_px = 0.0;  // of the in-air views' corners (input.air_views)
   double depth_sigma_m = 0.0;
   // Robust loss on each whitened residual: "huber", "cauchy" or "none"; scale in sigmas.
   std::string loss = "huber";
@@ -92,6 +97,11 @@ struct RefractiveCalibrationInput {
   // Optional per view (same order, empty or views.size() entries): ToF samples on the board.
   std::vector<std::vector<DepthSample>> depth;
   Intrinsics air_intrinsics;  // the in-air calibration (or the device's factory values)
+  // Optional: in-air views of the same camera without its housing (the joint calibration). Their
+  // corners go through the lens alone, with a pose per view and their own noise level; the
+  // intrinsics are then estimated from both sets together (refine_intrinsics is implied) and
+  // air_intrinsics is only their start (e.g. the pinhole calibration of these views).
+  std::vector<BoardView> air_views;
   // The assumed housing: its thickness and indices (the outside phase index is the start and
   // prior when refined), the conditions they came from, its window. Its air gap and tilt are not
   // read: they start at the options' initial values.
@@ -102,17 +112,24 @@ struct RefractiveCalibrationResult {
   // Model "refractive"; the housing is the nominal one with the estimates (air gap, tilt, and
   // thickness and outside indices when refined) and their standard deviations in its sigma.
   Calibration calibration;
-  std::vector<Rigid3> camera_from_board;  // per view
+  // Its images[] are the views, then the air views. With refined intrinsics its
+  // intrinsics_covariance is theirs (the housing's and the poses' uncertainty marginalised).
+  std::vector<Rigid3> camera_from_board;      // per view
+  std::vector<Rigid3> air_camera_from_board;  // per air view
   bool converged = false;
   std::string solver_brief;    // Ceres' BriefReport of the final solve
   std::string solver_report;   // its FullReport
   int iterations = 0;          // of all solves
   double corner_sigma_px = 0;  // the whitening actually used
+  double air_corner_sigma_px = 0;
   double depth_sigma_m = 0;
   double depth_rms_m = 0;  // RMS plane distance of the depth samples (0 if none)
   int depth_samples = 0;
   int outlier_corners = 0;     // corners left out as misdetections
   bool covariance_ok = false;  // false if ceres::Covariance failed (rank deficient)
+  // The views put the air gap's optimum below 0: held at 0 (no std), the solve repeated without
+  // it; calibrate warns.
+  bool air_gap_at_bound = false;
 };
 
 // Throws InputError for degenerate input (too few views, too few corners, degenerate poses, depth

@@ -185,6 +185,65 @@ struct RefractiveDepthCost {
   RefractiveInverseConstants c_;
 };
 
+// An in-air board corner (the joint calibration's in-air views: the camera without its housing):
+// the board point through the pose and the lens alone, residual = (projected - observed) /
+// sigma_px, 2 values; blocks intrinsics[9], pose[6].
+struct AirCornerCost {
+  AirCornerCost(const Eigen::Vector3d& corner_in_board, const Eigen::Vector2d& observed_px,
+                double sigma_px)
+      : corner_in_board_(corner_in_board), observed_px_(observed_px), inv_sigma_(1.0 / sigma_px) {}
+
+  template <typename T>
+  bool operator()(const T* intrinsics, const T* pose, T* residual) const {
+    const Eigen::Matrix<T, 3, 1> p = CameraFromBoardT(pose, corner_in_board_);
+    if (!(Value(p.z()) > 0)) return false;
+    T u, v;
+    PixelFromUndistortedT(LensFromBlock(intrinsics), p.x() / p.z(), p.y() / p.z(), &u, &v);
+    residual[0] = (u - T(observed_px_.x())) * T(inv_sigma_);
+    residual[1] = (v - T(observed_px_.y())) * T(inv_sigma_);
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const Eigen::Vector3d& corner_in_board,
+                                     const Eigen::Vector2d& observed_px, double sigma_px) {
+    return new ceres::AutoDiffCostFunction<AirCornerCost, 2, kIntrinsicsBlockSize, kPoseBlockSize>(
+        new AirCornerCost(corner_in_board, observed_px, sigma_px));
+  }
+
+ private:
+  Eigen::Vector3d corner_in_board_;
+  Eigen::Vector2d observed_px_;
+  double inv_sigma_;
+};
+
+// A Gaussian prior on a whole block with a full covariance C: residual = L^T (x - mean) with
+// L L^T = C^-1 (the Cholesky factor of the information), so that |residual|^2 is the
+// Mahalanobis distance. C must be positive definite (the caller checks).
+template <int N>
+struct GaussianPriorFullCost {
+  GaussianPriorFullCost(const double* mean, const Eigen::Matrix<double, N, N>& sqrt_information_t)
+      : w_(sqrt_information_t) {
+    for (int i = 0; i < N; ++i) mean_[i] = mean[i];
+  }
+  template <typename T>
+  bool operator()(const T* x, T* residual) const {
+    for (int i = 0; i < N; ++i) {
+      residual[i] = T(0);
+      for (int j = 0; j < N; ++j) residual[i] += T(w_(i, j)) * (x[j] - T(mean_[j]));
+    }
+    return true;
+  }
+  static ceres::CostFunction* Create(const double* mean,
+                                     const Eigen::Matrix<double, N, N>& sqrt_information_t) {
+    return new ceres::AutoDiffCostFunction<GaussianPriorFullCost, N, N>(
+        new GaussianPriorFullCost(mean, sqrt_information_t));
+  }
+
+ private:
+  double mean_[N];
+  Eigen::Matrix<double, N, N> w_;
+};
+
 // A Gaussian prior on N scalars of one block: residual_i = (x_i - mean_i) / sigma_i; a sigma
 // <= 0 leaves that component out (residual 0).
 template <int N>
