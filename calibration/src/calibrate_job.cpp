@@ -512,7 +512,10 @@ void Finish(Run* run) {
     masked[im.name] = im.masked;
   }
   for (CalibrationImageReport& r : c.images) r.masked = masked[r.name];
-  summary.warnings = CalibrationWarnings(c, run->views);
+  // The lens is determined by every view that goes through it: the in-air ones too.
+  std::vector<BoardView> lens_views = run->views;
+  lens_views.insert(lens_views.end(), run->air_views.begin(), run->air_views.end());
+  summary.warnings = CalibrationWarnings(c, lens_views);
   if (summary.refractive.air_gap_at_bound)
     summary.warnings.push_back(
         "the air gap is at its bound 0 (held there, no std): the views do not determine it; add "

@@ -3,7 +3,10 @@
 // samples of the boards: the in-air intrinsics (fixed or refined with a prior), the port normal (2
 // tilt angles), the air gap, optionally the port thickness and the outside index (with priors), and
 // one pose per board view, fitted to the detected corners through the exact forward projection of
-// core/ (refractive_cost.h). Robust loss; uncertainties from ceres::Covariance.
+// core/ (refractive_cost.h). With in-air views of the camera without its housing
+// (RefractiveCalibrationInput::air_views) one joint problem: their corners through the lens
+// alone share the intrinsics, so the housing's uncertainty includes the intrinsics'. Robust
+// loss; uncertainties from ceres::Covariance.
 //
 // Initialisation, needing no guess of the housing: the port starts normal to the optical axis
 // with the air gap at `initial_air_gap_m` (1 mm), the thickness and indices at their nominal
