@@ -226,20 +226,22 @@ BoardDetection DetectBoard(const ImageU16& image, const BoardSpec& board,
   for (std::size_t i = 0; i < found.size(); ++i)
     c[i] = Eigen::Vector2d(static_cast<double>(found[i].x), static_cast<double>(found[i].y));
   // The half window of each corner's refinement: options', or 0.3 x the distance to its nearest
-  // grid neighbour.
+  // grid neighbour (in the refinement's order: the neighbours before it already refined).
   std::vector<int> half_window(c.size(), options.refine_half_window_px);
-  for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) {
-      const std::size_t k = static_cast<std::size_t>(j * nx + i);
-      if (half_window[k] != 0) continue;
-      double spacing = 1e9;
-      for (const auto& [di, dj] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
-        if (i + di < 0 || i + di >= nx || j + dj < 0 || j + dj >= ny) continue;
-        spacing =
-            std::min(spacing, (c[k] - c[static_cast<std::size_t>((j + dj) * nx + i + di)]).norm());
-      }
-      half_window[k] = std::clamp(static_cast<int>(std::lround(0.3 * spacing)), 3, 10);
+  auto adaptive_half_window = [&](int i, int j) {
+    const std::size_t k = static_cast<std::size_t>(j * nx + i);
+    double spacing = 1e9;
+    for (const auto& [di, dj] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+      if (i + di < 0 || i + di >= nx || j + dj < 0 || j + dj >= ny) continue;
+      spacing =
+          std::min(spacing, (c[k] - c[static_cast<std::size_t>((j + dj) * nx + i + di)]).norm());
     }
+    return std::clamp(static_cast<int>(std::lround(0.3 * spacing)), 3, 10);
+  };
+  if (options.refine == "none" && options.refine_half_window_px == 0)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        half_window[static_cast<std::size_t>(j * nx + i)] = adaptive_half_window(i, j);
   if (options.refine != "none") {
     // Flat field: the amplitude divided by a smooth estimate of the local white level (the
     // grey-level dilation over 1.5 squares, smoothed over half a square), so that the
@@ -270,6 +272,7 @@ BoardDetection DetectBoard(const ImageU16& image, const BoardSpec& board,
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i) {
         const std::size_t k = static_cast<std::size_t>(j * nx + i);
+        if (half_window[k] == 0) half_window[k] = adaptive_half_window(i, j);
         const int hw = half_window[k];
         std::vector<cv::Point2f> one = {found[k]};
         cv::cornerSubPix(smooth, one, cv::Size(hw, hw), cv::Size(-1, -1), stop);
