@@ -29,6 +29,9 @@ class SweepCommand : public Command {
     sub->add_option("--account", slurm_.account, "Slurm account");
     sub->add_option("--sbatch-arg", slurm_.sbatch_args, "extra sbatch argument (repeatable)");
     sub->add_flag("--no-wait", no_wait_, "slurm: submit and return; collect later with --collect");
+    sub->add_option("--poll-seconds", slurm_.poll_seconds,
+                    "slurm: how often squeue is asked while waiting (default 2)")
+        ->check(CLI::Range(0.05, 3600.0));
     sub->add_option("--cell", cell_, "run only this cell, in this process (what the runner spawns)")
         ->check(CLI::NonNegativeNumber);
     sub->add_option("--set", overrides_, "override an experiment key: key.path=value");

@@ -315,6 +315,9 @@ void RunCell(const Experiment& e, std::size_t index, const std::filesystem::path
   RenderJob render;
   render.scene_file = e.scene;
   render.overrides = overrides;
+  // A cell measures depth only; its dataset is removed after it unless kept, so the colour
+  // camera (which does not change a depth byte) is rendered only for a kept one.
+  if (!e.keep_datasets) render.overrides.push_back("colour.enabled=false");
   render.out = dir / "dataset";
   render.force = true;
   render.ideal = e.ideal;

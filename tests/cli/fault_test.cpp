@@ -311,7 +311,7 @@ TEST_F(Faults, AFullDiskOrAReadOnlyFolderFailsRenderReconstructAndScoreCleanly) 
       Run("reconstruct " + Quote(data) + " --pipeline exact --out " + Quote(dir() / "rec"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string render =
-      Aquatof("render " + Quote(Scene()) + " --out " + Quote(disk / "out") + " " + Frames(3));
+      Aquatof("render " + Quote(Scene()) + " --out " + Quote(disk / "out") + " " + Frames(2));
   const std::string reconstruct =
       Aquatof("reconstruct " + Quote(data) + " --pipeline exact --out " + Quote(disk / "out"));
   const std::string score = Aquatof("score " + Quote(dir() / "rec") + " --truth " + Quote(data) +

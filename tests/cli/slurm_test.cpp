@@ -7,8 +7,12 @@
 // contracts of experiments/README.md (a failing cell is retried `retries` times, then reported
 // with the last line of its log; a re-submission runs only missing or failed cells; no sbatch on
 // PATH is bad input: exit 2, one line, nothing written).
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <chrono>
 #include <cstdlib>
@@ -34,9 +38,13 @@ constexpr auto Quote = testing::ShellQuote;
 
 const fs::path kSmoke = fs::path(AQUATOF_SOURCE_DIR) / "experiments" / "smoke.yaml";
 
+// `aquatof sweep`; through Slurm it asks squeue every 0.25 s instead of the default 2 s (the
+// tests wait for the cluster, not for the interval).
 CommandResult Sweep(const fs::path& experiment, const std::string& args, const fs::path& logs) {
-  return testing::RunCommand(
-      std::string("'") + AQUATOF_BINARY + "' sweep " + Quote(experiment) + " " + args, logs);
+  const bool slurm = args.find("--backend slurm") != std::string::npos;
+  return testing::RunCommand(std::string("'") + AQUATOF_BINARY + "' sweep " + Quote(experiment) +
+                                 " " + args + (slurm ? " --poll-seconds 0.25" : ""),
+                             logs);
 }
 
 nlohmann::json Jobs(const fs::path& results) {
@@ -44,13 +52,21 @@ nlohmann::json Jobs(const fs::path& results) {
 }
 
 // A single-node cluster for the lifetime of the object, under the build directory (one per test
-// process, so ctest -j never shares one).
+// process). Its daemons listen on fixed ports, so clusters of tests that ctest -j runs at once
+// take turns: each holds an exclusive lock on slurm_test/cluster.lock while it exists.
 class Cluster {
  public:
   Cluster()
       : dir_(fs::path(AQUATOF_BINARY).parent_path() / "slurm_test" /
              ("cluster_" + std::to_string(getpid()))),
         logs_(dir_.string() + "_logs") {
+    fs::create_directories(dir_.parent_path());
+    lock_ =
+        ::open((dir_.parent_path() / "cluster.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (lock_ >= 0) {
+      while (::flock(lock_, LOCK_EX) != 0 && errno == EINTR) {
+      }
+    }
     const CommandResult r = testing::RunCommand(
         Quote(fs::path(AQUATOF_SOURCE_DIR) / "tests" / "slurm" / "start_cluster.sh") + " " +
             Quote(dir_),
@@ -73,6 +89,7 @@ class Cluster {
     std::error_code ignored;
     fs::remove_all(logs_, ignored);
     unsetenv("SLURM_CONF");
+    if (lock_ >= 0) ::close(lock_);  // releases the lock
   }
   Cluster(const Cluster&) = delete;
   Cluster& operator=(const Cluster&) = delete;
@@ -82,6 +99,7 @@ class Cluster {
 
  private:
   fs::path dir_, logs_, conf_;
+  int lock_ = -1;
   bool started_ = false;
   std::string reason_;
 };
