@@ -20,7 +20,7 @@ function(aquatof_add_test_module module)
     aquatof_precompile_headers(${module}_tests TEST)
   endif()
   gtest_discover_tests(${module}_tests TEST_PREFIX "${module}/" DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 600)
+                       PROPERTIES TIMEOUT 600 ${AQUATOF_TEST_PROPERTIES})
 endfunction()
 
 aquatof_add_test_module(core aquatof_core opencv_core opencv_calib3d yaml-cpp)
@@ -39,6 +39,14 @@ endif()
 aquatof_add_test_module(cli aquatof_core nlohmann_json::nlohmann_json)
 if(TARGET cli_tests)
   add_dependencies(cli_tests aquatof)
+endif()
+# The Slurm backend against a real single-node cluster (tests/slurm/start_cluster.sh): its
+# daemons listen on fixed ports, so ctest runs these tests one at a time (and others beside them).
+set(AQUATOF_TEST_PROPERTIES RESOURCE_LOCK slurm_cluster)
+aquatof_add_test_module(slurm aquatof_core nlohmann_json::nlohmann_json)
+unset(AQUATOF_TEST_PROPERTIES)
+if(TARGET slurm_tests)
+  add_dependencies(slurm_tests aquatof)
 endif()
 
 # The Python package's tests (pytest; tests/python/conftest.py), one ctest per file: python/NAME.

@@ -52,8 +52,9 @@ nlohmann::json Jobs(const fs::path& results) {
 }
 
 // A single-node cluster for the lifetime of the object, under the build directory (one per test
-// process). Its daemons listen on fixed ports, so clusters of tests that ctest -j runs at once
-// take turns: each holds an exclusive lock on slurm_test/cluster.lock while it exists.
+// process). Its daemons listen on fixed ports: ctest runs these tests one at a time (their
+// RESOURCE_LOCK, tests/CMakeLists.txt), and for runs outside ctest each cluster also holds an
+// exclusive lock on slurm_test/cluster.lock while it exists.
 class Cluster {
  public:
   Cluster()
