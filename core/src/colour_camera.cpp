@@ -56,21 +56,17 @@ FlatPort::Trace PortCamera::Ray(double u, double v) const {
 
 PortCamera::Projection PortCamera::Project(const Eigen::Vector3d& point) const {
   Projection out;
-  const FlatPort::Connection c = port_.Connect(Eigen::Vector3d::Zero(), point, true);
-  out.status = c.status;
-  if (c.status != RayStatus::kOk) return out;
-  if (c.dir_air.z() <= 0) {
-    out.status = RayStatus::kMissesPort;
-    return out;
-  }
-  PixelFromUndistortedT(LensOf(intrinsics_), c.xu.x(), c.xu.y(), &out.pixel.x(), &out.pixel.y());
+  const PortProjection p = ProjectThroughPort(intrinsics_, port_, point);
+  out.status = p.status;
+  if (p.status != RayStatus::kOk) return out;
+  out.pixel = p.pixel;
   if (!InImageT(out.pixel.x(), out.pixel.y(), intrinsics_.width_px - 0.5,
                 intrinsics_.height_px - 0.5)) {
     out.status = RayStatus::kBlockedByFrame;
     return out;
   }
-  out.exit_point = c.trace.exit_point;
-  out.outside_length_m = c.outside_length_m;
+  out.exit_point = p.connection.trace.exit_point;
+  out.outside_length_m = p.connection.outside_length_m;
   return out;
 }
 

@@ -142,18 +142,29 @@ bool RefractiveCamera::PointFromReportedZ(int u, int v, double z_m, Eigen::Vecto
   return true;
 }
 
-RefractiveCamera::Projection RefractiveCamera::Project(const Eigen::Vector3d& point) const {
-  Projection out;
-  const FlatPort::Connection c = port_.Connect(Eigen::Vector3d::Zero(), point, true);
+PortProjection ProjectThroughPort(const Intrinsics& intrinsics, const FlatPort& port,
+                                  const Eigen::Vector3d& point) {
+  PortProjection out;
+  out.connection = port.Connect(Eigen::Vector3d::Zero(), point, true);
+  const FlatPort::Connection& c = out.connection;
   out.status = c.status;
   if (c.status != RayStatus::kOk) return out;
   if (c.dir_air.z() <= 0) {
     out.status = RayStatus::kMissesPort;
     return out;
   }
-  PixelFromUndistortedT(LensOf(intrinsics_), c.xu.x(), c.xu.y(), &out.pixel.x(), &out.pixel.y());
-  out.path_m = c.group_path_m;
-  out.reported_z_m = ReportedZFromPath(c.group_path_m, c.xu);
+  PixelFromUndistortedT(LensOf(intrinsics), c.xu.x(), c.xu.y(), &out.pixel.x(), &out.pixel.y());
+  return out;
+}
+
+RefractiveCamera::Projection RefractiveCamera::Project(const Eigen::Vector3d& point) const {
+  Projection out;
+  const PortProjection p = ProjectThroughPort(intrinsics_, port_, point);
+  out.status = p.status;
+  if (p.status != RayStatus::kOk) return out;
+  out.pixel = p.pixel;
+  out.path_m = p.connection.group_path_m;
+  out.reported_z_m = ReportedZFromPath(p.connection.group_path_m, p.connection.xu);
   return out;
 }
 

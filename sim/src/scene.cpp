@@ -47,20 +47,25 @@ Rigid3 ParsePose(const ConfigNode& node) {
   return pose;
 }
 
+// The pinhole and Brown-Conrady keys of an `intrinsics` block (sensor's and colour's).
+void ParseLens(const ConfigNode& k, Intrinsics* in) {
+  in->fx_px = k.GetDoubleIn("fx", in->fx_px, 1, 1e5);
+  in->fy_px = k.GetDoubleIn("fy", in->fy_px, 1, 1e5);
+  in->cx_px = k.GetDoubleIn("cx", in->cx_px, -1e4, 1e4);
+  in->cy_px = k.GetDoubleIn("cy", in->cy_px, -1e4, 1e4);
+  in->k1 = k.GetDoubleIn("k1", in->k1, -100, 100);
+  in->k2 = k.GetDoubleIn("k2", in->k2, -100, 100);
+  in->p1 = k.GetDoubleIn("p1", in->p1, -10, 10);
+  in->p2 = k.GetDoubleIn("p2", in->p2, -10, 10);
+  in->k3 = k.GetDoubleIn("k3", in->k3, -100, 100);
+}
+
 void ParseSensor(const ConfigNode& n, SensorDescription* s) {
   s->preset = n.GetString("preset", "kinect_v2");
   if (s->preset != "kinect_v2") n.Child("preset").Fail("unknown preset (only kinect_v2)");
   if (auto k = n.Optional("intrinsics")) {
     Intrinsics& in = s->intrinsics;
-    in.fx_px = k->GetDoubleIn("fx", in.fx_px, 1, 1e5);
-    in.fy_px = k->GetDoubleIn("fy", in.fy_px, 1, 1e5);
-    in.cx_px = k->GetDoubleIn("cx", in.cx_px, -1e4, 1e4);
-    in.cy_px = k->GetDoubleIn("cy", in.cy_px, -1e4, 1e4);
-    in.k1 = k->GetDoubleIn("k1", in.k1, -100, 100);
-    in.k2 = k->GetDoubleIn("k2", in.k2, -100, 100);
-    in.p1 = k->GetDoubleIn("p1", in.p1, -10, 10);
-    in.p2 = k->GetDoubleIn("p2", in.p2, -10, 10);
-    in.k3 = k->GetDoubleIn("k3", in.k3, -100, 100);
+    ParseLens(*k, &in);
   }
   s->wavelength_m = n.GetDoubleIn("wavelength_nm", 850, 400, 1100) * 1e-9;
   RadiometryOptions& r = s->radiometry;
@@ -320,15 +325,7 @@ void ParseColour(const ConfigNode& n, ColourDescription* c) {
     Intrinsics& in = c->intrinsics;
     in.width_px = static_cast<int>(k->GetIntIn("width", in.width_px, 16, 8192));
     in.height_px = static_cast<int>(k->GetIntIn("height", in.height_px, 16, 8192));
-    in.fx_px = k->GetDoubleIn("fx", in.fx_px, 1, 1e5);
-    in.fy_px = k->GetDoubleIn("fy", in.fy_px, 1, 1e5);
-    in.cx_px = k->GetDoubleIn("cx", in.cx_px, -1e4, 1e4);
-    in.cy_px = k->GetDoubleIn("cy", in.cy_px, -1e4, 1e4);
-    in.k1 = k->GetDoubleIn("k1", in.k1, -100, 100);
-    in.k2 = k->GetDoubleIn("k2", in.k2, -100, 100);
-    in.p1 = k->GetDoubleIn("p1", in.p1, -10, 10);
-    in.p2 = k->GetDoubleIn("p2", in.p2, -10, 10);
-    in.k3 = k->GetDoubleIn("k3", in.k3, -100, 100);
+    ParseLens(*k, &in);
   }
   if (auto p = n.Optional("ir_from_colour")) {
     c->ir_from_colour = ParsePose(*p);

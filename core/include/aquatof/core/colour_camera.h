@@ -14,6 +14,7 @@
 #include "aquatof/core/camera.h"
 #include "aquatof/core/housing.h"
 #include "aquatof/core/port.h"
+#include "aquatof/core/refractive_camera.h"
 #include "aquatof/core/rigid.h"
 
 namespace aquatof {

@@ -10,6 +10,18 @@
 
 namespace aquatof {
 
+// A point seen through `port` by the camera `intrinsics` at the housing's origin: the port's
+// connection (FlatPort::Connect) and the pixel its air ray lands on (no image-bounds test).
+// status kMissesPort when the air ray points away from the lens. Shared by RefractiveCamera and
+// PortCamera.
+struct PortProjection {
+  RayStatus status = RayStatus::kPointNotBeyondPort;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
+  FlatPort::Connection connection;
+};
+PortProjection ProjectThroughPort(const Intrinsics& intrinsics, const FlatPort& port,
+                                  const Eigen::Vector3d& point);
+
 class RefractiveCamera {
  public:
   // Precomputes the pixel-centre rays of the whole image (Newton undistortion + port trace).
